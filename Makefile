@@ -1,0 +1,56 @@
+# courtside: `make demo` and `make test` set up everything they need by themselves.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+SYSSTAMP := $(VENV)/.system-stamp
+
+# Debian packages: open3d needs libusb; Qt's xcb platform and OpenGL tests need the rest.
+DEBIAN_PACKAGES := libusb-1.0-0 libgl1 libegl1 libglib2.0-0 libfontconfig1 libdbus-1-3 \
+	libxkbcommon0 libxkbcommon-x11-0 libxcb-cursor0 libxcb-icccm4 libxcb-image0 \
+	libxcb-keysyms1 libxcb-randr0 libxcb-render-util0 libxcb-shape0 libxcb-xinerama0 \
+	libxcb-xkb1 libx11-xcb1 libgl1-mesa-dri xvfb xauth
+
+.PHONY: demo test lint bench setup system-deps clean
+
+setup: $(STAMP)
+
+system-deps: $(SYSSTAMP)
+
+$(SYSSTAMP):
+	@missing=""; for p in $(DEBIAN_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "courtside: installing Debian packages:$$missing"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing >/dev/null; \
+	fi
+	@mkdir -p $(VENV) && touch $@
+
+$(STAMP): pyproject.toml | $(SYSSTAMP)
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[dev]'
+	@touch $@
+
+demo: $(STAMP)
+	@if [ -n "$$DISPLAY" ] && $(PY) -c "import app.main" 2>/dev/null; then \
+	  $(VENV)/bin/courtside gui; \
+	else \
+	  $(VENV)/bin/courtside demo --out demo-out; \
+	fi
+
+test: $(STAMP)
+	$(VENV)/bin/ruff check core app widgets tests bench
+	QT_QPA_PLATFORM=offscreen $(PY) -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check core app widgets tests bench
+
+bench: $(STAMP)
+	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) demo-out bench-out .pytest_cache

@@ -1,0 +1,228 @@
+"""The two calibration methods, on the same detected corners.
+
+``default``
+    Zhang's closed form, then LM over all intrinsics and the full 5-term distortion model:
+    what OpenCV or the MATLAB toolbox gives a user.
+``refined``
+    What the seed paper asks for without "judgement by naked eyes": outlier corners and
+    views rejected at stated thresholds (:mod:`.outliers`), the distortion terms chosen by
+    cross-validation (:mod:`.model_selection`), and the control points refined iteratively
+    in fronto-parallel views (:mod:`.control_points`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..board import Detection
+from ..board_spec import BoardSpec
+from ..camera import DIST_NAMES, CameraModel
+from ..errors import CalibrationError
+from ..progress import Cancelled, Progress, check, report, sub_progress
+from .control_points import refine_control_points
+from .model_selection import select_model
+from .outliers import find_outliers
+from .refine import FULL_MODEL, LMFit, refine
+from .result import CalibrationResult, Intrinsics3Sigma, ViewReport
+from .zhang import _PARALLEL, zhang_calibrate
+
+METHODS = ("default", "refined")
+MIN_VIEWS = 3
+CONTROL_POINT_ROUNDS = 3
+CONTROL_POINT_TOL_PX = 0.01
+
+
+def _base_free(fix_skew: bool) -> tuple[str, ...]:
+    return ("fx", "fy", "cx", "cy") if fix_skew else ("fx", "fy", "cx", "cy", "skew")
+
+
+def initial_fit(uv: Sequence[np.ndarray], board: BoardSpec, image_size: tuple[int, int], *,
+                free: Sequence[str], fix_skew: bool = True,
+                cancelled: Cancelled | None = None) -> LMFit:
+    """Zhang's closed form, then LM with the given free terms."""
+    obj = board.object_points()
+    z = zhang_calibrate([obj[:, :2]] * len(uv), uv, zero_skew=fix_skew)
+    cam = CameraModel.from_matrix(z.K, None, image_size)
+    return refine(cam, z.R_cam_board, z.t_cam_board, [obj] * len(uv), uv, free=free,
+                  cancelled=cancelled)
+
+
+def _check_solvable(fit: LMFit) -> None:
+    rel = max(fit.sigma3("fx") / fit.camera.fx, fit.sigma3("fy") / fit.camera.fy)
+    if not np.isfinite(rel) or rel > 0.2:
+        raise CalibrationError(_PARALLEL + f" (fx is uncertain by {100 * rel:.0f}% at 3 sigma)")
+
+
+def calibrate(
+    detections: Sequence[Detection],
+    board: BoardSpec,
+    image_size: tuple[int, int],
+    *,
+    method: str = "refined",
+    images: Sequence[np.ndarray] | None = None,
+    fix_skew: bool = True,
+    progress: Progress | None = None,
+    cancelled: Cancelled | None = None,
+) -> CalibrationResult:
+    """Calibrate one camera from detected board corners.
+
+    Parameters
+    ----------
+    detections : sequence of Detection
+        One per image, found or not (the report lists every image).
+    board : BoardSpec
+    image_size : tuple of int
+        ``(width, height)``.
+    method : {"default", "refined"}
+    images : sequence of ndarray, shape (H, W), optional
+        The grayscale images, in the order of ``detections``; the refined method needs them
+        to refine the control points (without them it skips that step and says so).
+    fix_skew : bool
+        Hold the skew at 0 (the MATLAB toolbox's default ``est_alpha = 0``).
+
+    Returns
+    -------
+    CalibrationResult
+
+    Raises
+    ------
+    CalibrationError
+        Fewer than 3 usable views, views too close to parallel, or a diverged solve.
+    """
+    if method not in METHODS:
+        raise CalibrationError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
+    used = [i for i, d in enumerate(detections) if d.found]
+    if len(used) < MIN_VIEWS:
+        missing = [f"{d.image}: {d.reason}" for d in detections if not d.found]
+        raise CalibrationError(
+            f"only {len(used)} of {len(detections)} images show the board; at least {MIN_VIEWS} "
+            "are needed. Capture more views" + (f" (not found: {'; '.join(missing[:4])})"
+                                                if missing else ""))
+    uv = [np.asarray(detections[i].corners, float) for i in used]
+    obj = board.object_points()
+    base = _base_free(fix_skew)
+    report(progress, 0.02, "closed-form solution")
+    fit = initial_fit(uv, board, image_size, free=(*base, *FULL_MODEL), fix_skew=fix_skew,
+                      cancelled=cancelled)
+    _check_solvable(fit)
+    masks = [np.ones(len(u), bool) for u in uv]
+    rejected: dict[int, str] = {}
+    notes: list[str] = []
+    terms: tuple[str, ...] = FULL_MODEL
+    if method == "refined":
+        fit, uv, masks, rejected, terms, notes = _refined(
+            fit, uv, masks, board, used, images, base, progress, cancelled)
+    report(progress, 1.0, "calibrated")
+    return _result(method, fit, detections, used, uv, masks, rejected, board, terms, notes)
+
+
+def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
+    obj = board.object_points()
+    notes: list[str] = []
+    rejected: dict[int, str] = {}
+    full = (*base, *FULL_MODEL)
+    # (c) outliers, first on the raw corners (a wrong detection would bias everything else).
+    fit, masks, rejected = _reject(fit, uv, masks, rejected, obj, full)
+    # (b) control points, re-localized in fronto-parallel views until they stop moving. The
+    # full model warps well enough here: the views only need to be made fronto-parallel.
+    if images is not None:
+        imgs = [images[i] for i in used]
+        moved = np.inf
+        rounds = 0
+        for rounds in range(1, CONTROL_POINT_ROUNDS + 1):  # noqa: B007
+            check(cancelled)
+            report(progress, 0.05 + 0.09 * rounds, f"refining control points, round {rounds}")
+            idx = [k for k in range(len(uv)) if k not in rejected]
+            new = refine_control_points([imgs[k] for k in idx], fit.camera, fit.R_cam_board,
+                                        fit.t_cam_board, board)
+            moved = 0.0
+            for k, c in zip(idx, new, strict=True):
+                ok = np.all(np.isfinite(c), axis=1)
+                if ok.any():
+                    moved = max(moved, float(np.max(np.linalg.norm(c[ok] - uv[k][ok], axis=1))))
+                uv[k] = np.where(ok[:, None], c, uv[k])
+            fit = refine(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(idx),
+                         [uv[k] for k in idx], free=full, masks=[masks[k] for k in idx],
+                         cancelled=cancelled)
+            if moved < CONTROL_POINT_TOL_PX:
+                break
+        notes.append(f"control points refined in fronto-parallel views: {rounds} rounds, "
+                     f"last move {moved:.4f} px")
+        # Outliers once more, on the refined corners (all views, so a view may come back).
+        masks = [np.ones(len(u), bool) for u in uv]
+        fit = _restrict(fit, uv, masks, [k for k in range(len(uv)) if k not in rejected],
+                        obj, full)
+        fit, masks, rejected = _reject(fit, uv, masks, rejected, obj, full)
+    else:
+        notes.append("control points not refined: the images were not given")
+    # (a) the distortion model, by cross-validation over the views still in use.
+    keep = [k for k in range(len(uv)) if k not in rejected]
+    sel, fits = _select(fit, uv, masks, keep, obj, base, sub_progress(progress, 0.55, 0.99),
+                        cancelled)
+    terms = sel.chosen
+    fit = fits[terms]
+    notes.insert(0, sel.describe())
+    n_out = sum(int((~m).sum()) for k, m in enumerate(masks) if k not in rejected)
+    notes.append(f"{n_out} outlier corners and {len(rejected)} views rejected "
+                 f"(corner threshold 5 robust sigma)")
+    return fit, uv, masks, rejected, terms, notes
+
+
+def _reject(fit, uv, masks, rejected, obj, free):
+    """One round of outlier rejection and a refit; ``fit`` covers the views not rejected."""
+    keep = [k for k in range(len(uv)) if k not in rejected]
+    dec = find_outliers(fit.residuals, [masks[k] for k in keep], min_views=MIN_VIEWS)
+    new_masks = list(masks)
+    for j, k in enumerate(keep):
+        new_masks[k] = dec.masks[j]
+    new_rejected = dict(rejected)
+    for j, reason in dec.rejected_views.items():
+        new_rejected[keep[j]] = reason
+    keep2 = [k for k in range(len(uv)) if k not in new_rejected]
+    pos = {k: j for j, k in enumerate(keep)}
+    fit2 = refine(fit.camera, [fit.R_cam_board[pos[k]] for k in keep2],
+                  [fit.t_cam_board[pos[k]] for k in keep2], [obj] * len(keep2),
+                  [uv[k] for k in keep2], free=free, masks=[new_masks[k] for k in keep2])
+    return fit2, new_masks, new_rejected
+
+
+def _select(fit, uv, masks, keep, obj, base, progress, cancelled):
+    return select_model(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(keep),
+                        [uv[k] for k in keep], [masks[k] for k in keep], base_free=base,
+                        progress=progress, cancelled=cancelled)
+
+
+def _restrict(fit, uv, masks, keep, obj, free):
+    return refine(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(keep),
+                  [uv[k] for k in keep], free=free, masks=[masks[k] for k in keep])
+
+
+def _result(method, fit: LMFit, detections, used, uv, masks, rejected, board, terms, notes
+            ) -> CalibrationResult:
+    keep = [k for k in range(len(used)) if k not in rejected]
+    pos = {k: j for j, k in enumerate(keep)}
+    views = []
+    for i, d in enumerate(detections):
+        if not d.found:
+            views.append(ViewReport(d.image, False, None, d.reason or "board not found"))
+            continue
+        k = used.index(i)
+        if k in rejected:
+            views.append(ViewReport(d.image, False, None, rejected[k]))
+            continue
+        r = fit.residuals[pos[k]]
+        ok = np.all(np.isfinite(r), axis=1)
+        rms = float(np.sqrt(np.mean(np.sum(r[ok] ** 2, axis=1))))
+        views.append(ViewReport(d.image, True, rms, None, int((~ok).sum())))
+    all_r = fit.all_residuals
+    err = (float(np.std(all_r[:, 0])), float(np.std(all_r[:, 1])))
+    s3 = Intrinsics3Sigma(fit.sigma3("fx"), fit.sigma3("fy"), fit.sigma3("cx"),
+                          fit.sigma3("cy"), fit.sigma3("skew"),
+                          np.array([fit.sigma3(n) for n in DIST_NAMES]))
+    return CalibrationResult(
+        method=method, camera=fit.camera, sigma3=s3, rms_px=fit.rms_px, err_px=err,
+        views=tuple(views), board=board, R_cam_board=fit.R_cam_board,
+        t_cam_board=fit.t_cam_board, estimated=tuple(terms), residuals=fit.residuals,
+        corners=tuple(uv[k] for k in keep), notes=tuple(notes))

@@ -1,0 +1,268 @@
+"""Levenberg-Marquardt refinement of intrinsics, distortion and board poses together.
+
+The residual is the reprojection error of every used corner. The Jacobian is analytic and
+block-sparse (each corner depends on the intrinsics and on its own view's six pose terms),
+so the normal equations are assembled from a sparse matrix and solved densely: a problem of
+50 views has ~310 unknowns. Uncertainties follow the MATLAB calibration toolbox that the
+seed paper used: ``3 * sqrt(diag((J^T J)^-1)) * sigma``, with ``sigma`` the standard
+deviation of the residual.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse
+
+from ..camera import CameraModel, distort_jacobians
+from ..errors import CalibrationError
+from ..geometry import rotation_and_jacobian, rvec_from_rotation
+from ..progress import Cancelled, check
+
+INTRINSIC_NAMES = ("fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3")
+FULL_MODEL = ("k1", "k2", "p1", "p2", "k3")
+
+
+@dataclass(frozen=True)
+class LMFit:
+    """The optimum of one refinement.
+
+    Attributes
+    ----------
+    camera : CameraModel
+    R_cam_board, t_cam_board : tuple of ndarray
+        Pose of each view, shape (3, 3) and (3,).
+    residuals : tuple of ndarray
+        Per view, ``observed - projected``, shape (N_i, 2); NaN where the corner is masked.
+    free : tuple of str
+        The estimated intrinsic names, in the order of ``covariance``'s first block.
+    covariance : ndarray, shape (P, P)
+        ``(J^T J)^-1`` over all free parameters (intrinsics first, then 6 per view).
+    sigma : float
+        Standard deviation of the residual (x and y together).
+    iterations : int
+    """
+
+    camera: CameraModel
+    R_cam_board: tuple[np.ndarray, ...]
+    t_cam_board: tuple[np.ndarray, ...]
+    residuals: tuple[np.ndarray, ...]
+    free: tuple[str, ...]
+    covariance: np.ndarray
+    sigma: float
+    iterations: int
+
+    @property
+    def all_residuals(self) -> np.ndarray:
+        r = np.concatenate(self.residuals)
+        return r[np.all(np.isfinite(r), axis=1)]
+
+    @property
+    def rms_px(self) -> float:
+        r = self.all_residuals
+        return float(np.sqrt(np.mean(np.sum(r * r, axis=1)))) if len(r) else float("nan")
+
+    def sigma3(self, name: str) -> float:
+        """Three-sigma uncertainty of one intrinsic (0 when it was held fixed)."""
+        if name not in self.free:
+            return 0.0
+        i = self.free.index(name)
+        return float(3.0 * np.sqrt(max(self.covariance[i, i], 0.0)) * self.sigma)
+
+    def pose_covariance(self, view: int) -> np.ndarray:
+        """Covariance, shape (6, 6), of ``[rvec, t]`` of one view (scaled by sigma^2)."""
+        o = len(self.free) + 6 * view
+        return self.covariance[o : o + 6, o : o + 6] * self.sigma**2
+
+
+def _pack_intrinsics(cam: CameraModel) -> np.ndarray:
+    return np.array([cam.fx, cam.fy, cam.cx, cam.cy, cam.skew, *cam.dist])
+
+
+def _camera_from(vec: np.ndarray, image_size) -> CameraModel:
+    return CameraModel(vec[0], vec[1], vec[2], vec[3], vec[4], vec[5:10], image_size)
+
+
+class _Problem:
+    """Corners of all views stacked, with the bookkeeping for the Jacobian's sparsity."""
+
+    def __init__(self, object_points, image_points, masks, free_idx: np.ndarray):
+        self.n_views = len(object_points)
+        keep = [np.asarray(m, bool) for m in masks]
+        self.keep = keep
+        self.X = np.concatenate([np.asarray(o, float)[k] for o, k in zip(object_points, keep,
+                                                                          strict=True)])
+        self.uv = np.concatenate([np.asarray(p, float)[k] for p, k in zip(image_points, keep,
+                                                                           strict=True)])
+        self.view = np.concatenate([np.full(int(k.sum()), i) for i, k in enumerate(keep)])
+        self.free_idx = free_idx
+        self.n_intr = len(free_idx)
+        m = len(self.X)
+        self.n_params = self.n_intr + 6 * self.n_views
+        # Sparsity pattern: two rows per corner, n_intr + 6 columns each.
+        rows = np.repeat(np.arange(2 * m), self.n_intr + 6)
+        intr_cols = np.broadcast_to(np.arange(self.n_intr), (2 * m, self.n_intr))
+        pose_cols = self.n_intr + 6 * np.repeat(self.view, 2)[:, None] + np.arange(6)
+        self.rows = rows
+        self.cols = np.concatenate([intr_cols, pose_cols], axis=1).ravel()
+
+    def evaluate(self, intr: np.ndarray, rvecs: np.ndarray, tvecs: np.ndarray,
+                 want_jac: bool = True):
+        Rs, dRs = zip(*(rotation_and_jacobian(r) for r in rvecs), strict=True)
+        Rs, dRs = np.asarray(Rs), np.asarray(dRs)
+        v = self.view
+        Xc = np.einsum("mkj,mj->mk", Rs[v], self.X) + tvecs[v]
+        Z = Xc[:, 2]
+        if np.any(Z <= 1e-9):
+            return None, None
+        xn = Xc[:, :2] / Z[:, None]
+        fx, fy, cx, cy, s = intr[:5]
+        xd, d_xn, d_dist = distort_jacobians(xn, intr[5:10])
+        proj = np.stack([fx * xd[:, 0] + s * xd[:, 1] + cx, fy * xd[:, 1] + cy], axis=1)
+        res = (proj - self.uv).ravel()
+        if not want_jac:
+            return res, None
+        m = len(Z)
+        A = np.zeros((m, 2, 2))
+        A[:, 0, 0], A[:, 0, 1], A[:, 1, 1] = fx, s, fy
+        d_xc = np.zeros((m, 2, 3))
+        iz = 1.0 / Z
+        d_xc[:, 0, 0] = iz
+        d_xc[:, 1, 1] = iz
+        d_xc[:, 0, 2] = -Xc[:, 0] * iz * iz
+        d_xc[:, 1, 2] = -Xc[:, 1] * iz * iz
+        d_uv_xc = A @ d_xn @ d_xc  # (m, 2, 3)
+        d_xc_r = np.einsum("mikj,mj->mki", dRs[v], self.X)  # (m, 3, 3): d Xc_k / d r_i
+        d_uv_r = d_uv_xc @ d_xc_r
+        d_intr = np.zeros((m, 2, 10))
+        d_intr[:, 0, 0] = xd[:, 0]
+        d_intr[:, 1, 1] = xd[:, 1]
+        d_intr[:, 0, 2] = 1.0
+        d_intr[:, 1, 3] = 1.0
+        d_intr[:, 0, 4] = xd[:, 1]
+        d_intr[:, :, 5:10] = A @ d_dist
+        blocks = np.concatenate([d_intr[:, :, self.free_idx], d_uv_r, d_uv_xc], axis=2)
+        J = scipy.sparse.csr_matrix((blocks.ravel(), (self.rows, self.cols)),
+                                    shape=(2 * m, self.n_params))
+        return res, J
+
+
+def refine(
+    camera: CameraModel,
+    R_cam_board: Sequence[np.ndarray],
+    t_cam_board: Sequence[np.ndarray],
+    object_points: Sequence[np.ndarray],
+    image_points: Sequence[np.ndarray],
+    *,
+    free: Sequence[str] = ("fx", "fy", "cx", "cy", *FULL_MODEL),
+    masks: Sequence[np.ndarray] | None = None,
+    max_iterations: int = 100,
+    tolerance: float = 1e-10,
+    cancelled: Cancelled | None = None,
+) -> LMFit:
+    """Minimize the reprojection error over the free intrinsics and all view poses.
+
+    Parameters
+    ----------
+    camera : CameraModel
+        Starting intrinsics; terms not in ``free`` keep their values.
+    R_cam_board, t_cam_board : sequence of ndarray, shape (3, 3) and (3,)
+        Starting pose of each view.
+    object_points : sequence of ndarray, shape (N_i, 3)
+        Board coordinates of the corners of each view.
+    image_points : sequence of ndarray, shape (N_i, 2)
+        Observed pixels.
+    free : sequence of str
+        Intrinsics to estimate, from ``INTRINSIC_NAMES``. An empty sequence fits poses only.
+    masks : sequence of ndarray of bool, shape (N_i,), optional
+        Corners to use (others are left out, e.g. outliers).
+
+    Returns
+    -------
+    LMFit
+    """
+    unknown = set(free) - set(INTRINSIC_NAMES)
+    if unknown:
+        raise ValueError(f"unknown intrinsic names {sorted(unknown)}")
+    free_idx = np.array([INTRINSIC_NAMES.index(n) for n in INTRINSIC_NAMES if n in free], int)
+    free_names = tuple(INTRINSIC_NAMES[i] for i in free_idx)
+    if masks is None:
+        masks = [np.ones(len(p), bool) for p in image_points]
+    prob = _Problem(object_points, image_points, masks, free_idx)
+    if 2 * len(prob.X) <= prob.n_params:
+        raise CalibrationError(
+            f"{len(prob.X)} corners cannot determine {prob.n_params} unknowns; add views")
+    intr = _pack_intrinsics(camera)
+    rvecs = np.array([rvec_from_rotation(R) for R in R_cam_board])
+    tvecs = np.array([np.asarray(t, float).reshape(3) for t in t_cam_board])
+
+    def unpack(x):
+        i2 = intr.copy()
+        i2[free_idx] = x[: prob.n_intr]
+        p = x[prob.n_intr :].reshape(-1, 6)
+        return i2, p[:, :3], p[:, 3:]
+
+    x = np.concatenate([intr[free_idx], np.column_stack([rvecs, tvecs]).ravel()])
+    res, J = prob.evaluate(*unpack(x))
+    if res is None:
+        raise CalibrationError("a board lies behind the camera in the starting solution")
+    cost = float(res @ res)
+    mu = None
+    it = 0
+    for it in range(1, max_iterations + 1):  # noqa: B007
+        check(cancelled)
+        A = (J.T @ J).toarray()
+        g = J.T @ res
+        diag = np.maximum(np.diag(A), 1e-12)
+        if mu is None:
+            mu = 1e-3
+        improved = False
+        for _ in range(8):
+            try:
+                step = scipy.linalg.solve(A + mu * np.diag(diag), -g, assume_a="pos")
+            except (np.linalg.LinAlgError, ValueError):
+                mu *= 10.0
+                continue
+            x_new = x + step
+            r_new, _ = prob.evaluate(*unpack(x_new), want_jac=False)
+            if r_new is not None and np.all(np.isfinite(r_new)):
+                c_new = float(r_new @ r_new)
+                if c_new < cost:
+                    improved = True
+                    break
+            mu *= 10.0
+        if not improved:
+            break
+        rel = (cost - c_new) / max(cost, 1e-300)
+        small_step = np.linalg.norm(step) <= 1e-12 * (np.linalg.norm(x) + 1e-12)
+        x, cost = x_new, c_new
+        res, J = prob.evaluate(*unpack(x))
+        mu = max(mu / 10.0, 1e-12)
+        if rel < tolerance or small_step or (it > 3 and rel < 1e-7 and mu < 1e-2):
+            break
+    A = (J.T @ J).toarray()
+    try:
+        cov = scipy.linalg.inv(A)
+    except (np.linalg.LinAlgError, ValueError):
+        cov = np.linalg.pinv(A)
+    intr_f, rv, tv = unpack(x)
+    cam = _camera_from(intr_f, camera.image_size)
+    if not (cam.fx > 0 and cam.fy > 0):
+        raise CalibrationError("the refinement diverged; check the board size and the views")
+    r = res.reshape(-1, 2)
+    sigma = float(np.std(r.ravel(), ddof=0))
+    # Scatter the residuals back per view (observed - projected), NaN for masked corners.
+    out_res = []
+    offset = 0
+    for k in prob.keep:
+        full = np.full((len(k), 2), np.nan)
+        n = int(k.sum())
+        full[k] = -r[offset : offset + n]
+        offset += n
+        out_res.append(full)
+    Rs = tuple(rotation_and_jacobian(v)[0] for v in rv)
+    return LMFit(cam, Rs, tuple(t.copy() for t in tv), tuple(out_res), free_names, cov,
+                 sigma, it)
