@@ -30,7 +30,8 @@ class BoardSpec:
                 f"a board needs at least 2x2 inner corners, got {self.cols}x{self.rows}"
             )
         if not (np.isfinite(self.square_m) and self.square_m > 0):
-            raise CourtsideError(f"square size must be a positive length in metres, got {self.square_m}")
+            raise CourtsideError(
+                f"square size must be a positive length in metres, got {self.square_m}")
 
     @classmethod
     def parse(cls, text: str, square_m: float) -> BoardSpec:

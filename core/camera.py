@@ -171,7 +171,9 @@ def distort(xn: np.ndarray, dist: np.ndarray) -> np.ndarray:
     return np.stack([xd, yd], axis=1)
 
 
-def distort_jacobians(xn: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def distort_jacobians(
+    xn: np.ndarray, dist: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distortion and its derivatives.
 
     Returns

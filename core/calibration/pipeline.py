@@ -101,7 +101,6 @@ def calibrate(
             "are needed. Capture more views" + (f" (not found: {'; '.join(missing[:4])})"
                                                 if missing else ""))
     uv = [np.asarray(detections[i].corners, float) for i in used]
-    obj = board.object_points()
     base = _base_free(fix_skew)
     report(progress, 0.02, "closed-form solution")
     fit = initial_fit(uv, board, image_size, free=(*base, *FULL_MODEL), fix_skew=fix_skew,
@@ -131,7 +130,7 @@ def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
         imgs = [images[i] for i in used]
         moved = np.inf
         rounds = 0
-        for rounds in range(1, CONTROL_POINT_ROUNDS + 1):  # noqa: B007
+        for rounds in range(1, CONTROL_POINT_ROUNDS + 1):
             check(cancelled)
             report(progress, 0.05 + 0.09 * rounds, f"refining control points, round {rounds}")
             idx = [k for k in range(len(uv)) if k not in rejected]

@@ -14,13 +14,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse
 
 from ..camera import CameraModel, distort_jacobians
 from ..errors import CalibrationError
 from ..geometry import rotation_and_jacobian, rvec_from_rotation
-from ..progress import Cancelled, check
+from ..progress import Cancelled
+from . import lm
 
 INTRINSIC_NAMES = ("fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3")
 FULL_MODEL = ("k1", "k2", "p1", "p2", "k3")
@@ -205,49 +205,13 @@ def refine(
         p = x[prob.n_intr :].reshape(-1, 6)
         return i2, p[:, :3], p[:, 3:]
 
-    x = np.concatenate([intr[free_idx], np.column_stack([rvecs, tvecs]).ravel()])
-    res, J = prob.evaluate(*unpack(x))
-    if res is None:
+    x0 = np.concatenate([intr[free_idx], np.column_stack([rvecs, tvecs]).ravel()])
+    sol = lm.solve(lambda x, want: prob.evaluate(*unpack(x), want_jac=want), x0,
+                   max_iterations=max_iterations, tolerance=tolerance, cancelled=cancelled)
+    if sol is None:
         raise CalibrationError("a board lies behind the camera in the starting solution")
-    cost = float(res @ res)
-    mu = None
-    it = 0
-    for it in range(1, max_iterations + 1):  # noqa: B007
-        check(cancelled)
-        A = (J.T @ J).toarray()
-        g = J.T @ res
-        diag = np.maximum(np.diag(A), 1e-12)
-        if mu is None:
-            mu = 1e-3
-        improved = False
-        for _ in range(8):
-            try:
-                step = scipy.linalg.solve(A + mu * np.diag(diag), -g, assume_a="pos")
-            except (np.linalg.LinAlgError, ValueError):
-                mu *= 10.0
-                continue
-            x_new = x + step
-            r_new, _ = prob.evaluate(*unpack(x_new), want_jac=False)
-            if r_new is not None and np.all(np.isfinite(r_new)):
-                c_new = float(r_new @ r_new)
-                if c_new < cost:
-                    improved = True
-                    break
-            mu *= 10.0
-        if not improved:
-            break
-        rel = (cost - c_new) / max(cost, 1e-300)
-        small_step = np.linalg.norm(step) <= 1e-12 * (np.linalg.norm(x) + 1e-12)
-        x, cost = x_new, c_new
-        res, J = prob.evaluate(*unpack(x))
-        mu = max(mu / 10.0, 1e-12)
-        if rel < tolerance or small_step or (it > 3 and rel < 1e-7 and mu < 1e-2):
-            break
-    A = (J.T @ J).toarray()
-    try:
-        cov = scipy.linalg.inv(A)
-    except (np.linalg.LinAlgError, ValueError):
-        cov = np.linalg.pinv(A)
+    x, res, it = sol.x, sol.residuals, sol.iterations
+    cov = lm.covariance(sol.normal_matrix)
     intr_f, rv, tv = unpack(x)
     cam = _camera_from(intr_f, camera.image_size)
     if not (cam.fx > 0 and cam.fy > 0):

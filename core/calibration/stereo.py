@@ -1,0 +1,338 @@
+"""Stereo calibration with a rig-consistency check.
+
+Each camera is calibrated on its own first (:func:`~.pipeline.calibrate`). Then every pair
+in which both cameras saw the board gives its own estimate of the relative pose
+``x_r = R_i x_l + t_i``, with a covariance propagated from the two board poses. A rigid rig
+gives the same pose in every pair, within that uncertainty; a camera knocked between shots,
+an unsynchronized pair or a mismatched corner order does not. Pairs whose Mahalanobis
+distance from the consensus exceeds the chi-square threshold ``FLAG_CHI2`` (6 degrees of
+freedom, p = 1e-4) are flagged with the reason and left out of the final joint solve, which
+refines ``R, t`` and the left board poses over the corners of both cameras with the
+intrinsics held, and gives ``R, t`` and the baseline with 3-sigma uncertainties.
+
+Because per-view covariances only know the corner noise, not model error, the distances are
+first divided by a robust scale (their median over the chi-square median, when above 1).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..board import Detection
+from ..board_spec import BoardSpec
+from ..camera import CameraModel
+from ..epipolar import fundamental_matrix, symmetric_epipolar_distance
+from ..errors import CalibrationError
+from ..geometry import rotation_angle, rotation_from_rvec, rvec_from_rotation
+from ..progress import Cancelled, Progress, check, report, sub_progress
+from ..rig import FlaggedPair, PosedCamera, Rig, StereoReport
+from . import lm
+from .pipeline import calibrate
+from .refine import refine
+from .result import CalibrationResult
+
+FLAG_CHI2 = 27.86  # chi-square, 6 dof, p = 1e-4
+CHI2_6_MEDIAN = 5.348
+
+
+@dataclass(frozen=True)
+class PairConsistency:
+    """How one pair's own relative pose compares with the rig's."""
+
+    pair: int
+    rotation_deg: float
+    translation_m: float
+    mahalanobis: float  # sqrt of the (scaled) chi-square distance
+    flagged: bool
+    reason: str | None
+
+
+@dataclass(frozen=True)
+class StereoCalibration:
+    """A calibrated pair: the rig, both cameras' calibrations and the consistency report."""
+
+    rig: Rig
+    left: CalibrationResult
+    right: CalibrationResult
+    pairs: tuple[PairConsistency, ...]
+    R_right_left: np.ndarray
+    t_right_left: np.ndarray
+    covariance: np.ndarray  # (6, 6) of [rvec, t] of the relative pose
+    E: np.ndarray
+    F: np.ndarray
+
+
+def _relative(rl, tl, rr, tr):
+    Rl, Rr = rotation_from_rvec(rl), rotation_from_rvec(rr)
+    R = Rr @ Rl.T
+    return rvec_from_rotation(R), tr - R @ tl
+
+
+def _relative_covariance(rl, tl, rr, tr, C_l, C_r) -> np.ndarray:
+    """Propagate the two board-pose covariances to the relative pose (numeric Jacobian)."""
+    x0 = np.concatenate([rl, tl, rr, tr])
+
+    def f(x):
+        rv, t = _relative(x[0:3], x[3:6], x[6:9], x[9:12])
+        return np.concatenate([rv, t])
+
+    y0 = f(x0)
+    J = np.zeros((6, 12))
+    for k in range(12):
+        h = 1e-7 * max(1.0, abs(x0[k]))
+        x = x0.copy()
+        x[k] += h
+        J[:, k] = (f(x) - y0) / h
+    C = np.zeros((12, 12))
+    C[:6, :6], C[6:, 6:] = C_l, C_r
+    return J @ C @ J.T
+
+
+def _pose_delta(rv_a, t_a, rv_b, t_b) -> np.ndarray:
+    dR = rotation_from_rvec(rv_a) @ rotation_from_rvec(rv_b).T
+    return np.concatenate([rvec_from_rotation(dR), t_a - t_b])
+
+
+def _joint_solve(left: CameraModel, right: CameraModel, obj, uv_l, uv_r, m_l, m_r,
+                 R0, t0, poses_l):
+    """LM over ``[rvec_rl, t_rl]`` and the left board poses; intrinsics held.
+
+    Returns the solution vector, the residuals (px) and the covariance of the parameters.
+    """
+    n = len(uv_l)
+    obs_l = [uv_l[i][m_l[i]] for i in range(n)]
+    obs_r = [uv_r[i][m_r[i]] for i in range(n)]
+    pts_l = [obj[m_l[i]] for i in range(n)]
+    pts_r = [obj[m_r[i]] for i in range(n)]
+
+    def residuals(x):
+        Rrl = rotation_from_rvec(x[:3])
+        trl = x[3:6]
+        out = []
+        for i in range(n):
+            Rl = rotation_from_rvec(x[6 + 6 * i : 9 + 6 * i])
+            tv = x[9 + 6 * i : 12 + 6 * i]
+            out.append((left.project(pts_l[i], Rl, tv) - obs_l[i]).ravel())
+            out.append((right.project(pts_r[i], Rrl @ Rl, Rrl @ tv + trl) - obs_r[i]).ravel())
+        return np.concatenate(out)
+
+    x0 = np.concatenate([rvec_from_rotation(R0), t0] + [np.concatenate(
+        [rvec_from_rotation(R), t]) for R, t in poses_l])
+    counts = [2 * len(a) + 2 * len(b) for a, b in zip(obs_l, obs_r, strict=True)]
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    m = int(starts[-1])
+    all_rows = np.arange(m)
+    rows_of = [all_rows] * 6 + [np.arange(starts[i], starts[i + 1]) for i in range(n)
+                                for _ in range(6)]
+    groups = [np.array([k]) for k in range(6)] + [6 + 6 * np.arange(n) + k for k in range(6)]
+
+    def evaluate(x, want_jac):
+        r = residuals(x)
+        if not want_jac:
+            return r, None
+        return r, lm.grouped_jacobian(residuals, x, r, groups, rows_of)
+
+    sol = lm.solve(evaluate, x0, tolerance=1e-12)
+    if sol is None:
+        raise CalibrationError("the stereo solve failed to start; check the pairs")
+    sigma = float(np.std(sol.residuals))
+    return sol.x, sol.residuals, lm.covariance(sol.normal_matrix) * sigma**2
+
+
+def stereo_calibrate(
+    left_detections: Sequence[Detection],
+    right_detections: Sequence[Detection],
+    board: BoardSpec,
+    left_size: tuple[int, int],
+    right_size: tuple[int, int],
+    *,
+    method: str = "refined",
+    left_images: Sequence[np.ndarray] | None = None,
+    right_images: Sequence[np.ndarray] | None = None,
+    progress: Progress | None = None,
+    cancelled: Cancelled | None = None,
+) -> StereoCalibration:
+    """Calibrate both cameras, then the pair, and check that the rig stayed rigid.
+
+    Parameters
+    ----------
+    left_detections, right_detections : sequence of Detection
+        Pair ``i`` is ``(left_detections[i], right_detections[i])``, shot at one moment.
+    board : BoardSpec
+    left_size, right_size : tuple of int
+        Image sizes ``(width, height)``.
+    method : {"default", "refined"}
+        The single-camera method for each camera.
+    left_images, right_images : sequence of ndarray, optional
+        Grayscale images, for the refined method's control-point refinement.
+
+    Returns
+    -------
+    StereoCalibration
+
+    Raises
+    ------
+    CalibrationError
+        Different numbers of left and right images, or fewer than 3 pairs usable by both.
+    """
+    if len(left_detections) != len(right_detections):
+        raise CalibrationError(
+            f"{len(left_detections)} left images but {len(right_detections)} right images; "
+            "stereo calibration needs the images in pairs shot at the same moment")
+    report(progress, 0.0, "calibrating the left camera")
+    cal_l = calibrate(left_detections, board, left_size, method=method, images=left_images,
+                      progress=sub_progress(progress, 0.0, 0.4), cancelled=cancelled)
+    cal_r = calibrate(right_detections, board, right_size, method=method, images=right_images,
+                      progress=sub_progress(progress, 0.4, 0.8), cancelled=cancelled)
+    check(cancelled)
+    report(progress, 0.8, "solving the pair")
+    obj = board.object_points()
+    idx_l = {v.image: k for k, v in enumerate(v for v in cal_l.views if v.used)}
+    idx_r = {v.image: k for k, v in enumerate(v for v in cal_r.views if v.used)}
+    pairs = [i for i in range(len(left_detections))
+             if left_detections[i].image in idx_l and right_detections[i].image in idx_r]
+    if len(pairs) < 3:
+        raise CalibrationError(
+            f"only {len(pairs)} pairs show the board in both cameras; at least 3 are needed")
+    kl = [idx_l[left_detections[i].image] for i in pairs]
+    kr = [idx_r[right_detections[i].image] for i in pairs]
+    uv_l = [cal_l.corners[k] for k in kl]
+    uv_r = [cal_r.corners[k] for k in kr]
+    m_l = [np.all(np.isfinite(cal_l.residuals[k]), axis=1) for k in kl]
+    m_r = [np.all(np.isfinite(cal_r.residuals[k]), axis=1) for k in kr]
+    # Per-view pose covariances with the intrinsics held (poses-only LM).
+    pl = refine(cal_l.camera, [cal_l.R_cam_board[k] for k in kl],
+                [cal_l.t_cam_board[k] for k in kl], [obj] * len(pairs), uv_l, free=(),
+                masks=m_l)
+    pr = refine(cal_r.camera, [cal_r.R_cam_board[k] for k in kr],
+                [cal_r.t_cam_board[k] for k in kr], [obj] * len(pairs), uv_r, free=(),
+                masks=m_r)
+    rel, covs = [], []
+    for j in range(len(pairs)):
+        rl, tl = rvec_from_rotation(pl.R_cam_board[j]), pl.t_cam_board[j]
+        rr, tr = rvec_from_rotation(pr.R_cam_board[j]), pr.t_cam_board[j]
+        rel.append(_relative(rl, tl, rr, tr))
+        covs.append(_relative_covariance(rl, tl, rr, tr, pl.pose_covariance(j),
+                                         pr.pose_covariance(j)))
+    flagged = np.zeros(len(pairs), bool)
+    consensus = _robust_consensus(rel)
+    for _round in range(3):
+        d2 = np.array([_mahalanobis2(rel[j], consensus, covs[j]) for j in range(len(pairs))])
+        scale = max(1.0, float(np.median(d2)) / CHI2_6_MEDIAN)
+        new_flag = d2 / scale > FLAG_CHI2
+        if new_flag.sum() > len(pairs) - 3:
+            order = np.argsort(d2)
+            new_flag = np.ones(len(pairs), bool)
+            new_flag[order[:3]] = False
+        if np.array_equal(new_flag, flagged) and _round > 0:
+            break
+        flagged = new_flag
+        consensus = _weighted_consensus([rel[j] for j in range(len(pairs)) if not flagged[j]],
+                                        [covs[j] for j in range(len(pairs)) if not flagged[j]])
+    check(cancelled)
+    report(progress, 0.9, "joint refinement of the pair")
+    for _round in range(3):
+        use = [j for j in range(len(pairs)) if not flagged[j]]
+        R0, t0 = rotation_from_rvec(consensus[0]), consensus[1]
+        x, r, cov = _joint_solve(cal_l.camera, cal_r.camera, obj, [uv_l[j] for j in use],
+                                 [uv_r[j] for j in use], [m_l[j] for j in use],
+                                 [m_r[j] for j in use], R0, t0,
+                                 [(pl.R_cam_board[j], pl.t_cam_board[j]) for j in use])
+        consensus = (x[:3], x[3:6])
+        d2 = np.array([_mahalanobis2(rel[j], consensus, covs[j]) for j in range(len(pairs))])
+        scale = max(1.0, float(np.median(d2[use])) / CHI2_6_MEDIAN)
+        new_flag = d2 / scale > FLAG_CHI2
+        if new_flag.sum() > len(pairs) - 3:
+            new_flag = np.ones(len(pairs), bool)
+            new_flag[np.argsort(d2)[:3]] = False
+        if np.array_equal(new_flag, flagged):
+            break
+        flagged = new_flag
+    R_rl, t_rl = rotation_from_rvec(x[:3]), x[3:6]
+    cov_rel = cov[:6, :6]
+    final = (x[:3], t_rl)
+    reports, flagged_pairs = [], []
+    for j, i in enumerate(pairs):
+        d = _pose_delta(rel[j][0], rel[j][1], final[0], final[1])
+        ang = float(np.degrees(np.linalg.norm(d[:3])))
+        dist = float(np.linalg.norm(d[3:]))
+        maha = float(np.sqrt(d2[j] / scale))
+        reason = None
+        if flagged[j]:
+            reason = _reason(ang, dist, maha)
+            flagged_pairs.append(FlaggedPair(i, left_detections[i].image,
+                                             right_detections[i].image, reason))
+        reports.append(PairConsistency(i, ang, dist, maha, bool(flagged[j]), reason))
+    # Quality figures over the pairs used.
+    F = fundamental_matrix(cal_l.camera, cal_r.camera, R_rl, t_rl)
+    epi = []
+    for j in use:
+        both = m_l[j] & m_r[j]
+        ul = cal_l.camera.undistort_pixels(uv_l[j][both])
+        ur = cal_r.camera.undistort_pixels(uv_r[j][both])
+        epi.append(symmetric_epipolar_distance(F, ul, ur))
+    rr = r.reshape(-1, 2)
+    baseline = float(np.linalg.norm(t_rl))
+    u = t_rl / baseline
+    b3 = float(3.0 * np.sqrt(max(u @ cov_rel[3:, 3:] @ u, 0.0)))
+    stereo = StereoReport(
+        rms_px=float(np.sqrt(np.mean(np.sum(rr * rr, axis=1)))),
+        epipolar_px=float(np.mean(np.concatenate(epi))),
+        baseline_m=baseline, baseline_3sigma_m=b3, rigid=not flagged.any(),
+        flagged_pairs=tuple(flagged_pairs),
+        rotation_3sigma_rad=tuple(float(3 * np.sqrt(max(cov_rel[k, k], 0))) for k in range(3)),
+        translation_3sigma_m=tuple(float(3 * np.sqrt(max(cov_rel[k, k], 0)))
+                                   for k in range(3, 6)),
+        pairs_used=len(use))
+    rig = Rig((PosedCamera("left", cal_l.camera, np.eye(3), np.zeros(3)),
+               PosedCamera("right", cal_r.camera, R_rl, t_rl.copy())), "left", stereo)
+    from ..epipolar import essential_matrix
+
+    report(progress, 1.0, "stereo calibrated")
+    return StereoCalibration(rig, cal_l, cal_r, tuple(reports), R_rl, t_rl.copy(), cov_rel,
+                             essential_matrix(R_rl, t_rl), F)
+
+
+def _mahalanobis2(rel, ref, cov) -> float:
+    d = _pose_delta(rel[0], rel[1], ref[0], ref[1])
+    try:
+        return float(d @ np.linalg.solve(cov, d))
+    except np.linalg.LinAlgError:
+        return float(d @ np.linalg.pinv(cov) @ d)
+
+
+def _robust_consensus(rel):
+    """Element-wise median start (robust to a minority of bad pairs)."""
+    rv = np.median(np.array([r[0] for r in rel]), axis=0)
+    t = np.median(np.array([r[1] for r in rel]), axis=0)
+    return rv, t
+
+
+def _weighted_consensus(rel, covs):
+    """Information-weighted mean of the pose estimates (linearized about their median)."""
+    ref = _robust_consensus(rel)
+    W = np.zeros((6, 6))
+    b = np.zeros(6)
+    for r, C in zip(rel, covs, strict=True):
+        Ci = np.linalg.pinv(C)
+        W += Ci
+        b += Ci @ _pose_delta(r[0], r[1], ref[0], ref[1])
+    d = np.linalg.solve(W, b)
+    R = rotation_from_rvec(d[:3]) @ rotation_from_rvec(ref[0])
+    return rvec_from_rotation(R), ref[1] + d[3:]
+
+
+def _reason(ang: float, dist: float, maha: float) -> str:
+    if ang > 90.0:
+        return (f"relative pose turned by {ang:.0f} degrees: the corner order differs between "
+                "the cameras (a symmetric board seen upside down?)")
+    return (f"relative pose differs from the rig by {ang:.2f} degrees and {1000 * dist:.1f} mm "
+            f"({maha:.1f} sigma): a camera moved, or the pair was not shot at one moment")
+
+
+def rotation_between_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Angle between two rotations in degrees."""
+    return float(np.degrees(rotation_angle(R_a @ R_b.T)))

@@ -1,0 +1,181 @@
+"""``courtside.rig/1``: cameras posed in one world frame, and the stereo report.
+
+The layout is the one of DESIGN.md ("Contracts"). Besides the contract's stereo fields,
+``"stereo"`` may hold the optional ``rotation_3sigma_rad``, ``translation_3sigma_m`` and
+``pairs_used`` of :class:`~core.rig.StereoReport`.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..camera import CameraModel
+from ..rig import FlaggedPair, PosedCamera, Rig, StereoReport
+from .json_files import Fields, format_tag, read_json, write_json
+
+KIND = "rig"
+_HINT = "fix the file or calibrate the rig again (courtside stereo-calibrate)"
+_SAVE_HINT = "nothing was written: this rig cannot be saved, calibrate it again"
+
+
+def _floats(values) -> list[float]:
+    return [float(v) for v in np.asarray(values, dtype=float).reshape(-1)]
+
+
+def rig_to_dict(rig: Rig) -> dict:
+    """The ``courtside.rig/1`` document of a rig.
+
+    Parameters
+    ----------
+    rig : Rig
+
+    Returns
+    -------
+    dict
+        JSON data: plain lists, floats, strings and booleans. ``"stereo"`` is present only
+        when ``rig.stereo`` is.
+    """
+    cameras = []
+    for pc in rig.cameras:
+        cam = pc.camera
+        cameras.append({
+            "name": pc.name,
+            "image_size": [int(cam.image_size[0]), int(cam.image_size[1])],
+            "camera_matrix": cam.K.tolist(),
+            "dist_coeffs": _floats(cam.dist),
+            "R": np.asarray(pc.R_cam_world, dtype=float).reshape(3, 3).tolist(),
+            "t": _floats(pc.t_cam_world),
+        })
+    doc: dict = {"format": format_tag(KIND), "frame": rig.frame, "cameras": cameras}
+    s = rig.stereo
+    if s is not None:
+        doc["stereo"] = {
+            "rms_px": float(s.rms_px),
+            "epipolar_px": float(s.epipolar_px),
+            "baseline_m": float(s.baseline_m),
+            "baseline_3sigma_m": float(s.baseline_3sigma_m),
+            "rigid": bool(s.rigid),
+            "flagged_pairs": [{"pair": int(p.pair), "left": p.left, "right": p.right,
+                               "reason": p.reason} for p in s.flagged_pairs],
+            "rotation_3sigma_rad": _floats(s.rotation_3sigma_rad),
+            "translation_3sigma_m": _floats(s.translation_3sigma_m),
+            "pairs_used": int(s.pairs_used),
+        }
+    return doc
+
+
+def _non_negative_triple(f: Fields, key: str) -> tuple[float, float, float]:
+    if not f.has(key):
+        return (0.0, 0.0, 0.0)
+    v = f.array(key, (3,))
+    if (v < 0).any():
+        f.fail(key, f"must hold non-negative uncertainties, got {v.tolist()}")
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _stereo_from_fields(s: Fields) -> StereoReport:
+    flagged = tuple(
+        FlaggedPair(pair=p.integer("pair", minimum=0), left=p.string("left"),
+                    right=p.string("right"), reason=p.string("reason"))
+        for p in (s.items("flagged_pairs") if s.has("flagged_pairs") else [])
+    )
+    return StereoReport(
+        rms_px=s.number("rms_px", minimum=0.0),
+        epipolar_px=s.number("epipolar_px", minimum=0.0),
+        baseline_m=s.number("baseline_m", minimum=0.0),
+        baseline_3sigma_m=s.number("baseline_3sigma_m", minimum=0.0),
+        rigid=s.boolean("rigid"),
+        flagged_pairs=flagged,
+        rotation_3sigma_rad=_non_negative_triple(s, "rotation_3sigma_rad"),
+        translation_3sigma_m=_non_negative_triple(s, "translation_3sigma_m"),
+        pairs_used=s.integer("pairs_used", minimum=0, optional=True, default=0),
+    )
+
+
+def rig_from_dict(doc: dict, source: str | os.PathLike = "<rig>", *,
+                  hint: str = _HINT) -> Rig:
+    """Check a ``courtside.rig/1`` document and build the rig it describes.
+
+    Parameters
+    ----------
+    doc : dict
+        The parsed document (its ``"format"`` already checked by :func:`read_json`).
+    source : str or path-like
+        The file, named in error messages.
+    hint : str
+        What the user can do, appended to error messages.
+
+    Returns
+    -------
+    Rig
+
+    Raises
+    ------
+    FormatError
+        A field is missing, of the wrong type or shape, or non-finite; a rotation is not
+        one; fewer than two cameras; two cameras share a name.
+    """
+    f = Fields(doc, source, hint=hint)
+    frame = f.string("frame")
+    cameras = []
+    seen: set[str] = set()
+    for c in f.items("cameras", min_len=2):
+        name = c.string("name")
+        if name in seen:
+            f.fail("cameras", f"names the camera {name!r} twice; camera names must be unique")
+        seen.add(name)
+        camera = CameraModel.from_matrix(c.camera_matrix("camera_matrix"),
+                                         c.dist("dist_coeffs"), c.image_size("image_size"))
+        cameras.append(PosedCamera(name, camera, c.rotation("R"), c.array("t", (3,))))
+    stereo = _stereo_from_fields(f.sub("stereo")) if f.has("stereo") else None
+    return Rig(cameras=tuple(cameras), frame=frame, stereo=stereo)
+
+
+def save_rig(path: str | os.PathLike, rig: Rig) -> Path:
+    """Write a rig as ``courtside.rig/1``, atomically.
+
+    The document is checked as :func:`load_rig` would check it before anything is
+    written, so a saved file always loads.
+
+    Parameters
+    ----------
+    path : str or path-like
+    rig : Rig
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    FormatError
+        The rig holds something the format cannot (NaN, a non-rotation, one camera ...).
+    """
+    doc = rig_to_dict(rig)
+    rig_from_dict(doc, Path(path), hint=_SAVE_HINT)
+    return write_json(path, doc)
+
+
+def load_rig(path: str | os.PathLike) -> Rig:
+    """Read a ``courtside.rig/1`` file.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    Rig
+
+    Raises
+    ------
+    InputFileError
+        The file is missing or unreadable.
+    FormatError
+        It is not a valid ``courtside.rig/1`` file; the message names the field.
+    """
+    return rig_from_dict(read_json(path, KIND), Path(path))
