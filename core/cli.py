@@ -1,0 +1,215 @@
+"""The ``courtside`` command line. Bad input prints one line to stderr and exits 2."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from . import __version__
+from .errors import CourtsideError
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr (plain lines when stderr is not a terminal)."""
+
+    def __init__(self, label: str, stream=None) -> None:
+        self.label = label
+        self.stream = stream or sys.stderr
+        self.tty = self.stream.isatty()
+        self.start = time.monotonic()
+        self.last_pct = -10
+
+    def __call__(self, fraction: float, message: str) -> None:
+        pct = int(100 * fraction)
+        if self.tty:
+            width = 30
+            fill = int(width * fraction)
+            self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (width - fill)}] {pct:3d}% "
+                              f"{message[:50]:<50}")
+            self.stream.flush()
+        elif pct >= self.last_pct + 10 or pct == 100:
+            self.last_pct = pct
+            self.stream.write(f"{self.label}: {pct:3d}% {message}\n")
+            self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write(f"\r{self.label}: done in {time.monotonic() - self.start:.1f} s"
+                              + " " * 70 + "\n")
+            self.stream.flush()
+
+
+def _board(args):
+    from .board_spec import BoardSpec
+
+    return BoardSpec.parse(args.board, args.square)
+
+
+def _detect(paths: Sequence[Path], board, detector: str, label: str):
+    from .board import detect_views
+    from .io.images import read_images
+
+    bar = ProgressBar(f"reading {label}")
+    images = read_images(paths)
+    bar.close()
+    bar = ProgressBar(f"detecting {label}")
+    dets = detect_views(images, board, [p.name for p in paths], detector=detector, progress=bar)
+    bar.close()
+    if not any(d.found for d in dets):
+        from .errors import BoardNotFoundError
+
+        hint = ""
+        if board.cols != board.rows:
+            from .board import detect_corners
+            from .board_spec import BoardSpec
+
+            swapped = BoardSpec(board.rows, board.cols, board.square_m)
+            if detect_corners(images[0], swapped, detector=detector).found:
+                hint = f" (it looks like {board.rows}x{board.cols}: try --board " \
+                       f"{board.rows}x{board.cols})"
+        raise BoardNotFoundError(
+            f"no {board.cols}x{board.rows} board found in any of the {len(paths)} {label}"
+            f"{hint}; --board counts inner corners, for example 9x6 for a 10x7-square board")
+    return images, dets
+
+
+def cmd_calibrate(args) -> int:
+    from .calibration.pipeline import calibrate
+    from .io.camera_file import save_camera
+    from .io.images import expand_image_paths
+    from .report_text import calibration_table
+
+    board = _board(args)
+    paths = expand_image_paths(args.images)
+    images, dets = _detect(paths, board, args.detector, "images")
+    size = (images[0].shape[1], images[0].shape[0])
+    bar = ProgressBar(f"calibrating ({args.method})")
+    result = calibrate(dets, board, size, method=args.method, images=images, progress=bar)
+    bar.close()
+    print(calibration_table(result))
+    save_camera(args.out, result)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_stereo(args) -> int:
+    from .calibration.stereo import stereo_calibrate
+    from .io.images import expand_image_paths
+    from .io.rig_file import save_rig
+    from .report_text import calibration_table, stereo_table
+
+    board = _board(args)
+    lp, rp = expand_image_paths(args.left), expand_image_paths(args.right)
+    if len(lp) != len(rp):
+        raise CourtsideError(f"{len(lp)} left images but {len(rp)} right images; give them in "
+                             "pairs, sorted by name in the same order")
+    li, ld = _detect(lp, board, args.detector, "left images")
+    ri, rd = _detect(rp, board, args.detector, "right images")
+    bar = ProgressBar(f"stereo calibration ({args.method})")
+    st = stereo_calibrate(ld, rd, board, (li[0].shape[1], li[0].shape[0]),
+                          (ri[0].shape[1], ri[0].shape[0]), method=args.method,
+                          left_images=li, right_images=ri, progress=bar)
+    bar.close()
+    print("Left camera\n" + calibration_table(st.left))
+    print("Right camera\n" + calibration_table(st.right))
+    print(stereo_table(st))
+    save_rig(args.out, st.rig)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_export(args) -> int:
+    import json
+
+    from .io.camera_file import load_camera
+    from .io.exports import export_camera, export_rig
+    from .io.rig_file import load_rig
+
+    src = Path(args.source)
+    kind = None
+    try:
+        with open(src, encoding="utf-8") as fh:
+            kind = json.load(fh).get("format")
+    except (OSError, ValueError, AttributeError):
+        kind = None  # load_rig below reports what is wrong with the file
+    if kind == "courtside.camera/1":
+        written = export_camera(load_camera(src), args.to, args.out)
+    else:
+        written = export_rig(load_rig(src), args.to, args.out)
+    for p in written:
+        print(f"wrote {p}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from .demo import run_demo
+
+    bar = ProgressBar("demo")
+    report = run_demo(Path(args.out), progress=bar)
+    bar.close()
+    print(f"report: {report}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="courtside", description=(
+        "Electronic line calling on binocular stereo vision: camera and stereo calibration."))
+    p.add_argument("--version", action="version", version=f"courtside {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def board_args(q):
+        q.add_argument("--board", required=True, metavar="COLSxROWS",
+                       help="inner corners, e.g. 9x6")
+        q.add_argument("--square", required=True, type=float, metavar="METRES",
+                       help="square size in metres, e.g. 0.03")
+        q.add_argument("--method", choices=("default", "refined"), default="refined",
+                       help="default: Zhang + LM with the full 5-term model (what OpenCV "
+                            "gives); refined: model selection, control-point refinement, "
+                            "outlier rejection (default: refined)")
+        q.add_argument("--detector", choices=("auto", "sb", "classic"), default="auto",
+                       help="corner detector (default: auto, SB then classic)")
+
+    q = sub.add_parser("calibrate", help="calibrate one camera from checkerboard images")
+    q.add_argument("images", nargs="+", metavar="IMAGES", help="image files or folders")
+    board_args(q)
+    q.add_argument("--out", required=True, metavar="CAMERA.json")
+    q.set_defaults(func=cmd_calibrate)
+
+    q = sub.add_parser("stereo-calibrate", help="calibrate a stereo pair")
+    q.add_argument("--left", nargs="+", required=True, metavar="IMAGES")
+    q.add_argument("--right", nargs="+", required=True, metavar="IMAGES")
+    board_args(q)
+    q.add_argument("--out", required=True, metavar="RIG.json")
+    q.set_defaults(func=cmd_stereo)
+
+    q = sub.add_parser("export", help="export a rig or camera to another tool's format")
+    q.add_argument("source", metavar="RIG.json", help="a courtside.rig/1 or camera/1 file")
+    q.add_argument("--to", required=True, choices=("opencv", "ros", "kalibr", "colmap"))
+    q.add_argument("--out", required=True, metavar="PATH")
+    q.set_defaults(func=cmd_export)
+
+    q = sub.add_parser("demo", help="the whole pipeline on the built-in demo data, headless")
+    q.add_argument("--out", required=True, metavar="DIR")
+    q.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except CourtsideError as exc:
+        sys.stderr.write(f"\ncourtside: error: {exc}\n" if sys.stderr.isatty()
+                         else f"courtside: error: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("courtside: interrupted; nothing was written\n")
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
