@@ -1,11 +1,25 @@
 """Iterative refinement of the control points (A. Datta, J.-S. Kim, T. Kanade, "Accurate
 camera calibration using iterative refinement of control points", ICCV Workshops 2009).
 
-With the current calibration, each view is undistorted and warped to a fronto-parallel
-image of the board, in which every corner is an undistorted, unforeshortened saddle at a
-known place. The corners are re-localized there, where the detector's symmetric window is
-unbiased, and mapped back into the original image through the same model. Recalibrating on
-the new corners and repeating converges in a few rounds.
+With the current calibration, each view is undistorted and unprojected onto the board plane
+(the fronto-parallel view), where every corner is an undistorted, unforeshortened saddle
+at a known place. There each corner is re-localized, and mapped back into the original image
+through the same model. Recalibrating on the new corners and repeating converges in a few
+rounds.
+
+Re-localization uses the point symmetry of the pattern about each corner (as in T. Schöps
+et al., "Why having 10,000 parameters in your camera model is better than twelve", CVPR
+2020): the corner is the board-plane point ``q`` that minimizes
+
+    sum_d  w(d) * (I(P(q + d)) - I(P(q - d)))^2
+
+over offsets ``d`` in a disc of ``SYMMETRY_RADIUS`` squares, where ``P`` projects board points
+into the image with the current model and ``I`` is the image, interpolated bicubically. A
+checkerboard is point-symmetric about every inner corner, and so is its image under any
+point-symmetric blur once mapped back to the plane (locally an affine map), so this estimate
+is unbiased where a detector's square window in the tilted, distorted image is not. Sampling
+the original image through the model (rather than a resampled fronto-parallel image) keeps
+one interpolation between the data and the estimate.
 """
 
 from __future__ import annotations
@@ -18,12 +32,45 @@ import numpy as np
 from ..board_spec import BoardSpec
 from ..camera import CameraModel
 
+SYMMETRY_RADIUS = 0.55  # squares
+GN_ITERATIONS = 10
 
-def fronto_parallel_corners(
+
+def _offsets(board: BoardSpec, square_px: float) -> tuple[np.ndarray, np.ndarray]:
+    """Half-plane offsets (board units) about a corner, ~1 image pixel apart, and weights."""
+    s = board.square_m
+    spacing = s / max(square_px, 4.0)
+    n = int(np.ceil(SYMMETRY_RADIUS * s / spacing))
+    g = np.arange(-n, n + 1) * spacing
+    dx, dy = np.meshgrid(g, g)
+    dx, dy = dx.ravel(), dy.ravel()
+    r = np.hypot(dx, dy)
+    half = (dy > 0) | ((dy == 0) & (dx > 0))
+    keep = half & (r <= SYMMETRY_RADIUS * s) & (r >= 0.5 * spacing)
+    d = np.column_stack([dx[keep], dy[keep]])
+    w = np.exp(-0.5 * (r[keep] / (0.5 * SYMMETRY_RADIUS * s)) ** 2)
+    return d, w
+
+
+def _sample(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Bicubic samples of ``image`` at pixels ``uv``, shape (..., 2) -> (...)."""
+    flat = uv.reshape(-1, 2).astype(np.float32)
+    n = len(flat)
+    cols = 4096
+    rows = int(np.ceil(n / cols))
+    pad = np.full((rows * cols, 2), -1.0, np.float32)
+    pad[:n] = flat
+    mx = pad[:, 0].reshape(rows, cols)
+    my = pad[:, 1].reshape(rows, cols)
+    out = cv2.remap(image, mx, my, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
+    return out.reshape(-1)[:n].reshape(uv.shape[:-1])
+
+
+def symmetric_corners(
     gray: np.ndarray, camera: CameraModel, R_cam_board: np.ndarray, t_cam_board: np.ndarray,
-    board: BoardSpec, *, pixels_per_square: float = 32.0,
+    board: BoardSpec, *, square_px: float | None = None,
 ) -> np.ndarray:
-    """Re-localize the corners of one view in its fronto-parallel image.
+    """Re-localize the corners of one view by point symmetry in the board plane.
 
     Parameters
     ----------
@@ -32,56 +79,75 @@ def fronto_parallel_corners(
     camera, R_cam_board, t_cam_board
         The current estimate of the intrinsics and this view's pose.
     board : BoardSpec
-    pixels_per_square : float
-        Resolution of the fronto-parallel image.
+    square_px : float, optional
+        Typical size of a square in the image (sets the sampling density); measured from
+        the projection when not given.
 
     Returns
     -------
     ndarray, shape (cols * rows, 2)
-        Corner pixels in the original (distorted) image; NaN where a corner could not be
-        re-localized (it then keeps no vote in the next fit).
+        Corner pixels in the original (distorted) image; NaN where a corner did not
+        converge near its predicted place (it then keeps its previous position).
     """
-    s = board.square_m
-    ppm = pixels_per_square / s
-    margin = pixels_per_square  # one square around the inner corners
-    w = int(np.ceil((board.cols - 1) * pixels_per_square + 2 * margin)) + 1
-    h = int(np.ceil((board.rows - 1) * pixels_per_square + 2 * margin)) + 1
-    jj, ii = np.mgrid[0:h, 0:w]
-    bx = (ii.ravel() - margin) / ppm
-    by = (jj.ravel() - margin) / ppm
-    pts = np.column_stack([bx, by, np.zeros_like(bx)])
-    uv = camera.project(pts, R_cam_board, t_cam_board)
-    mapx = uv[:, 0].reshape(h, w).astype(np.float32)
-    mapy = uv[:, 1].reshape(h, w).astype(np.float32)
-    canon = cv2.remap(gray, mapx, mapy, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+    img = np.asarray(gray, np.float32)
+    gx_img = cv2.Sobel(img, cv2.CV_32F, 1, 0, ksize=3, scale=0.125)
+    gy_img = cv2.Sobel(img, cv2.CV_32F, 0, 1, ksize=3, scale=0.125)
     obj = board.object_points()
-    guess = (obj[:, :2] * ppm + margin).astype(np.float32).reshape(-1, 1, 2)
-    half = int(max(2, round(0.3 * pixels_per_square)))
-    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-5)
-    found = cv2.cornerSubPix(canon, guess.copy(), (half, half), (-1, -1), criteria)
-    found = found.reshape(-1, 2).astype(float)
-    moved = np.linalg.norm(found - guess.reshape(-1, 2), axis=1)
-    back = np.column_stack([(found - margin) / ppm, np.zeros(len(found))])
-    out = camera.project(back, R_cam_board, t_cam_board)
-    out[moved > 0.25 * pixels_per_square] = np.nan
+    if square_px is None:
+        uv0 = camera.project(obj, R_cam_board, t_cam_board).reshape(board.rows, board.cols, 2)
+        square_px = float(np.median(np.linalg.norm(np.diff(uv0, axis=1), axis=2)))
+    d, w = _offsets(board, square_px)
+    sw = np.sqrt(w)
+    m = d.shape[0]
+    q = obj[:, :2].copy()
+    h = 0.25 * board.square_m / max(square_px, 4.0)
+
+    def project_xy(xy: np.ndarray) -> np.ndarray:
+        return camera.project(np.column_stack([xy, np.zeros(len(xy))]), R_cam_board,
+                              t_cam_board)
+
+    for _ in range(GN_ITERATIONS):
+        # Local Jacobian of the board-to-image map at each corner (for the GN step only).
+        p0 = project_xy(q)
+        A = np.stack([(project_xy(q + [h, 0.0]) - p0) / h,
+                      (project_xy(q + [0.0, h]) - p0) / h], axis=2)  # (K, 2, 2)
+        pts = np.concatenate([q[:, None, :] + d[None], q[:, None, :] - d[None]], axis=1)
+        uv = project_xy(pts.reshape(-1, 2)).reshape(len(q), 2 * m, 2)
+        vals = _sample(img, uv)
+        gu = _sample(gx_img, uv)
+        gv = _sample(gy_img, uv)
+        r0 = (vals[:, :m] - vals[:, m:]) * sw
+        # d I(P(q +- d)) / d q = grad I . A
+        jac_p = np.stack([gu * A[:, None, 0, 0] + gv * A[:, None, 1, 0],
+                          gu * A[:, None, 0, 1] + gv * A[:, None, 1, 1]], axis=2)
+        J = (jac_p[:, :m] - jac_p[:, m:]) * sw[None, :, None]  # (K, m, 2)
+        jx, jy = J[..., 0], J[..., 1]
+        a = np.sum(jx * jx, axis=1)
+        b = np.sum(jx * jy, axis=1)
+        c = np.sum(jy * jy, axis=1)
+        gx = np.sum(jx * r0, axis=1)
+        gy = np.sum(jy * r0, axis=1)
+        det = a * c - b * b
+        ok = det > 1e-12 * np.maximum(a * c, 1e-30)
+        det = np.where(ok, det, 1.0)
+        step = -np.column_stack([(c * gx - b * gy) / det, (-b * gx + a * gy) / det])
+        step[~ok] = 0.0
+        limit = 0.1 * board.square_m
+        norm = np.linalg.norm(step, axis=1, keepdims=True)
+        step = np.where(norm > limit, step * limit / np.maximum(norm, 1e-30), step)
+        q = q + step
+        if np.max(np.linalg.norm(step, axis=1)) < 1e-3 * h:
+            break
+    out = camera.project(np.column_stack([q, np.zeros(len(q))]), R_cam_board, t_cam_board)
+    drift = np.linalg.norm(q - obj[:, :2], axis=1)
+    out[drift > 0.25 * board.square_m] = np.nan
     return out
 
 
 def refine_control_points(
     images: Sequence[np.ndarray], camera: CameraModel,
     R_cam_board: Sequence[np.ndarray], t_cam_board: Sequence[np.ndarray], board: BoardSpec,
-    *, pixels_per_square: float | None = None,
 ) -> list[np.ndarray]:
-    """:func:`fronto_parallel_corners` for every view.
-
-    ``pixels_per_square`` defaults to the board's median square size in the images (at
-    least 24 px), so the fronto-parallel images keep the detail of the originals.
-    """
-    if pixels_per_square is None:
-        sizes = []
-        for R, t in zip(R_cam_board, t_cam_board, strict=True):
-            uv = camera.project(board.object_points(), R, t).reshape(board.rows, board.cols, 2)
-            sizes.append(np.median(np.linalg.norm(np.diff(uv, axis=1), axis=2)))
-        pixels_per_square = float(max(24.0, np.median(sizes)))
-    return [fronto_parallel_corners(g, camera, R, t, board, pixels_per_square=pixels_per_square)
+    """:func:`symmetric_corners` for every view, shape (cols * rows, 2) each."""
+    return [symmetric_corners(g, camera, R, t, board)
             for g, R, t in zip(images, R_cam_board, t_cam_board, strict=True)]

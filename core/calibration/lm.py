@@ -10,12 +10,14 @@ Marquardt's, scaled by ``diag(J^T J)``.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 import scipy.sparse
+from threadpoolctl import threadpool_limits
 
 from ..progress import Cancelled, check
 
@@ -47,6 +49,16 @@ def solve(evaluate: Evaluate, x0: np.ndarray, *, max_iterations: int = 100,
     -------
     LMSolution, or None when ``x0`` itself is infeasible.
     """
+    # The systems are a few hundred unknowns: one BLAS thread is fastest, and spares the
+    # machine the oversubscription of BLAS threads spinning against other work.
+    # Ill-conditioned steps are expected on the way (damping handles them, and callers judge
+    # the solution's uncertainty), so LAPACK's warning about them is not the user's concern.
+    with threadpool_limits(limits=1, user_api="blas"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+        return _solve(evaluate, x0, max_iterations, tolerance, cancelled)
+
+
+def _solve(evaluate, x0, max_iterations, tolerance, cancelled) -> LMSolution | None:
     x = np.asarray(x0, float).copy()
     res, J = evaluate(x, True)
     if res is None:
@@ -94,7 +106,9 @@ def _normal(J) -> np.ndarray:
 def covariance(normal_matrix: np.ndarray) -> np.ndarray:
     """``(J^T J)^-1``, by pseudo-inverse where singular."""
     try:
-        return scipy.linalg.inv(normal_matrix)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+            return scipy.linalg.inv(normal_matrix)
     except (np.linalg.LinAlgError, ValueError):
         return np.linalg.pinv(normal_matrix)
 

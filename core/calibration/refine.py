@@ -10,6 +10,7 @@ deviation of the residual.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -39,8 +40,9 @@ class LMFit:
         Per view, ``observed - projected``, shape (N_i, 2); NaN where the corner is masked.
     free : tuple of str
         The estimated intrinsic names, in the order of ``covariance``'s first block.
-    covariance : ndarray, shape (P, P)
-        ``(J^T J)^-1`` over all free parameters (intrinsics first, then 6 per view).
+    normal_matrix : ndarray, shape (P, P)
+        ``J^T J`` over all free parameters (intrinsics first, then 6 per view); its inverse,
+        :attr:`covariance`, is computed when first asked for.
     sigma : float
         Standard deviation of the residual (x and y together).
     iterations : int
@@ -51,9 +53,14 @@ class LMFit:
     t_cam_board: tuple[np.ndarray, ...]
     residuals: tuple[np.ndarray, ...]
     free: tuple[str, ...]
-    covariance: np.ndarray
+    normal_matrix: np.ndarray
     sigma: float
     iterations: int
+
+    @functools.cached_property
+    def covariance(self) -> np.ndarray:
+        """``(J^T J)^-1``, shape (P, P), unscaled."""
+        return lm.covariance(self.normal_matrix)
 
     @property
     def all_residuals(self) -> np.ndarray:
@@ -211,7 +218,6 @@ def refine(
     if sol is None:
         raise CalibrationError("a board lies behind the camera in the starting solution")
     x, res, it = sol.x, sol.residuals, sol.iterations
-    cov = lm.covariance(sol.normal_matrix)
     intr_f, rv, tv = unpack(x)
     cam = _camera_from(intr_f, camera.image_size)
     if not (cam.fx > 0 and cam.fy > 0):
@@ -228,5 +234,5 @@ def refine(
         offset += n
         out_res.append(full)
     Rs = tuple(rotation_and_jacobian(v)[0] for v in rv)
-    return LMFit(cam, Rs, tuple(t.copy() for t in tv), tuple(out_res), free_names, cov,
-                 sigma, it)
+    return LMFit(cam, Rs, tuple(t.copy() for t in tv), tuple(out_res), free_names,
+                 sol.normal_matrix, sigma, it)

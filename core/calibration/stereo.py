@@ -11,7 +11,9 @@ refines ``R, t`` and the left board poses over the corners of both cameras with 
 intrinsics held, and gives ``R, t`` and the baseline with 3-sigma uncertainties.
 
 Because per-view covariances only know the corner noise, not model error, the distances are
-first divided by a robust scale (their median over the chi-square median, when above 1).
+first divided by a robust scale (their median over the chi-square median, when above 1), and
+a flag also needs a deviation that matters: more than ``MIN_ROTATION_DEG`` of rotation or
+``MIN_TRANSLATION_OF_BASELINE`` of the baseline in translation.
 """
 
 from __future__ import annotations
@@ -36,6 +38,10 @@ from .result import CalibrationResult
 
 FLAG_CHI2 = 27.86  # chi-square, 6 dof, p = 1e-4
 CHI2_6_MEDIAN = 5.348
+# A flag also needs a deviation that matters: corner-detector bias (not in the covariance)
+# makes tiny deviations "significant" on its own.
+MIN_ROTATION_DEG = 0.2
+MIN_TRANSLATION_OF_BASELINE = 0.03
 
 
 @dataclass(frozen=True)
@@ -222,7 +228,7 @@ def stereo_calibrate(
     for _round in range(3):
         d2 = np.array([_mahalanobis2(rel[j], consensus, covs[j]) for j in range(len(pairs))])
         scale = max(1.0, float(np.median(d2)) / CHI2_6_MEDIAN)
-        new_flag = d2 / scale > FLAG_CHI2
+        new_flag = _flags(rel, consensus, d2, scale)
         if new_flag.sum() > len(pairs) - 3:
             order = np.argsort(d2)
             new_flag = np.ones(len(pairs), bool)
@@ -244,7 +250,7 @@ def stereo_calibrate(
         consensus = (x[:3], x[3:6])
         d2 = np.array([_mahalanobis2(rel[j], consensus, covs[j]) for j in range(len(pairs))])
         scale = max(1.0, float(np.median(d2[use])) / CHI2_6_MEDIAN)
-        new_flag = d2 / scale > FLAG_CHI2
+        new_flag = _flags(rel, consensus, d2, scale)
         if new_flag.sum() > len(pairs) - 3:
             new_flag = np.ones(len(pairs), bool)
             new_flag[np.argsort(d2)[:3]] = False
@@ -294,6 +300,18 @@ def stereo_calibrate(
     report(progress, 1.0, "stereo calibrated")
     return StereoCalibration(rig, cal_l, cal_r, tuple(reports), R_rl, t_rl.copy(), cov_rel,
                              essential_matrix(R_rl, t_rl), F)
+
+
+def _flags(rel, ref, d2, scale) -> np.ndarray:
+    """Pairs that deviate significantly *and* by a size that matters."""
+    base = max(float(np.linalg.norm(ref[1])), 1e-9)
+    out = []
+    for r, v in zip(rel, d2, strict=True):
+        d = _pose_delta(r[0], r[1], ref[0], ref[1])
+        big = (np.degrees(np.linalg.norm(d[:3])) > MIN_ROTATION_DEG
+               or np.linalg.norm(d[3:]) > MIN_TRANSLATION_OF_BASELINE * base)
+        out.append(bool(v / scale > FLAG_CHI2 and big))
+    return np.array(out, bool)
 
 
 def _mahalanobis2(rel, ref, cov) -> float:

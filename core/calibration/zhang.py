@@ -13,7 +13,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from ..errors import CalibrationError
@@ -41,10 +40,22 @@ def _normalizer(points: np.ndarray) -> np.ndarray:
 def board_homography(board_xy: np.ndarray, uv: np.ndarray) -> np.ndarray:
     """Homography from board coordinates, shape (N, 2), to pixels, shape (N, 2).
 
-    Normalized DLT followed by OpenCV's least-squares refinement (``findHomography``).
+    Normalized DLT (Hartley and Zisserman, Algorithm 4.2): exact on noise-free points, and
+    the algebraic estimate that Zhang's method starts from.
     """
-    H, _ = cv2.findHomography(board_xy.astype(np.float64), uv.astype(np.float64), 0)
-    if H is None or not np.all(np.isfinite(H)):
+    Ta, Tb = _normalizer(board_xy), _normalizer(uv)
+    a = np.column_stack([board_xy, np.ones(len(board_xy))]) @ Ta.T
+    b = np.column_stack([uv, np.ones(len(uv))]) @ Tb.T
+    n = len(a)
+    M = np.zeros((2 * n, 9))
+    M[0::2, 0:3] = a
+    M[0::2, 6:9] = -b[:, 0:1] * a
+    M[1::2, 3:6] = a
+    M[1::2, 6:9] = -b[:, 1:2] * a
+    _, _, Vt = np.linalg.svd(M, full_matrices=False)
+    Hn = Vt[-1].reshape(3, 3)
+    H = np.linalg.inv(Tb) @ Hn @ Ta
+    if not np.all(np.isfinite(H)) or abs(H[2, 2]) < 1e-300:
         raise CalibrationError("a view's board homography could not be estimated")
     return H / H[2, 2]
 
@@ -151,7 +162,8 @@ def zhang_calibrate(board_xy: Sequence[np.ndarray], uv: Sequence[np.ndarray], *,
         raise CalibrationError(f"Zhang's method needs at least {need} views, got {len(uv)}")
     all_uv = np.concatenate(list(uv))
     T = _normalizer(all_uv)
-    Hs_pix = [board_homography(xy, p) for xy, p in zip(board_xy, uv, strict=True)]
+    Hs_pix = [board_homography(np.asarray(xy, float), np.asarray(p, float))
+              for xy, p in zip(board_xy, uv, strict=True)]
     Hs_n = [T @ H for H in Hs_pix]
     Hs_n = [H / np.linalg.norm(H[:, :2]) for H in Hs_n]
     K_n, cond = intrinsics_from_homographies(Hs_n, zero_skew=zero_skew)
