@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 from scipy.spatial import cKDTree
-
-import cv2
 
 
 def match_to_truth(detected: np.ndarray, truth: np.ndarray, tol_px: float = 3.0):
@@ -40,7 +39,7 @@ def opencv_calibrate(object_points: np.ndarray, corners: list[np.ndarray], size)
     """``cv2.calibrateCamera`` with its default model (5 terms, no skew)."""
     obj = [object_points.astype(np.float32)] * len(corners)
     img = [c.astype(np.float32).reshape(-1, 1, 2) for c in corners]
-    rms, K, D, rv, tv = cv2.calibrateCamera(obj, img, size, None, None)
+    _rms, K, D, rv, tv = cv2.calibrateCamera(obj, img, size, None, None)
     return K, D.reshape(-1)[:5], [cv2.Rodrigues(r)[0] for r in rv], [t.reshape(3) for t in tv]
 
 

@@ -21,11 +21,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import match_to_truth, opencv_calibrate, opencv_detect, rms  # noqa: E402
+from _common import match_to_truth, opencv_calibrate, opencv_detect, rms
 
-from core.board import detect_views  # noqa: E402
-from core.calibration.pipeline import calibrate  # noqa: E402
-from core.synth import (  # noqa: E402
+from core.board import detect_views
+from core.calibration.pipeline import calibrate
+from core.synth import (
     default_paper_camera,
     default_wide_camera,
     paper_board,

@@ -25,7 +25,7 @@ def test_every_view_of_the_sample_set_is_detected(capture):
 
 
 def test_default_method_agrees_with_opencv_on_the_same_corners(capture):
-    images, dets = capture
+    _images, dets = capture
     ours = calibrate(dets, BOARD, (640, 480), method="default").camera
     obj = [BOARD.object_points().astype(np.float32)] * len(dets)
     img = [d.corners.astype(np.float32) for d in dets]

@@ -109,7 +109,7 @@ def test_near_parallel_views_are_refused_with_a_reason():
 
 
 def test_views_without_the_board_are_listed_and_skipped(paper_capture):
-    cap, imgs, dets = paper_capture
+    cap, _imgs, dets = paper_capture
     blank = Detection("blank.png", None, "no 9x9 board found")
     r = calibrate([*dets, blank], paper_board(), cap.camera.image_size, method="default")
     assert r.views[-1].image == "blank.png" and not r.views[-1].used

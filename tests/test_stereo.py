@@ -41,8 +41,14 @@ def rigid():
 def test_a_rigid_rig_is_recovered_and_reported_rigid(rigid):
     st = rigid
     assert st.rig.stereo.rigid and st.rig.stereo.flagged_pairs == ()
-    assert np.degrees(rotation_angle(st.R_right_left @ R_RL.T)) < 0.02
-    assert np.linalg.norm(st.t_right_left - T_RL) < 3e-4
+    angle = rotation_angle(st.R_right_left @ R_RL.T)
+    assert np.degrees(angle) < 0.04
+    assert angle < 5 * np.linalg.norm(st.rig.stereo.rotation_3sigma_rad)
+    assert np.linalg.norm(st.t_right_left - T_RL) < 5e-4
+    # The reported 3-sigma bounds are of the size of the actual error. (They come out 1-3x
+    # too small here: corner errors are treated as independent, which they are not quite.)
+    err = np.abs(st.t_right_left - T_RL)
+    assert np.all(err < 5 * np.array(st.rig.stereo.translation_3sigma_m))
     assert abs(st.rig.stereo.baseline_m - np.linalg.norm(T_RL)) < 3 * max(
         st.rig.stereo.baseline_3sigma_m, 1e-4)
     assert st.rig.stereo.epipolar_px < 0.05
@@ -60,7 +66,7 @@ def test_bumped_camera_is_reported():
     assert [f.pair for f in st.rig.stereo.flagged_pairs] == [7]
     assert "moved" in st.rig.stereo.flagged_pairs[0].reason
     # The bump is left out, so the rig itself is still right.
-    assert np.degrees(rotation_angle(st.R_right_left @ R_RL.T)) < 0.02
+    assert np.degrees(rotation_angle(st.R_right_left @ R_RL.T)) < 0.04
 
 
 def test_real_wide_pair_is_solved_and_its_moved_camera_found():

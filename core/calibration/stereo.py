@@ -7,13 +7,16 @@ gives the same pose in every pair, within that uncertainty; a camera knocked bet
 an unsynchronized pair or a mismatched corner order does not. Pairs whose Mahalanobis
 distance from the consensus exceeds the chi-square threshold ``FLAG_CHI2`` (6 degrees of
 freedom, p = 1e-4) are flagged with the reason and left out of the final joint solve, which
-refines ``R, t`` and the left board poses over the corners of both cameras with the
-intrinsics held, and gives ``R, t`` and the baseline with 3-sigma uncertainties.
+refines ``R, t`` and the left board poses over the corners of both cameras with each
+camera's own intrinsics, and gives ``R, t`` and the baseline with 3-sigma uncertainties that
+include those of the intrinsics (from the joint problem's Jacobian with them free).
 
 Because per-view covariances only know the corner noise, not model error, the distances are
 first divided by a robust scale (their median over the chi-square median, when above 1), and
 a flag also needs a deviation that matters: more than ``MIN_ROTATION_DEG`` of rotation or
-``MIN_TRANSLATION_OF_BASELINE`` of the baseline in translation.
+``MIN_TRANSLATION_OF_BASELINE`` of the baseline in translation, and more than
+``SPREAD_FACTOR`` times the median deviation over all pairs, so that a camera that moved
+stands out against the scatter that every pair shows.
 """
 
 from __future__ import annotations
@@ -27,13 +30,13 @@ from ..board import Detection
 from ..board_spec import BoardSpec
 from ..camera import CameraModel
 from ..epipolar import fundamental_matrix, symmetric_epipolar_distance
-from ..errors import CalibrationError
+from ..errors import CalibrationError, CourtsideError
 from ..geometry import rotation_angle, rotation_from_rvec, rvec_from_rotation
 from ..progress import Cancelled, Progress, check, report, sub_progress
 from ..rig import FlaggedPair, PosedCamera, Rig, StereoReport
 from . import lm
 from .pipeline import calibrate
-from .refine import refine
+from .refine import INTRINSIC_NAMES, refine
 from .result import CalibrationResult
 
 FLAG_CHI2 = 27.86  # chi-square, 6 dof, p = 1e-4
@@ -42,6 +45,7 @@ CHI2_6_MEDIAN = 5.348
 # makes tiny deviations "significant" on its own.
 MIN_ROTATION_DEG = 0.2
 MIN_TRANSLATION_OF_BASELINE = 0.03
+SPREAD_FACTOR = 3.0
 
 
 @dataclass(frozen=True)
@@ -102,50 +106,92 @@ def _pose_delta(rv_a, t_a, rv_b, t_b) -> np.ndarray:
     return np.concatenate([rvec_from_rotation(dR), t_a - t_b])
 
 
-def _joint_solve(left: CameraModel, right: CameraModel, obj, uv_l, uv_r, m_l, m_r,
-                 R0, t0, poses_l):
-    """LM over ``[rvec_rl, t_rl]`` and the left board poses; intrinsics held.
+def _with(camera: CameraModel, names: Sequence[str], values: np.ndarray) -> CameraModel:
+    vec = np.array([camera.fx, camera.fy, camera.cx, camera.cy, camera.skew, *camera.dist])
+    for n, v in zip(names, values, strict=True):
+        vec[INTRINSIC_NAMES.index(n)] = v
+    return CameraModel(vec[0], vec[1], vec[2], vec[3], vec[4], vec[5:10], camera.image_size)
 
-    Returns the solution vector, the residuals (px) and the covariance of the parameters.
+
+def _get(camera: CameraModel, names: Sequence[str]) -> np.ndarray:
+    vec = np.array([camera.fx, camera.fy, camera.cx, camera.cy, camera.skew, *camera.dist])
+    return np.array([vec[INTRINSIC_NAMES.index(n)] for n in names])
+
+
+def _solve_pairs(left, right, free_l, free_r, obj, uv_l, uv_r, m_l, m_r, use, consensus,
+                 poses, max_iterations=100):
+    """:func:`_joint_solve` over the pairs ``use``, started at ``consensus``."""
+    return _joint_solve(left, right, free_l, free_r, obj, [uv_l[j] for j in use],
+                        [uv_r[j] for j in use], [m_l[j] for j in use], [m_r[j] for j in use],
+                        rotation_from_rvec(consensus[0]), consensus[1],
+                        [(poses.R_cam_board[j], poses.t_cam_board[j]) for j in use],
+                        max_iterations)
+
+
+def _joint_solve(left: CameraModel, right: CameraModel, free_l, free_r, obj, uv_l, uv_r,
+                 m_l, m_r, R0, t0, poses_l, max_iterations=100):
+    """LM over ``[rvec_rl, t_rl]``, the left board poses and both cameras' free intrinsics
+    (none, or those each camera's calibration estimated). ``max_iterations=0`` only
+    evaluates the covariance at the start.
+
+    Returns the solution vector (relative pose first), both cameras, the residuals (px) and
+    the covariance of the parameters.
     """
     n = len(uv_l)
+    nl, nr = len(free_l), len(free_r)
+    o_l = 6 + 6 * n
+    o_r = o_l + nl
     obs_l = [uv_l[i][m_l[i]] for i in range(n)]
     obs_r = [uv_r[i][m_r[i]] for i in range(n)]
     pts_l = [obj[m_l[i]] for i in range(n)]
     pts_r = [obj[m_r[i]] for i in range(n)]
 
+    def cameras(x):
+        return _with(left, free_l, x[o_l:o_r]), _with(right, free_r, x[o_r : o_r + nr])
+
     def residuals(x):
+        cl, cr = cameras(x)
         Rrl = rotation_from_rvec(x[:3])
         trl = x[3:6]
         out = []
         for i in range(n):
             Rl = rotation_from_rvec(x[6 + 6 * i : 9 + 6 * i])
             tv = x[9 + 6 * i : 12 + 6 * i]
-            out.append((left.project(pts_l[i], Rl, tv) - obs_l[i]).ravel())
-            out.append((right.project(pts_r[i], Rrl @ Rl, Rrl @ tv + trl) - obs_r[i]).ravel())
+            out.append((cl.project(pts_l[i], Rl, tv) - obs_l[i]).ravel())
+            out.append((cr.project(pts_r[i], Rrl @ Rl, Rrl @ tv + trl) - obs_r[i]).ravel())
         return np.concatenate(out)
 
     x0 = np.concatenate([rvec_from_rotation(R0), t0] + [np.concatenate(
-        [rvec_from_rotation(R), t]) for R, t in poses_l])
+        [rvec_from_rotation(R), t]) for R, t in poses_l] + [_get(left, free_l),
+                                                            _get(right, free_r)])
     counts = [2 * len(a) + 2 * len(b) for a, b in zip(obs_l, obs_r, strict=True)]
     starts = np.concatenate([[0], np.cumsum(counts)])
     m = int(starts[-1])
     all_rows = np.arange(m)
-    rows_of = [all_rows] * 6 + [np.arange(starts[i], starts[i + 1]) for i in range(n)
-                                for _ in range(6)]
-    groups = [np.array([k]) for k in range(6)] + [6 + 6 * np.arange(n) + k for k in range(6)]
+    left_rows = np.concatenate([np.arange(starts[i], starts[i] + 2 * len(obs_l[i]))
+                                for i in range(n)])
+    right_rows = np.concatenate([np.arange(starts[i] + 2 * len(obs_l[i]), starts[i + 1])
+                                 for i in range(n)])
+    rows_of = ([all_rows] * 6 + [np.arange(starts[i], starts[i + 1]) for i in range(n)
+                                 for _ in range(6)] + [left_rows] * nl + [right_rows] * nr)
+    groups = ([np.array([k]) for k in range(6)] + [6 + 6 * np.arange(n) + k for k in range(6)]
+              + [np.array([o_l + k]) for k in range(nl + nr)])
 
     def evaluate(x, want_jac):
-        r = residuals(x)
+        try:
+            r = residuals(x)
+        except CourtsideError:  # a step to non-physical intrinsics
+            return None, None
         if not want_jac:
             return r, None
         return r, lm.grouped_jacobian(residuals, x, r, groups, rows_of)
 
-    sol = lm.solve(evaluate, x0, tolerance=1e-12)
+    sol = lm.solve(evaluate, x0, tolerance=1e-12, max_iterations=max_iterations)
     if sol is None:
         raise CalibrationError("the stereo solve failed to start; check the pairs")
     sigma = float(np.std(sol.residuals))
-    return sol.x, sol.residuals, lm.covariance(sol.normal_matrix) * sigma**2
+    cl, cr = cameras(sol.x)
+    return sol.x, cl, cr, sol.residuals, lm.covariance(sol.normal_matrix) * sigma**2
 
 
 def stereo_calibrate(
@@ -240,29 +286,30 @@ def stereo_calibrate(
                                         [covs[j] for j in range(len(pairs)) if not flagged[j]])
     check(cancelled)
     report(progress, 0.9, "joint refinement of the pair")
-    for _round in range(3):
-        use = [j for j in range(len(pairs)) if not flagged[j]]
-        R0, t0 = rotation_from_rvec(consensus[0]), consensus[1]
-        x, r, cov = _joint_solve(cal_l.camera, cal_r.camera, obj, [uv_l[j] for j in use],
-                                 [uv_r[j] for j in use], [m_l[j] for j in use],
-                                 [m_r[j] for j in use], R0, t0,
-                                 [(pl.R_cam_board[j], pl.t_cam_board[j]) for j in use])
-        consensus = (x[:3], x[3:6])
-        d2 = np.array([_mahalanobis2(rel[j], consensus, covs[j]) for j in range(len(pairs))])
-        scale = max(1.0, float(np.median(d2[use])) / CHI2_6_MEDIAN)
-        new_flag = _flags(rel, consensus, d2, scale)
-        if new_flag.sum() > len(pairs) - 3:
-            new_flag = np.ones(len(pairs), bool)
-            new_flag[np.argsort(d2)[:3]] = False
-        if np.array_equal(new_flag, flagged):
-            break
-        flagged = new_flag
+    # The verdicts stand; deviations are reported against a joint solve over the rigid pairs
+    # with the intrinsics held, as the per-pair poses were made. (Re-judging the pairs against
+    # that solve would let an included outlier drag the rig towards the others and unmask
+    # them one by one.)
+    use = [j for j in range(len(pairs)) if not flagged[j]]
+    x, cam_l, cam_r, r, _ = _solve_pairs(cal_l.camera, cal_r.camera, (), (), obj, uv_l, uv_r,
+                                         m_l, m_r, use, consensus, pl)
+    consensus = (x[:3], x[3:6])
+    d2 = np.array([_mahalanobis2(rel[j], consensus, covs[j]) for j in range(len(pairs))])
+    scale = max(1.0, float(np.median(d2[use])) / CHI2_6_MEDIAN)
+    # The uncertainty of R and t includes the intrinsics': the covariance of the joint problem
+    # with both cameras' estimated intrinsics free, at this solution. (Iterating that problem
+    # too would let weakly determined terms trade against R on narrow captures.)
+    check(cancelled)
+    _, _, _, _, cov = _solve_pairs(
+        cal_l.camera, cal_r.camera, ("fx", "fy", "cx", "cy", *cal_l.estimated),
+        ("fx", "fy", "cx", "cy", *cal_r.estimated), obj, uv_l, uv_r, m_l, m_r, use,
+        consensus, pl, max_iterations=0)
     R_rl, t_rl = rotation_from_rvec(x[:3]), x[3:6]
     cov_rel = cov[:6, :6]
-    final = (x[:3], t_rl)
+    # Deviations are measured in the frame the per-pair poses were made in (intrinsics held).
     reports, flagged_pairs = [], []
     for j, i in enumerate(pairs):
-        d = _pose_delta(rel[j][0], rel[j][1], final[0], final[1])
+        d = _pose_delta(rel[j][0], rel[j][1], consensus[0], consensus[1])
         ang = float(np.degrees(np.linalg.norm(d[:3])))
         dist = float(np.linalg.norm(d[3:]))
         maha = float(np.sqrt(d2[j] / scale))
@@ -273,12 +320,12 @@ def stereo_calibrate(
                                              right_detections[i].image, reason))
         reports.append(PairConsistency(i, ang, dist, maha, bool(flagged[j]), reason))
     # Quality figures over the pairs used.
-    F = fundamental_matrix(cal_l.camera, cal_r.camera, R_rl, t_rl)
+    F = fundamental_matrix(cam_l, cam_r, R_rl, t_rl)
     epi = []
     for j in use:
         both = m_l[j] & m_r[j]
-        ul = cal_l.camera.undistort_pixels(uv_l[j][both])
-        ur = cal_r.camera.undistort_pixels(uv_r[j][both])
+        ul = cam_l.undistort_pixels(uv_l[j][both])
+        ur = cam_r.undistort_pixels(uv_r[j][both])
         epi.append(symmetric_epipolar_distance(F, ul, ur))
     rr = r.reshape(-1, 2)
     baseline = float(np.linalg.norm(t_rl))
@@ -293,8 +340,8 @@ def stereo_calibrate(
         translation_3sigma_m=tuple(float(3 * np.sqrt(max(cov_rel[k, k], 0)))
                                    for k in range(3, 6)),
         pairs_used=len(use))
-    rig = Rig((PosedCamera("left", cal_l.camera, np.eye(3), np.zeros(3)),
-               PosedCamera("right", cal_r.camera, R_rl, t_rl.copy())), "left", stereo)
+    rig = Rig((PosedCamera("left", cam_l, np.eye(3), np.zeros(3)),
+               PosedCamera("right", cam_r, R_rl, t_rl.copy())), "left", stereo)
     from ..epipolar import essential_matrix
 
     report(progress, 1.0, "stereo calibrated")
@@ -303,15 +350,17 @@ def stereo_calibrate(
 
 
 def _flags(rel, ref, d2, scale) -> np.ndarray:
-    """Pairs that deviate significantly *and* by a size that matters."""
+    """Pairs that deviate significantly *and* by a size that matters: more than the floors
+    ``MIN_ROTATION_DEG`` / ``MIN_TRANSLATION_OF_BASELINE`` and more than ``SPREAD_FACTOR``
+    times the median deviation of all pairs (the rig's own pair-to-pair scatter)."""
     base = max(float(np.linalg.norm(ref[1])), 1e-9)
-    out = []
-    for r, v in zip(rel, d2, strict=True):
-        d = _pose_delta(r[0], r[1], ref[0], ref[1])
-        big = (np.degrees(np.linalg.norm(d[:3])) > MIN_ROTATION_DEG
-               or np.linalg.norm(d[3:]) > MIN_TRANSLATION_OF_BASELINE * base)
-        out.append(bool(v / scale > FLAG_CHI2 and big))
-    return np.array(out, bool)
+    deltas = np.array([_pose_delta(r[0], r[1], ref[0], ref[1]) for r in rel])
+    rot = np.degrees(np.linalg.norm(deltas[:, :3], axis=1))
+    trans = np.linalg.norm(deltas[:, 3:], axis=1)
+    rot_floor = max(MIN_ROTATION_DEG, SPREAD_FACTOR * float(np.median(rot)))
+    trans_floor = max(MIN_TRANSLATION_OF_BASELINE * base, SPREAD_FACTOR * float(np.median(trans)))
+    big = (rot > rot_floor) | (trans > trans_floor)
+    return (np.asarray(d2) / scale > FLAG_CHI2) & big
 
 
 def _mahalanobis2(rel, ref, cov) -> float:
