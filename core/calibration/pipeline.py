@@ -123,7 +123,10 @@ def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
     rejected: dict[int, str] = {}
     full = (*base, *FULL_MODEL)
     # (c) outliers, first on the raw corners (a wrong detection would bias everything else).
-    fit, masks, rejected = _reject(fit, uv, masks, rejected, obj, full)
+    # Views are judged only once their corners are refined: a steep view's detected corners
+    # are the least accurate, and the refinement is what fixes them.
+    fit, masks, rejected = _reject(fit, uv, masks, rejected, obj, full,
+                                   views=images is None)
     # (b) control points, re-localized in fronto-parallel views until they stop moving. The
     # full model warps well enough here: the views only need to be made fronto-parallel.
     if images is not None:
@@ -169,10 +172,12 @@ def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
     return fit, uv, masks, rejected, terms, notes
 
 
-def _reject(fit, uv, masks, rejected, obj, free):
-    """One round of outlier rejection and a refit; ``fit`` covers the views not rejected."""
+def _reject(fit, uv, masks, rejected, obj, free, *, views: bool = True):
+    """One round of outlier rejection and a refit; ``fit`` covers the views not rejected.
+    With ``views=False`` only corners are left out."""
     keep = [k for k in range(len(uv)) if k not in rejected]
-    dec = find_outliers(fit.residuals, [masks[k] for k in keep], min_views=MIN_VIEWS)
+    dec = find_outliers(fit.residuals, [masks[k] for k in keep],
+                        min_views=MIN_VIEWS if views else len(keep))
     new_masks = list(masks)
     for j, k in enumerate(keep):
         new_masks[k] = dec.masks[j]
