@@ -43,11 +43,11 @@ demo: $(STAMP)
 	fi
 
 test: $(STAMP)
-	$(VENV)/bin/ruff check core app widgets tests bench
+	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
 	QT_QPA_PLATFORM=offscreen $(PY) -m pytest -q
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check core app widgets tests bench
+	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
 
 bench: $(STAMP)
 	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

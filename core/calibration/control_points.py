@@ -68,7 +68,7 @@ def _sample(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
 
 def symmetric_corners(
     gray: np.ndarray, camera: CameraModel, R_cam_board: np.ndarray, t_cam_board: np.ndarray,
-    board: BoardSpec, *, square_px: float | None = None,
+    board: BoardSpec, *, square_px: float | None = None, start_uv: np.ndarray | None = None,
 ) -> np.ndarray:
     """Re-localize the corners of one view by point symmetry in the board plane.
 
@@ -82,6 +82,9 @@ def symmetric_corners(
     square_px : float, optional
         Typical size of a square in the image (sets the sampling density); measured from
         the projection when not given.
+    start_uv : ndarray, shape (cols * rows, 2), optional
+        Where to start (the corners of the previous round); the board's nominal corners
+        otherwise.
 
     Returns
     -------
@@ -100,6 +103,11 @@ def symmetric_corners(
     sw = np.sqrt(w)
     m = d.shape[0]
     q = obj[:, :2].copy()
+    if start_uv is not None:
+        q0 = board_plane_points(camera, R_cam_board, t_cam_board, start_uv)
+        ok = np.all(np.isfinite(q0), axis=1) & (np.linalg.norm(q0 - q, axis=1)
+                                                 < 0.1 * board.square_m)
+        q[ok] = q0[ok]
     h = 0.25 * board.square_m / max(square_px, 4.0)
 
     def project_xy(xy: np.ndarray) -> np.ndarray:
@@ -144,10 +152,25 @@ def symmetric_corners(
     return out
 
 
+def board_plane_points(camera: CameraModel, R_cam_board: np.ndarray, t_cam_board: np.ndarray,
+                       uv: np.ndarray) -> np.ndarray:
+    """Where the viewing rays of pixels, shape (N, 2), meet the board plane: board (x, y)."""
+    rays = camera.rays(np.nan_to_num(np.asarray(uv, float)))
+    Rt = np.asarray(R_cam_board).T
+    d = rays @ Rt.T  # ray directions in the board frame
+    o = -Rt @ np.asarray(t_cam_board).reshape(3)  # camera centre in the board frame
+    lam = -o[2] / np.where(np.abs(d[:, 2]) < 1e-12, np.nan, d[:, 2])
+    out = o[None, :2] + lam[:, None] * d[:, :2]
+    out[~np.all(np.isfinite(uv), axis=1)] = np.nan
+    return out
+
+
 def refine_control_points(
     images: Sequence[np.ndarray], camera: CameraModel,
     R_cam_board: Sequence[np.ndarray], t_cam_board: Sequence[np.ndarray], board: BoardSpec,
+    start_uv: Sequence[np.ndarray] | None = None,
 ) -> list[np.ndarray]:
     """:func:`symmetric_corners` for every view, shape (cols * rows, 2) each."""
-    return [symmetric_corners(g, camera, R, t, board)
-            for g, R, t in zip(images, R_cam_board, t_cam_board, strict=True)]
+    starts = start_uv if start_uv is not None else [None] * len(images)
+    return [symmetric_corners(g, camera, R, t, board, start_uv=s)
+            for g, R, t, s in zip(images, R_cam_board, t_cam_board, starts, strict=True)]

@@ -25,6 +25,14 @@ Evaluate = Callable[[np.ndarray, bool], tuple[np.ndarray | None, object]]
 
 
 @dataclass(frozen=True)
+class NormalEquations:
+    """``J^T J`` and ``J^T r``, for problems that assemble them faster than a sparse ``J``."""
+
+    A: np.ndarray
+    g: np.ndarray
+
+
+@dataclass(frozen=True)
 class LMSolution:
     x: np.ndarray
     residuals: np.ndarray
@@ -41,8 +49,8 @@ def solve(evaluate: Evaluate, x0: np.ndarray, *, max_iterations: int = 100,
     ----------
     evaluate : callable
         ``evaluate(x, want_jac)`` returns ``(r, J)``: residuals, shape (M,), and the Jacobian
-        (sparse or dense, shape (M, P)) when ``want_jac``; ``(None, None)`` where ``x`` is
-        infeasible (a point behind a camera).
+        (sparse or dense, shape (M, P), or its :class:`NormalEquations`) when ``want_jac``;
+        ``(None, None)`` where ``x`` is infeasible (a point behind a camera).
     x0 : ndarray, shape (P,)
 
     Returns
@@ -68,8 +76,7 @@ def _solve(evaluate, x0, max_iterations, tolerance, cancelled) -> LMSolution | N
     it = 0
     for it in range(1, max_iterations + 1):
         check(cancelled)
-        A = _normal(J)
-        g = J.T @ res
+        A, g = _normal(J, res)
         diag = np.maximum(np.diag(A), 1e-12)
         improved = False
         for _ in range(8):
@@ -95,12 +102,15 @@ def _solve(evaluate, x0, max_iterations, tolerance, cancelled) -> LMSolution | N
         mu = max(mu / 10.0, 1e-12)
         if rel < tolerance or small_step or (it > 3 and rel < 1e-7 and mu < 1e-2):
             break
-    return LMSolution(x, res, _normal(J), it, cost)
+    return LMSolution(x, res, _normal(J, res)[0], it, cost)
 
 
-def _normal(J) -> np.ndarray:
+def _normal(J, res: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(J^T J, J^T r)`` from a Jacobian (sparse or dense) or :class:`NormalEquations`."""
+    if isinstance(J, NormalEquations):
+        return J.A, J.g
     A = J.T @ J
-    return A.toarray() if scipy.sparse.issparse(A) else np.asarray(A)
+    return (A.toarray() if scipy.sparse.issparse(A) else np.asarray(A)), J.T @ res
 
 
 def covariance(normal_matrix: np.ndarray) -> np.ndarray:

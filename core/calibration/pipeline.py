@@ -138,7 +138,8 @@ def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
             report(progress, 0.05 + 0.09 * rounds, f"refining control points, round {rounds}")
             idx = [k for k in range(len(uv)) if k not in rejected]
             new = refine_control_points([imgs[k] for k in idx], fit.camera, fit.R_cam_board,
-                                        fit.t_cam_board, board)
+                                        fit.t_cam_board, board,
+                                        start_uv=[uv[k] for k in idx] if rounds > 1 else None)
             moved = 0.0
             for k, c in zip(idx, new, strict=True):
                 ok = np.all(np.isfinite(c), axis=1)

@@ -15,7 +15,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse
 
 from ..camera import CameraModel, distort_jacobians
 from ..errors import CalibrationError
@@ -109,12 +108,11 @@ class _Problem:
         self.n_intr = len(free_idx)
         m = len(self.X)
         self.n_params = self.n_intr + 6 * self.n_views
-        # Sparsity pattern: two rows per corner, n_intr + 6 columns each.
-        rows = np.repeat(np.arange(2 * m), self.n_intr + 6)
-        intr_cols = np.broadcast_to(np.arange(self.n_intr), (2 * m, self.n_intr))
-        pose_cols = self.n_intr + 6 * np.repeat(self.view, 2)[:, None] + np.arange(6)
-        self.rows = rows
-        self.cols = np.concatenate([intr_cols, pose_cols], axis=1).ravel()
+        # Each view's residual rows are contiguous: two per kept corner.
+        counts = np.array([int(k.sum()) for k in keep])
+        ends = 2 * np.cumsum(counts)
+        self.row_ranges = list(zip(ends - 2 * counts, ends, strict=True))
+        assert m == int(counts.sum())
 
     def evaluate(self, intr: np.ndarray, rvecs: np.ndarray, tvecs: np.ndarray,
                  want_jac: bool = True):
@@ -152,9 +150,29 @@ class _Problem:
         d_intr[:, 0, 4] = xd[:, 1]
         d_intr[:, :, 5:10] = A @ d_dist
         blocks = np.concatenate([d_intr[:, :, self.free_idx], d_uv_r, d_uv_xc], axis=2)
-        J = scipy.sparse.csr_matrix((blocks.ravel(), (self.rows, self.cols)),
-                                    shape=(2 * m, self.n_params))
-        return res, J
+        return res, self._normal_equations(blocks.reshape(2 * m, -1), res)
+
+    def _normal_equations(self, J: np.ndarray, res: np.ndarray) -> lm.NormalEquations:
+        """``J^T J`` and ``J^T r`` from the dense rows ``[intrinsics | own pose]``, summing
+        each view's contiguous rows (the Jacobian's block-arrow structure)."""
+        ni = self.n_intr
+        Ji, Jp = J[:, :ni], J[:, ni:]
+        A = np.zeros((self.n_params, self.n_params))
+        g = np.zeros(self.n_params)
+        A[:ni, :ni] = Ji.T @ Ji
+        g[:ni] = Ji.T @ res
+        cross = np.einsum("ri,rj->rij", Ji, Jp)
+        own = np.einsum("ri,rj->rij", Jp, Jp)
+        gp = Jp * res[:, None]
+        for v, (a, b) in enumerate(self.row_ranges):
+            o = ni + 6 * v
+            if b > a:
+                W = cross[a:b].sum(axis=0)
+                A[:ni, o : o + 6] = W
+                A[o : o + 6, :ni] = W.T
+                A[o : o + 6, o : o + 6] = own[a:b].sum(axis=0)
+                g[o : o + 6] = gp[a:b].sum(axis=0)
+        return lm.NormalEquations(A, g)
 
 
 def refine(
