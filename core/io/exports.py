@@ -124,13 +124,15 @@ def _camera(f: Fields, key: str, K: np.ndarray, dist: np.ndarray,
 
 def _stereo_rectify(first: CameraModel, second: CameraModel, R: np.ndarray, T: np.ndarray
                     ) -> tuple[np.ndarray, ...]:
-    """``R1, R2, P1, P2, Q`` of ``cv2.stereoRectify``, with ROS's defaults: principal points
-    made equal (``CALIB_ZERO_DISPARITY``) and only valid pixels kept (``alpha = 0``)."""
-    R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(
-        first.K, first.dist.reshape(5, 1), second.K, second.dist.reshape(5, 1),
-        first.image_size, np.asarray(R, float), np.asarray(T, float).reshape(3, 1),
-        flags=cv2.CALIB_ZERO_DISPARITY, alpha=0.0)
-    return R1, R2, P1, P2, Q
+    """``R1, R2, P1, P2, Q`` of :func:`core.calibration.rectify.rectify`, with ROS's defaults:
+    principal points made equal (``CALIB_ZERO_DISPARITY``), only valid pixels (``alpha = 0``)."""
+    from ..calibration.rectify import rectify
+
+    rig = Rig((PosedCamera("first", first, np.eye(3), np.zeros(3)),
+               PosedCamera("second", second, np.asarray(R, float),
+                           np.asarray(T, float).reshape(3))))
+    r = rectify(rig, alpha=0.0)
+    return r.R1, r.R2, r.P1, r.P2, r.Q
 
 
 def _floats(a: np.ndarray) -> list[float]:
