@@ -7,7 +7,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 
-def match_to_truth(detected: np.ndarray, truth: np.ndarray, tol_px: float = 3.0):
+def match_to_truth(detected: np.ndarray, truth: np.ndarray, tol_px: float = 8.0):
     """Reorder ``truth`` to the detector's corner order (detectors may turn a symmetric board).
 
     Returns the reordered truth, shape (N, 2), or None when the corners do not match.

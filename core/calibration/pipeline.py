@@ -93,6 +93,9 @@ def calibrate(
     """
     if method not in METHODS:
         raise CalibrationError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
+    if images is not None and len(images) != len(detections):
+        raise CalibrationError(f"{len(images)} images for {len(detections)} detections; give "
+                               "one image per detection, in the same order")
     used = [i for i, d in enumerate(detections) if d.found]
     if len(used) < MIN_VIEWS:
         missing = [f"{d.image}: {d.reason}" for d in detections if not d.found]
