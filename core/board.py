@@ -205,3 +205,27 @@ def detect_views(
                                   subpix_window=subpix_window))
     report(progress, 1.0, "corners detected")
     return out
+
+
+def detect_corners_fast(gray: np.ndarray, board: BoardSpec, *, name: str = "",
+                        max_width: int = 400) -> Detection:
+    """A quick detection for live previews: the classic detector with its fast check on a
+    downscaled image, then ``cornerSubPix`` at full resolution. Tens of milliseconds at
+    640x480, where :func:`detect_corners` takes a hundred or more; the corners of captured
+    views are detected again with :func:`detect_corners`.
+    """
+    h, w = gray.shape[:2]
+    scale = min(1.0, max_width / w)
+    small = cv2.resize(gray, (int(w * scale), int(h * scale)), interpolation=cv2.INTER_AREA) \
+        if scale < 1.0 else gray
+    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_FAST_CHECK
+    ok, corners = cv2.findChessboardCorners(small, board.pattern_size, flags=flags)
+    if not ok:
+        return Detection(name, None, "no board in view", "fast")
+    corners = (corners.reshape(-1, 2) / scale).astype(np.float32).reshape(-1, 1, 2)
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 1e-3)
+    corners = cv2.cornerSubPix(gray, corners, (5, 5), (-1, -1), criteria).reshape(-1, 2)
+    ordered, reason = canonical_order(corners.astype(float), board, gray)
+    if ordered is None:
+        return Detection(name, None, reason, "fast")
+    return Detection(name, ordered, None, "fast")

@@ -154,6 +154,15 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_gui(args) -> int:
+    try:
+        from app.main import main as gui_main
+    except ImportError as exc:
+        raise CourtsideError(f"the desktop application cannot start: {exc}; run "
+                             "`make demo` to install what it needs") from None
+    return gui_main(args.session)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="courtside", description=(
         "Electronic line calling on binocular stereo vision: camera and stereo calibration."))
@@ -194,6 +203,11 @@ def build_parser() -> argparse.ArgumentParser:
     q = sub.add_parser("demo", help="the whole pipeline on the built-in demo data, headless")
     q.add_argument("--out", required=True, metavar="DIR")
     q.set_defaults(func=cmd_demo)
+
+    q = sub.add_parser("gui", help="the desktop application (no argument: the demo session)")
+    q.add_argument("session", nargs="?", metavar="SESSION",
+                   help="a folder of calibration images to open")
+    q.set_defaults(func=cmd_gui)
     return p
 
 

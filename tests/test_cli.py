@@ -123,5 +123,5 @@ def test_help_lists_the_commands(capsys):
         main(["--help"])
     assert e.value.code == 0
     text = capsys.readouterr().out
-    for cmd in ("calibrate", "stereo-calibrate", "export", "demo"):
+    for cmd in ("calibrate", "stereo-calibrate", "export", "demo", "gui"):
         assert cmd in text

@@ -1,0 +1,1 @@
+"""The courtside desktop application: main window, workspaces, view-models and workers."""

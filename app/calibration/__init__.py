@@ -1,0 +1,1 @@
+"""The Calibration workspace: a wizard from the board to the exported calibration."""

@@ -1,0 +1,67 @@
+"""``courtside gui``: the desktop application."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from PySide6.QtCore import QTimer
+
+from .main_window import MainWindow, application
+
+
+def build_window(session: str | None = None, *, demo: bool = True) -> MainWindow:
+    """The main window with its workspaces; opens ``session`` (a folder of calibration
+    images) or, when none is given and ``demo`` is true, the built-in demo capture."""
+    from .calibration.workspace import CalibrationWorkspace
+
+    window = MainWindow()
+    cal = CalibrationWorkspace(window)
+    window.add_workspace("Calibration", cal)
+    window.openRequested.connect(lambda p: _open_folder(cal, p))
+    if session is not None:
+        QTimer.singleShot(0, lambda: window.open_path(str(session)))
+    elif demo:
+        QTimer.singleShot(0, lambda: open_demo(window, cal))
+    return window
+
+
+def _open_folder(cal, path: str) -> None:
+    cal.capture_page.add_folder_path(path)
+    cal.go(1)
+
+
+def open_demo(window: MainWindow, cal) -> None:
+    """Render (once, then from the cache) the demo's stereo capture and open it."""
+    from core.demo import demo_data, demo_scene
+
+    scene = demo_scene()
+
+    def loaded(result) -> None:
+        folder, _cached = result
+        cal.capture_page.pair.setChecked(True)
+        cal.session.set_board(scene.board)
+        cal.board_page.cols.setValue(scene.board.cols)
+        cal.board_page.rows.setValue(scene.board.rows)
+        cal.board_page.square.setValue(scene.board.square_m * 1000)
+        cal.capture_page.add_folder_path(str(folder))
+        cal.go(1)
+        window.statusBar().showMessage(
+            f"demo: a rendered stereo capture of {scene.n_pairs} pairs (pair "
+            f"{scene.bumped_pairs[0]} bumped); go to Calibrate", 10000)
+
+    window.run_task("preparing the demo capture", demo_data, scene, on_done=loaded)
+
+
+def main(session: str | None = None) -> int:
+    """Run the application; returns the exit code."""
+    t0 = time.perf_counter()
+    app = application()
+    window = build_window(session)
+    window.show()
+    window.startup_seconds = time.perf_counter() - t0
+    return app.exec()
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else None))

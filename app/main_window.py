@@ -1,0 +1,257 @@
+"""The main window: workspaces down the side, menus, a status bar with progress and Cancel."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from PySide6.QtCore import QSettings, Signal
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import (
+    QApplication,
+    QFileDialog,
+    QHBoxLayout,
+    QLabel,
+    QListWidget,
+    QListWidgetItem,
+    QMainWindow,
+    QMessageBox,
+    QProgressBar,
+    QPushButton,
+    QStackedWidget,
+    QWidget,
+)
+
+import core
+
+from .worker import Worker, start
+
+MAX_RECENT = 8
+
+
+class MainWindow(QMainWindow):
+    """The application window. Workspaces register with :meth:`add_workspace`."""
+
+    busyChanged = Signal(bool)
+
+    def __init__(self, settings: QSettings | None = None) -> None:
+        super().__init__()
+        self.setWindowTitle("courtside")
+        self.settings = settings or QSettings("courtside", "courtside")
+        self._worker: Worker | None = None
+        central = QWidget()
+        lay = QHBoxLayout(central)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(0)
+        self.sidebar = QListWidget()
+        self.sidebar.setFixedWidth(150)
+        self.sidebar.setObjectName("workspaceList")
+        self.stack = QStackedWidget()
+        lay.addWidget(self.sidebar)
+        lay.addWidget(self.stack, 1)
+        self.setCentralWidget(central)
+        self.sidebar.currentRowChanged.connect(self.stack.setCurrentIndex)
+        self._build_status_bar()
+        self._build_menus()
+        self.workspaces: list[QWidget] = []
+        geometry = self.settings.value("window/geometry")
+        if geometry is not None:
+            self.restoreGeometry(geometry)
+        else:
+            self.resize(1280, 820)
+
+    # --- workspaces -----------------------------------------------------------------
+    def add_workspace(self, name: str, widget: QWidget) -> None:
+        self.workspaces.append(widget)
+        self.stack.addWidget(widget)
+        QListWidgetItem(name, self.sidebar)
+        if self.sidebar.currentRow() < 0:
+            self.sidebar.setCurrentRow(0)
+
+    # --- long work ------------------------------------------------------------------
+    def _build_status_bar(self) -> None:
+        sb = self.statusBar()
+        self.progress = QProgressBar()
+        self.progress.setRange(0, 1000)
+        self.progress.setFixedWidth(260)
+        self.progress.setVisible(False)
+        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button.setVisible(False)
+        self.cancel_button.clicked.connect(self.cancel_work)
+        self.task_label = QLabel()
+        sb.addPermanentWidget(self.task_label)
+        sb.addPermanentWidget(self.progress)
+        sb.addPermanentWidget(self.cancel_button)
+
+    @property
+    def busy(self) -> bool:
+        return self._worker is not None
+
+    def run_task(self, label: str, fn, *args, on_done=None, on_failed=None, on_cancelled=None,
+                 **kwargs) -> Worker | None:
+        """Run ``fn`` on the thread pool with the status bar's progress bar and Cancel."""
+        if self._worker is not None:
+            self.statusBar().showMessage("busy: wait for the running task or cancel it", 4000)
+            return None
+        w = Worker(fn, *args, **kwargs)
+        self._worker = w
+        self.task_label.setText(label)
+        self.progress.setValue(0)
+        for widget in (self.progress, self.cancel_button, self.task_label):
+            widget.setVisible(True)
+        self.cancel_button.setEnabled(True)
+        w.signals.progress.connect(self._on_progress)
+
+        def finish(kind: str, payload=None) -> None:
+            self._worker = None
+            for widget in (self.progress, self.cancel_button, self.task_label):
+                widget.setVisible(False)
+            self.busyChanged.emit(False)
+            if kind == "done":
+                self.statusBar().showMessage(f"{label}: done", 5000)
+                if on_done:
+                    on_done(payload)
+            elif kind == "failed":
+                self.statusBar().showMessage(f"{label}: failed", 8000)
+                if on_failed:
+                    on_failed(payload)
+                else:
+                    self.show_error(label, payload)
+            else:
+                self.statusBar().showMessage(f"{label}: cancelled; nothing was changed", 6000)
+                if on_cancelled:
+                    on_cancelled()
+
+        w.signals.finished.connect(lambda r: finish("done", r))
+        w.signals.failed.connect(lambda m: finish("failed", m))
+        w.signals.cancelled.connect(lambda: finish("cancelled"))
+        self.busyChanged.emit(True)
+        return start(w)
+
+    def _on_progress(self, fraction: float, message: str) -> None:
+        self.progress.setValue(int(1000 * fraction))
+        self.progress.setFormat(f"{int(100 * fraction)}%")
+        self.statusBar().showMessage(message)
+
+    def cancel_work(self) -> None:
+        if self._worker is not None:
+            self._worker.cancel()
+            self.cancel_button.setEnabled(False)
+            self.statusBar().showMessage("cancelling ...")
+
+    def show_error(self, title: str, message: str) -> None:
+        """A user error in a dialog (tests can replace this method)."""
+        box = QMessageBox(QMessageBox.Icon.Warning, title, message.splitlines()[0]
+                          if message else title, parent=self)
+        if "\n" in message:
+            box.setDetailedText(message)
+        box.open()
+
+    # --- menus ----------------------------------------------------------------------
+    def _build_menus(self) -> None:
+        mb = self.menuBar()
+        self.file_menu = mb.addMenu("&File")
+        self.open_action = QAction("&Open image folder...", self)
+        self.open_action.setShortcut(QKeySequence.StandardKey.Open)
+        self.open_action.triggered.connect(self._open_dialog)
+        self.file_menu.addAction(self.open_action)
+        self.recent_menu = self.file_menu.addMenu("Open &recent")
+        self.save_action = QAction("&Save calibration...", self)
+        self.save_action.setShortcut(QKeySequence.StandardKey.Save)
+        self.file_menu.addAction(self.save_action)
+        self.export_menu = self.file_menu.addMenu("&Export")
+        self.file_menu.addSeparator()
+        quit_action = QAction("&Quit", self)
+        quit_action.setShortcut(QKeySequence.StandardKey.Quit)
+        quit_action.triggered.connect(self.close)
+        self.file_menu.addAction(quit_action)
+        self.view_menu = mb.addMenu("&View")
+        toggle = QAction("Show &workspace list", self, checkable=True, checked=True)
+        toggle.toggled.connect(self.sidebar.setVisible)
+        self.view_menu.addAction(toggle)
+        full = QAction("&Full screen", self, checkable=True)
+        full.setShortcut(QKeySequence.StandardKey.FullScreen)
+        full.toggled.connect(lambda on: self.showFullScreen() if on else self.showNormal())
+        self.view_menu.addAction(full)
+        help_menu = mb.addMenu("&Help")
+        about = QAction("&About courtside", self)
+        about.triggered.connect(self.show_about)
+        help_menu.addAction(about)
+        keys = QAction("&Keyboard shortcuts", self)
+        keys.setShortcut(QKeySequence.StandardKey.HelpContents)
+        keys.triggered.connect(self.show_shortcuts)
+        help_menu.addAction(keys)
+        self._refresh_recent()
+
+    openRequested = Signal(str)
+
+    def _open_dialog(self) -> None:
+        folder = QFileDialog.getExistingDirectory(self, "Open a folder of calibration images")
+        if folder:
+            self.open_path(folder)
+
+    def open_path(self, path: str) -> None:
+        self.add_recent(path)
+        self.openRequested.emit(path)
+
+    def add_recent(self, path: str) -> None:
+        items = [p for p in self.recent_files() if p != path]
+        items.insert(0, path)
+        self.settings.setValue("recent/files", items[:MAX_RECENT])
+        self._refresh_recent()
+
+    def recent_files(self) -> list[str]:
+        value = self.settings.value("recent/files", [])
+        if isinstance(value, str):
+            value = [value]
+        return [str(v) for v in (value or [])]
+
+    def _refresh_recent(self) -> None:
+        self.recent_menu.clear()
+        files = self.recent_files()
+        if not files:
+            a = self.recent_menu.addAction("(none yet)")
+            a.setEnabled(False)
+        for p in files:
+            a = self.recent_menu.addAction(p)
+            a.setEnabled(Path(p).exists())
+            a.triggered.connect(lambda _=False, p=p: self.open_path(p))
+
+    def show_about(self) -> None:
+        import cv2
+        import numpy
+        from PySide6 import __version__ as pyside_version
+        from PySide6.QtCore import qVersion
+
+        QMessageBox.about(self, "About courtside", (
+            f"<b>courtside {core.__version__}</b><br>Electronic line calling on binocular "
+            f"stereo vision.<br><br>Qt {qVersion()} (PySide6 {pyside_version}), OpenCV "
+            f"{cv2.__version__}, numpy {numpy.__version__}"))
+
+    def show_shortcuts(self) -> None:
+        rows = [("Ctrl+O", "open a folder of calibration images"),
+                ("Ctrl+S", "save the calibration"), ("Ctrl+Q", "quit"), ("F1", "this list"),
+                ("mouse wheel", "zoom an image"),
+                ("drag", "pan an image"), ("0", "fit the image to the view"),
+                ("Left / Right", "previous / next view in corner review")]
+        html = "<table>" + "".join(f"<tr><td><b>{k}</b>&nbsp;&nbsp;</td><td>{v}</td></tr>"
+                                   for k, v in rows) + "</table>"
+        QMessageBox.information(self, "Keyboard shortcuts", html)
+
+    def closeEvent(self, event) -> None:
+        self.settings.setValue("window/geometry", self.saveGeometry())
+        if self._worker is not None:
+            self._worker.cancel()
+            self._worker.done.wait(5.0)
+        super().closeEvent(event)
+
+
+def application() -> QApplication:
+    """The QApplication, created once."""
+    app = QApplication.instance()
+    if app is None:
+        app = QApplication([])
+        app.setApplicationName("courtside")
+        app.setOrganizationName("courtside")
+    return app  # type: ignore[return-value]
+
+

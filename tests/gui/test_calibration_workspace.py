@@ -1,0 +1,193 @@
+"""The Calibration workspace, driven as a technician would: board, capture, review,
+calibrate, results, stereo, export. Every number shown must be core's."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PySide6.QtCore import QSettings, QTimer
+from PySide6.QtGui import QImage
+
+from app.calibration.results_page import comparison_rows
+from app.calibration.workspace import CalibrationWorkspace
+from app.main_window import MainWindow
+from core.io import load_rig
+from core.synth import render_stereo_capture, write_stereo_capture
+from tests.conftest import real_set
+from tests.test_stereo import BOARD, LEFT, R_RL, RIGHT, T_RL
+
+SHOTS = Path(__file__).resolve().parents[2] / "bench-out" / "screenshots" / "calibration"
+
+
+def shoot(widget, name: str) -> QImage:
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    pix = widget.grab()
+    pix.save(str(SHOTS / f"{name}.png"))
+    img = pix.toImage()
+    colours = {img.pixel(x, y) for x in range(0, img.width(), 7) for y in range(0, img.height(), 7)}
+    assert len(colours) > 10, f"screenshot {name} is blank"
+    return img
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = MainWindow(settings)
+    errors = []
+    w.show_error = lambda title, msg: errors.append((title, msg))
+    w.errors = errors
+    cal = CalibrationWorkspace(w)
+    w.add_workspace("Calibration", cal)
+    w.cal = cal
+    qtbot.addWidget(w)
+    w.resize(1400, 900)
+    w.show()
+    return w
+
+
+@pytest.fixture(scope="module")
+def pair_folder(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("pairs")
+    cap = render_stereo_capture(LEFT, RIGHT, R_RL, T_RL, BOARD, 10, seed=5)
+    write_stereo_capture(cap, folder)
+    return folder
+
+
+def wait_idle(qtbot, window, timeout=120_000):
+    qtbot.waitUntil(lambda: not window.busy, timeout=timeout)
+
+
+def test_wizard_end_to_end_on_a_rendered_stereo_pair(qtbot, window, pair_folder, tmp_path):
+    cal = window.cal
+    shoot(window, "1-board")
+    cal.go(1)
+    cal.capture_page.pair.setChecked(True)
+    assert cal.capture_page.add_folder_path(str(pair_folder)) == 20
+    wait_idle(qtbot, window)
+    assert all(d.found for c in cal.session.cameras for d in c.detections)
+    shoot(window, "2-capture")
+    cal.go(2)
+    shoot(window, "3-review")
+    cal.go(3)
+    ticks = []
+    timer = QTimer()
+    timer.timeout.connect(lambda: ticks.append(time.perf_counter()))
+    timer.start(20)
+    cal.calibrate_page.start()
+    assert window.busy
+    wait_idle(qtbot, window)
+    timer.stop()
+    assert window.errors == []
+    assert len(ticks) > 10  # the event loop kept running during the calibration
+    gaps = np.diff(ticks)
+    assert gaps.max() < 1.0
+    out = cal.session.outcome
+    assert out is not None and out.stereo is not None
+    shoot(window, "4-calibrate")
+    # The tables show core's numbers.
+    page = cal.results_page
+    page.camera.setCurrentText("left")
+    _headers, rows, _ = comparison_rows(out.results["left"]["default"],
+                                       out.results["left"]["refined"])
+    shown = [[page.table.item(r, c).text() for c in range(page.table.columnCount())]
+             for r in range(page.table.rowCount())]
+    assert shown == [list(r) for r in rows]
+    assert f"{out.results['left']['refined'].camera.fx:.5f}" in shown[0][2]
+    cal.go(4)
+    for k in range(page.tabs.count()):
+        page.tabs.setCurrentIndex(k)
+        qtbot.wait(50)
+        shoot(window, f"5-results-{k}")
+    cal.go(5)
+    qtbot.wait(50)
+    shoot(window, "6-stereo")
+    st = out.stereo["refined"]
+    sp = cal.stereo_page
+    sp.view_kind.setCurrentIndex(1)
+    line = sp.epipolar_line("left", 300.0, 200.0)
+    from core.epipolar import epipolar_lines_in_right
+
+    want = epipolar_lines_in_right(st.F, st.rig.cameras[0].camera.undistort_pixels(
+        np.array([[300.0, 200.0]])))[0]
+    assert np.allclose(line, want)
+    sp.epipolar("left", 300.0, 200.0)
+    shoot(window, "6-stereo-epipolar")
+    cal.go(6)
+    ep = cal.export_page
+    ep.what.setCurrentText("stereo rig")
+    written = ep.export_to("courtside", str(tmp_path / "rig.json"))
+    assert written and load_rig(written[0]).stereo.baseline_m == pytest.approx(
+        st.rig.stereo.baseline_m)
+    for fmt in ("opencv", "ros", "kalibr", "colmap"):
+        ep.export_to(fmt, str(tmp_path / f"out-{fmt}"))
+    shoot(window, "7-export")
+
+
+def test_wizard_on_opencvs_sample_photographs(qtbot, window):
+    cal = window.cal
+    assert cal.capture_page.add_folder_path(str(real_set("opencv-left"))) == 13
+    wait_idle(qtbot, window)
+    cal.calibrate_page.start()
+    wait_idle(qtbot, window)
+    res = cal.session.outcome.results["left"]["refined"]
+    assert abs(res.camera.fx - 532.8) / 532.8 < 0.005
+    cal.go(4)
+    shoot(window, "real-results")
+
+
+def test_cancel_keeps_the_earlier_results(qtbot, window, pair_folder):
+    cal = window.cal
+    cal.capture_page.add_folder_path(str(pair_folder), camera="left")
+    wait_idle(qtbot, window)
+    cal.calibrate_page.start()
+    qtbot.wait(100)
+    window.cancel_work()
+    wait_idle(qtbot, window)
+    assert cal.session.outcome is None
+    assert window.errors == []
+
+
+def test_excluding_views_until_fewer_than_three_is_refused(qtbot, window):
+    cal = window.cal
+    cal.capture_page.add_folder_path(str(real_set("opencv-left")))
+    wait_idle(qtbot, window)
+    cam = cal.session.camera("left")
+    for i in range(len(cam) - 2):
+        cal.session.set_accepted("left", i, False)
+    ok, why = cal.session.can_calibrate()
+    assert not ok and "at least 3" in why
+    cal.calibrate_page.start()
+    assert window.errors and "at least 3" in window.errors[-1][1]
+
+
+def test_a_folder_with_non_images_and_corrupt_files_gets_a_message(qtbot, window, tmp_path):
+    (tmp_path / "notes.txt").write_text("not an image")
+    (tmp_path / "broken.png").write_bytes(b"\x89PNG\r\n\x1a\n broken")
+    cal = window.cal
+    cal.capture_page.add_folder_path(str(tmp_path))
+    wait_idle(qtbot, window)
+    det = cal.session.camera("left").detections[0]
+    assert not det.found and "not a readable image" in det.reason
+
+
+def test_no_camera_device_is_said_plainly(qtbot, window):
+    found = window.cal.capture_page.find_cameras()
+    if found:
+        pytest.skip("this machine has a camera")
+    assert not window.cal.capture_page.live_button.isEnabled()
+    assert "no camera" in window.cal.capture_page.devices.currentText()
+
+
+def test_printable_board_export(qtbot, window, tmp_path):
+    page = window.cal.board_page
+    page.square.setValue(30.0)
+    page.paper.setCurrentText("A4")  # 9x6 of 30 mm with its margin is too big for A4
+    assert not page.export_to(str(tmp_path / "a4.pdf"), "pdf")
+    assert "largest square" in window.errors[-1][1] and not (tmp_path / "a4.pdf").exists()
+    page.paper.setCurrentText("A3")
+    assert page.export_to(str(tmp_path / "board.pdf"), "pdf")
+    assert (tmp_path / "board.pdf").read_bytes()[:4] == b"%PDF"
+    assert page.export_to(str(tmp_path / "board.png"), "png")
