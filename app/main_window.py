@@ -43,7 +43,7 @@ class MainWindow(QMainWindow):
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(0)
         self.sidebar = QListWidget()
-        self.sidebar.setFixedWidth(150)
+        self.sidebar.setFixedWidth(112)
         self.sidebar.setObjectName("workspaceList")
         self.stack = QStackedWidget()
         lay.addWidget(self.sidebar)

@@ -53,6 +53,8 @@ class BoardPage(QWidget):
                                      value=s.board.square_m * 1000)
         self.paper = QComboBox()
         self.paper.addItems(["A4", "A3"])
+        for w in (self.cols, self.rows, self.square):
+            w.setMaximumWidth(140)
         form = QFormLayout()
         form.addRow("Inner corners across (columns)", self.cols)
         form.addRow("Inner corners down (rows)", self.rows)

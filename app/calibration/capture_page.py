@@ -215,6 +215,7 @@ class CapturePage(QWidget):
         self._rate_timer.timeout.connect(self._show_rate)
         self._update()
         self.update_guidance()
+        self.find_cameras(quiet=True)
 
     # cameras ------------------------------------------------------------------------
     def _camera_count(self, pair: bool) -> None:
@@ -293,7 +294,7 @@ class CapturePage(QWidget):
         self.detect_views()
         return len(frames)
 
-    def find_cameras(self) -> list[int]:
+    def find_cameras(self, quiet: bool = False) -> list[int]:
         from core.capture.sources import list_cameras
 
         found = list_cameras()
@@ -302,9 +303,10 @@ class CapturePage(QWidget):
             self.devices.addItem("no camera found")
             self.devices.setEnabled(False)
             self.live_button.setEnabled(False)
-            self.ws.window.statusBar().showMessage(
-                "no camera found: plug one in and press Find cameras, or use a folder or a "
-                "video", 8000)
+            if not quiet:
+                self.ws.window.statusBar().showMessage(
+                    "no camera found: plug one in and press Find cameras, or use a folder or "
+                    "a video", 8000)
         else:
             self.devices.setEnabled(True)
             self.live_button.setEnabled(True)
@@ -349,6 +351,7 @@ class CapturePage(QWidget):
         self.live.stopped.connect(self._live_stopped)
         self.live.advice.connect(lambda r: self.rate.setToolTip(r))
         self.live_button.setText("Stop live preview")
+        self.live_button.setEnabled(True)
         self.live.start()
         self._rate_timer.start()
         return self.live
@@ -383,6 +386,7 @@ class CapturePage(QWidget):
         self.live = None
         self._rate_timer.stop()
         self.live_button.setText("Start live preview")
+        self.live_button.setEnabled(self.devices.currentText().startswith("camera "))
         self.ws.window.statusBar().showMessage(f"live preview: {reason}", 8000)
         if self._last_frame is None:
             self.preview.set_message(f"No preview: {reason}")
@@ -440,7 +444,7 @@ class CapturePage(QWidget):
         cam = self.session.camera(self.target.currentText() or self.session.cameras[0].name)
         size = cam.size or (640, 480)
         found = [d for d in cam.detections if d is not None and d.found]
-        kwargs = {}
+        kwargs: dict = {"corners": [d.corners for d in found]}
         if len(found) >= 3:
             try:
                 res = calibrate(found, self.session.board, size, method="default")

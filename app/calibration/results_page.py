@@ -175,6 +175,8 @@ class ResultsPage(QWidget):
         lay = QVBoxLayout(self)
         lay.addLayout(top)
         lay.addWidget(tabs, 1)
+        self._stale: set[int] = set()
+        self.tabs.currentChanged.connect(self._draw_tab)
         self.camera.currentTextChanged.connect(lambda _: self.refresh())
         self.session.resultsChanged.connect(self.refresh)
         self.scatter_default.pointClicked.connect(lambda v, c: self._open(v, c, "default"))
@@ -192,6 +194,8 @@ class ResultsPage(QWidget):
         return out.results[name][method]
 
     def refresh(self) -> None:
+        """Mark every tab out of date and draw the one in view (drawing all of them at once
+        would stall the event loop for half a second on a big capture)."""
         out = self.session.outcome
         names = list(out.results) if out else []
         if [self.camera.itemText(i) for i in range(self.camera.count())] != names:
@@ -199,30 +203,55 @@ class ResultsPage(QWidget):
             self.camera.clear()
             self.camera.addItems(names)
             self.camera.blockSignals(False)
+        self._stale = set(range(self.tabs.count()))
+        if self.isVisible():
+            self._draw_tab(self.tabs.currentIndex())
+
+    def showEvent(self, event) -> None:
+        super().showEvent(event)
+        self._draw_tab(self.tabs.currentIndex())
+
+    def _draw_tab(self, k: int) -> None:
+        if k not in self._stale:
+            return
         a, b = self.result("default"), self.result("refined")
         if a is None or b is None:
             return
+        self._stale.discard(k)
+        [self._draw_tables, self._draw_bars, self._draw_boards, self._draw_blend,
+         self._draw_split][k](a, b)
+
+    def _draw_tables(self, a: CalibrationResult, b: CalibrationResult) -> None:
         self.table.set_rows(*comparison_rows(a, b))
-        used_views = [v.image for v in a.views]
+        names = [v.image for v in a.views]
         for plot, res, label in ((self.scatter_default, a, "default"),
                                  (self.scatter_refined, b, "refined")):
-            full = self._residuals_by_view(res)
-            plot.set_data(full, used_views, f"{label}: residual (px), RMS {res.rms_px:.3f}")
+            plot.set_data(self._residuals_by_view(res), names,
+                          f"{label}: residual (px), RMS {res.rms_px:.3f}")
         lim = max(self._limit(a), self._limit(b))
         self.scatter_default.set_limits(lim)
         self.scatter_refined.set_limits(lim)
-        self.bars.set_data(used_views, {"default": [v.rms_px if v.used else None
-                                                    for v in a.views],
-                                        "refined": [v.rms_px if v.used else None
-                                                    for v in b.views]})
+
+    def _draw_bars(self, a: CalibrationResult, b: CalibrationResult) -> None:
+        series = {"default": [v.rms_px if v.used else None for v in a.views],
+                  "refined": [v.rms_px if v.used else None for v in b.views]}
+        self.bars.set_data([v.image for v in a.views], series)
+        worst = max((r for s in series.values() for r in s if r is not None), default=1.0)
+        self.bars.set_threshold(1.15 * worst)
+
+    def _draw_boards(self, a: CalibrationResult, b: CalibrationResult) -> None:
         obj = self.session.board.object_points()
         boards = [obj @ R.T + t for R, t in zip(b.R_cam_board, b.t_cam_board, strict=True)]
         self.boards.set_data(boards, list(b.used_images),
                              frustum_size=0.5 * float(np.median([t[2] for t in b.t_cam_board])))
+
+    def _draw_blend(self, a: CalibrationResult, b: CalibrationResult) -> None:
         cam = self.session.camera(self.camera.currentText())
         self.blend_view.setMaximum(max(1, len(cam)))
         self._show_blend()
-        rep = out.split.get(self.camera.currentText())
+
+    def _draw_split(self, a: CalibrationResult, b: CalibrationResult) -> None:
+        rep = self.session.outcome.split.get(self.camera.currentText())
         if isinstance(rep, str):
             self.verdict.setText(f"Split halves not possible: {rep}")
         elif rep is not None:

@@ -58,6 +58,7 @@ class ReviewPage(QWidget):
         lay.addWidget(self.view, 1)
         lay.addLayout(bottom)
         self.current = -1
+        self._shown = None
         self.camera.currentTextChanged.connect(self._camera_changed)
         self.strip.currentChanged.connect(self.show_view)
         self.accept.toggled.connect(self._accept_toggled)
@@ -81,11 +82,15 @@ class ReviewPage(QWidget):
             self.camera.blockSignals(False)
             self._camera_changed()
             return
+        if self._shown != (self.cam().name, len(self.cam())):
+            self._camera_changed()
+            return
         self._update_statuses()
         self.show_view(self.current)
 
     def _camera_changed(self, *_):
         cam = self.cam()
+        self._shown = (cam.name, len(cam))
         self.strip.set_items(list(cam.names), self._thumbnail)
         self._update_statuses()
         self.current = -1

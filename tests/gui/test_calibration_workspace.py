@@ -191,3 +191,44 @@ def test_printable_board_export(qtbot, window, tmp_path):
     assert page.export_to(str(tmp_path / "board.pdf"), "pdf")
     assert (tmp_path / "board.pdf").read_bytes()[:4] == b"%PDF"
     assert page.export_to(str(tmp_path / "board.png"), "png")
+
+
+def _board_video(path: Path, poses: int = 3, frames_each: int = 25) -> None:
+    import cv2
+
+    from core.geometry import rotation_from_rvec
+    from core.synth import render_checkerboard
+
+    vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30, (640, 480))
+    for k in range(poses):
+        R = rotation_from_rvec([0.35 * (k - 1), 0.3 * (-1) ** k, 0.05 * k])
+        t = np.array([-0.12 + 0.03 * k, -0.08, 0.6])
+        img = render_checkerboard(LEFT, BOARD, R, t, rng=k, supersample=2).image
+        for _ in range(frames_each):  # the board held still for almost a second
+            vw.write(cv2.cvtColor(img, cv2.COLOR_GRAY2BGR))
+    vw.release()
+
+
+def test_live_preview_captures_steady_new_poses_from_a_video(qtbot, window, tmp_path):
+    from core.capture.sources import VideoFileSource
+
+    video = tmp_path / "board.avi"
+    _board_video(video)
+    page = window.cal.capture_page
+    window.cal.go(1)
+    live = page.start_live(VideoFileSource(str(video)))
+    qtbot.waitUntil(lambda: live.detections_done > 30, timeout=30_000)
+    shoot(window, "2-capture-live")
+    qtbot.waitUntil(lambda: page.live is None, timeout=30_000)  # the video ends by itself
+    cam = window.cal.session.camera("left")
+    assert 2 <= len(cam) <= 3  # one capture per steady pose, none twice
+    assert live.detections_done > 0 and live.frames_shown >= 60
+    wait_idle(qtbot, window)  # captured views are detected again with the full detector
+    assert all(d is not None and d.found and d.detector != "fast" for d in cam.detections)
+
+
+def test_a_video_that_cannot_be_read_is_refused(qtbot, window, tmp_path):
+    bad = tmp_path / "broken.avi"
+    bad.write_bytes(b"RIFF not really a video")
+    assert window.cal.capture_page.add_video_frames(str(bad), 5) == 0
+    assert window.errors and "video" in window.errors[-1][1].lower()
