@@ -290,6 +290,9 @@ class ResidualScatter(QWidget):
         self.plot_item.clear()
         for line in self._crosshair:
             self.plot_item.addItem(line, ignoreBounds=True)
+        # LegendItem re-lays itself out after every entry (quadratic in the views); lay it
+        # out once, after the last entry.
+        self._legend.updateSize = lambda: None
         labels, pattern = short_view_labels(self._names)
         self._legend_title.setText(f"view ({pattern})" if pattern else "view",
                                    color="#000000", size=f"{LABEL_FONT_PT}pt")
@@ -307,7 +310,9 @@ class ResidualScatter(QWidget):
             self.plot_item.addItem(item)
             self._legend.addItem(item, label)
             self._items.append(item)
+        del self._legend.updateSize  # back to the class's method
         self._legend.setColumnCount(1 if len(self._names) <= 14 else 2)
+        self._legend.updateSize()
         # LegendItem sizes itself from its entries' current heights, which may be stale
         # when it is refilled on screen: take its layout's own preferred size instead.
         self._legend.layout.invalidate()

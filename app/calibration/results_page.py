@@ -5,6 +5,7 @@ threshold, the boards in 3D, an undistorted preview and the split-halves map."""
 from __future__ import annotations
 
 import numpy as np
+from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import (
     QComboBox,
     QGridLayout,
@@ -224,13 +225,17 @@ class ResultsPage(QWidget):
     def _draw_tables(self, a: CalibrationResult, b: CalibrationResult) -> None:
         self.table.set_rows(*comparison_rows(a, b))
         names = [v.image for v in a.views]
-        for plot, res, label in ((self.scatter_default, a, "default"),
-                                 (self.scatter_refined, b, "refined")):
+        lim = max(self._limit(a), self._limit(b))
+
+        def draw(plot, res, label):
             plot.set_data(self._residuals_by_view(res), names,
                           f"{label}: residual (px), RMS {res.rms_px:.3f}")
-        lim = max(self._limit(a), self._limit(b))
-        self.scatter_default.set_limits(lim)
-        self.scatter_refined.set_limits(lim)
+            plot.set_limits(lim)
+
+        # One plot per turn of the event loop (each takes ~50 ms with 25 views), with a
+        # repaint between them, so the window never freezes for their sum.
+        QTimer.singleShot(0, lambda: draw(self.scatter_default, a, "default"))
+        QTimer.singleShot(40, lambda: draw(self.scatter_refined, b, "refined"))
 
     def _draw_bars(self, a: CalibrationResult, b: CalibrationResult) -> None:
         series = {"default": [v.rms_px if v.used else None for v in a.views],
