@@ -156,6 +156,8 @@ class CapturePage(QWidget):
         self.advice.setWordWrap(True)
         self.advice.setStyleSheet("font-size: 13px; padding: 4px; background: #eef5ff;")
         self.rate = QLabel()
+        self.tilts = QLabel()
+        self.tilts.setWordWrap(True)
         box_cam = QGroupBox("Cameras")
         lc = QHBoxLayout(box_cam)
         lc.addWidget(self.mono)
@@ -178,6 +180,7 @@ class CapturePage(QWidget):
         right = QVBoxLayout()
         right.addWidget(QLabel("<b>Coverage</b>: corners captured per image cell"))
         right.addWidget(self.coverage, 1)
+        right.addWidget(self.tilts)
         right.addWidget(QLabel("<b>Where to hold the board next</b>"))
         right.addWidget(self.advice)
         right.addWidget(self.rate)
@@ -430,9 +433,9 @@ class CapturePage(QWidget):
         gx, gy = cov.grid
         u = (np.arange(gx) + 0.5) * w / gx
         v = (np.arange(gy) + 0.5) * h / gy
-        self.coverage.set_data(u, v, cov.counts.astype(float),
-                               f"{100 * cov.fraction_covered:.0f}% of the image covered",
-                               units="corners")
+        self.coverage.set_mask(cov.counts, f"{100 * cov.fraction_covered:.0f}% of the image "
+                               "covered", u=u, v=v, label="corners", units="count",
+                               image_size=size)
 
     def update_guidance(self) -> None:
         """Advice from the engine on the next pose that most reduces the uncertainty of fx
@@ -461,7 +464,23 @@ class CapturePage(QWidget):
             return
         self.guidance = g
         self.advice.setText(g.advice)
+        self.show_tilts(kwargs.get("R_cam_board"))
         self.preview.set_polygon(g.best.outline if g.best is not None else None)
+
+    def show_tilts(self, R_cam_board) -> None:
+        """Which tilt directions the views cover, from the engine's poses."""
+        from core.capture.coverage import TILT_BINS, tilt_coverage
+
+        if not R_cam_board:
+            self.tilts.setText("<b>Tilts</b>: known once 3 views are calibrated")
+            return
+        tc = tilt_coverage(R_cam_board)
+        parts = [f"{b} {tc.counts[b]}" + (f" (up to {tc.max_angle_deg[b]:.0f}°)"
+                                          if b != "flat" and tc.counts[b] else "")
+                 for b in TILT_BINS]
+        missing = (f"; <span style='color:#b00'>missing: {', '.join(tc.missing)}</span>"
+                   if tc.missing else "")
+        self.tilts.setText("<b>Tilts</b>: " + ", ".join(parts) + missing)
 
     def _clear(self) -> None:
         if self.live is not None:

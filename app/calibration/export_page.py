@@ -54,8 +54,13 @@ class ExportPage(QWidget):
         lay.addLayout(grid)
         lay.addWidget(self.log, 1)
         self.session.resultsChanged.connect(self.refresh)
+        self.what.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToContents)
+        self.what.setMinimumContentsLength(14)
         ws_window = workspace.window
         ws_window.save_action.triggered.connect(lambda: self._ask("courtside"))
+        for fmt, label, _ in FORMATS[1:]:
+            action = ws_window.export_menu.addAction(f"{label}...")
+            action.triggered.connect(lambda _=False, f=fmt: self._ask(f))
         self.refresh()
 
     def refresh(self) -> None:

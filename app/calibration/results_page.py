@@ -254,6 +254,7 @@ class ResultsPage(QWidget):
         cam = self.session.camera(self.camera.currentText())
         self.blend_view.setMaximum(max(1, len(cam)))
         self._show_blend()
+        self.blend.set_blend(100)
 
     def _draw_split(self, a: CalibrationResult, b: CalibrationResult) -> None:
         rep = self.session.outcome.split.get(self.camera.currentText())
@@ -263,7 +264,10 @@ class ResultsPage(QWidget):
             self.verdict.setText(f"<b>{rep.verdict}</b>. The views were dealt into two halves "
                                  "and each was calibrated alone; the map shows how far their "
                                  "projections differ across the image.")
-            self.split.set_data(rep.u, rep.v, rep.difference_px, rep.verdict, units="px")
+            self.split.set_data(rep.u, rep.v, rep.difference_px,
+                                "difference between the halves' projections", units="px",
+                                label="difference", image_size=self.session.camera(
+                                    self.camera.currentText()).size)
 
     @staticmethod
     def _residuals_by_view(res: CalibrationResult) -> list[np.ndarray]:

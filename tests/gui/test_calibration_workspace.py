@@ -70,6 +70,8 @@ def test_wizard_end_to_end_on_a_rendered_stereo_pair(qtbot, window, pair_folder,
     assert all(d.found for c in cal.session.cameras for d in c.detections)
     shoot(window, "2-capture")
     cal.go(2)
+    cal.review_page.strip.model().wait_for_done()
+    qtbot.wait(200)
     shoot(window, "3-review")
     cal.go(3)
     ticks = []
