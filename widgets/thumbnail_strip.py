@@ -224,7 +224,7 @@ def item_size(box: QSize) -> QSize:
 
 
 class _ThumbnailDelegate(QStyledItemDelegate):
-    """Paint a thumbnail (or a placeholder), its caption and its status badge."""
+    """Paint a thumbnail (a grey tile while it loads), its caption and its status badge."""
 
     def __init__(self, parent: QObject | None = None) -> None:
         super().__init__(parent)
