@@ -144,6 +144,37 @@ def cmd_export(args) -> int:
     return 0
 
 
+def cmd_register_court(args) -> int:
+    if args.list_keypoints:
+        from .court import list_keypoints
+
+        width = max(len(name) for name, _ in list_keypoints())
+        for name, xyz in list_keypoints():
+            print(f"{name:<{width}}  {xyz[0]:7.3f}  {xyz[1]:7.3f}  {xyz[2]:6.3f}")
+        return 0
+    missing = [opt for opt in ("rig", "points", "out") if getattr(args, opt) is None]
+    if missing:
+        raise CourtsideError("register-court needs " + ", ".join(f"--{m}" for m in missing)
+                             + " (or --list-keypoints to see the keypoint names)")
+    from .court_registration import load_points, register_court
+    from .io.rig_file import load_rig, save_rig
+
+    rig = load_rig(args.rig)
+    points = load_points(args.points)
+    reg = register_court(rig, points, max_px=args.max_px)
+    for cam, errs in reg.per_point_px.items():
+        print(f"camera {cam}: reprojection error per keypoint (px)")
+        width = max(len(k) for k in errs)
+        for name, err in errs.items():
+            print(f"  {name:<{width}}  {err:6.2f}")
+    print(f"rms {reg.rms_px:.2f} px")
+    for cam, pos in reg.camera_positions.items():
+        print(f"camera {cam} at x={pos[0]:.3f} y={pos[1]:.3f} z={pos[2]:.3f} m (court frame)")
+    save_rig(args.out, reg.rig)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from .demo import run_demo
 
@@ -199,6 +230,18 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--to", required=True, choices=("opencv", "ros", "kalibr", "colmap"))
     q.add_argument("--out", required=True, metavar="PATH")
     q.set_defaults(func=cmd_export)
+
+    q = sub.add_parser("register-court",
+                       help="pose a calibrated rig in the court frame from clicked keypoints")
+    q.add_argument("--rig", metavar="RIG.json", help="the calibrated rig (courtside.rig/1)")
+    q.add_argument("--points", metavar="POINTS.json",
+                   help='clicked keypoints: {"left": {"KEYPOINT": [u, v], ...}, "right": ...}')
+    q.add_argument("--out", metavar="RIG.json", help="the rig in the court frame")
+    q.add_argument("--max-px", type=float, default=3.0, metavar="PX",
+                   help="refuse if any keypoint reprojects further than this (default: 3)")
+    q.add_argument("--list-keypoints", action="store_true",
+                   help="print every keypoint name with its court coordinates and exit")
+    q.set_defaults(func=cmd_register_court)
 
     q = sub.add_parser("demo", help="the whole pipeline on the built-in demo data, headless")
     q.add_argument("--out", required=True, metavar="DIR")

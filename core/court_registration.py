@@ -1,0 +1,290 @@
+"""Register a calibrated stereo rig to the court from clicked court keypoints.
+
+Each camera's clicked keypoints (named as in :data:`core.court.KEYPOINTS`) first give that
+camera's court pose on its own (``cv2.solvePnP``: IPPE on the ground points for a start,
+then iterative refinement). The rig's relative poses, known from the stereo calibration,
+are then held fixed and ONE pose -- the rig's world frame in the court frame -- is refined
+by least squares on the reprojection errors of every point in every camera, so both
+cameras end up consistent with each other and with the court.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+from scipy.optimize import least_squares
+
+from .court import KEYPOINTS
+from .errors import CourtsideError, FormatError
+from .geometry import rotation_from_rvec, rvec_from_rotation
+from .io.json_files import read_text
+from .rig import PosedCamera, Rig
+
+MIN_POINTS = 4
+_MIN_SPREAD_M = 0.25  # rms spread across the main direction below which points are "a line"
+
+
+@dataclass(frozen=True)
+class Registration:
+    """A rig registered to the court.
+
+    Attributes
+    ----------
+    rig : Rig
+        The cameras posed in the court frame (``frame == "court"``), stereo report kept.
+    per_point_px : dict of str to dict of str to float
+        ``per_point_px[camera][keypoint]``: reprojection error in pixels after the fit.
+    camera_positions : dict of str to ndarray, shape (3,)
+        Each camera's optical centre in the court frame, metres.
+    rms_px : float
+        Root mean square reprojection error over every point of every camera.
+    """
+
+    rig: Rig
+    per_point_px: dict[str, dict[str, float]]
+    camera_positions: dict[str, np.ndarray]
+    rms_px: float
+
+
+def _valid_names() -> str:
+    return ", ".join(KEYPOINTS)
+
+
+def _check_camera_points(name: str, pts: dict[str, tuple[float, float]]
+                         ) -> tuple[list[str], np.ndarray, np.ndarray]:
+    unknown = [k for k in pts if k not in KEYPOINTS]
+    if unknown:
+        raise CourtsideError(
+            f"camera {name!r}: unknown keypoint name(s) {', '.join(map(repr, unknown))}; "
+            f"valid names are: {_valid_names()} (courtside register-court --list-keypoints)")
+    names = list(pts)
+    if len(names) < MIN_POINTS:
+        known = ", ".join(names) if names else "none"
+        raise CourtsideError(
+            f"camera {name!r}: {len(names)} keypoint(s) given ({known}); at least "
+            f"{MIN_POINTS} are needed: click more court keypoints in this camera's image")
+    X = np.array([KEYPOINTS[k] for k in names], dtype=float)
+    uv = np.array([pts[k] for k in names], dtype=float).reshape(-1, 2)
+    if not np.all(np.isfinite(uv)):
+        raise CourtsideError(f"camera {name!r}: pixel coordinates must be finite numbers")
+    s = np.linalg.svd(X - X.mean(axis=0), compute_uv=False)
+    if s[1] / math.sqrt(len(X)) < _MIN_SPREAD_M:
+        raise CourtsideError(
+            f"camera {name!r}: the keypoints {', '.join(names)} lie (nearly) on one line, "
+            "which cannot fix the camera's pose; add keypoints off that line (for example a "
+            "service line corner and a baseline corner)")
+    return names, X, uv
+
+
+def _reproj(cam: PosedCamera, R: np.ndarray, t: np.ndarray, X: np.ndarray,
+            uv: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(cam.camera.project(X, R, t) - uv, axis=1)
+
+
+def _single_camera_pose(cam: PosedCamera, X: np.ndarray, uv: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """The court pose ``(R_cam_court, t_cam_court)`` of one camera from its own points."""
+    K, dist = cam.camera.K, np.asarray(cam.camera.dist, dtype=float)
+    ground = np.abs(X[:, 2]) < 1e-9
+    guesses: list[tuple[np.ndarray, np.ndarray]] = []
+    if ground.sum() >= MIN_POINTS and np.linalg.svd(
+            X[ground, :2] - X[ground, :2].mean(axis=0), compute_uv=False)[1] > 1e-6:
+        n, rvecs, tvecs, _ = cv2.solvePnPGeneric(
+            X[ground].reshape(-1, 1, 3), uv[ground].reshape(-1, 1, 2), K, dist,
+            flags=cv2.SOLVEPNP_IPPE)
+        guesses += [(np.asarray(rvecs[i], float), np.asarray(tvecs[i], float))
+                    for i in range(n)]
+    if not guesses:
+        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv.reshape(-1, 1, 2), K, dist,
+                                      flags=cv2.SOLVEPNP_SQPNP)
+        if ok:
+            guesses.append((rvec, tvec))
+    best = None
+    for rvec, tvec in guesses:
+        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv.reshape(-1, 1, 2), K, dist,
+                                      rvec.copy(), tvec.copy(), useExtrinsicGuess=True,
+                                      flags=cv2.SOLVEPNP_ITERATIVE)
+        if not ok:
+            continue
+        R, t = rotation_from_rvec(rvec), np.asarray(tvec, float).reshape(3)
+        if np.any((X @ R.T + t)[:, 2] <= 0):
+            continue
+        err = float(np.sqrt(np.mean(_reproj(cam, R, t, X, uv) ** 2)))
+        if best is None or err < best[0]:
+            best = (err, R, t)
+    if best is None:
+        raise CourtsideError(
+            f"camera {cam.name!r}: no camera pose puts all its keypoints in front of it; "
+            "check that each click is on the keypoint it is named for")
+    return best[1], best[2]
+
+
+def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], *,
+                   max_px: float = 3.0) -> Registration:
+    """Pose a calibrated rig in the court frame from clicked court keypoints.
+
+    Parameters
+    ----------
+    rig : Rig
+        The calibrated cameras in any common frame (usually ``"left"``, from
+        ``stereo-calibrate``); their relative poses are kept exactly.
+    points : dict
+        ``{camera_name: {keypoint_name: (u, v)}}``, distorted pixels, keypoint names from
+        :data:`core.court.KEYPOINTS`. Every camera named must have at least 4 keypoints,
+        not all on one line. Rig cameras without points are posed through the rig.
+    max_px : float
+        The largest reprojection error any point may keep after the fit.
+
+    Returns
+    -------
+    Registration
+
+    Raises
+    ------
+    CourtsideError
+        An unknown camera or keypoint name, fewer than 4 keypoints or collinear keypoints in
+        a camera, no valid pose, or points that do not fit (error above ``max_px``: the
+        message names the worst of them).
+    """
+    if not points:
+        raise CourtsideError("no keypoints given; give clicked court keypoints for at least "
+                             "one camera of the rig")
+    rig_names = [c.name for c in rig.cameras]
+    data: dict[str, tuple[PosedCamera, list[str], np.ndarray, np.ndarray]] = {}
+    for cam_name, pts in points.items():
+        if cam_name not in rig_names:
+            raise CourtsideError(f"keypoints are given for camera {cam_name!r}, which is not "
+                                 f"in the rig (its cameras: {', '.join(rig_names)})")
+        cam = rig.camera(cam_name)
+        names, X, uv = _check_camera_points(cam_name, pts)
+        data[cam_name] = (cam, names, X, uv)
+
+    # Unknown: the rig's world frame W in the court frame C, x_W = R_WC x_C + t_WC; then
+    # camera i: R_iC = R_iW R_WC, t_iC = R_iW t_WC + t_iW.
+    def poses(params: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        R_WC, t_WC = rotation_from_rvec(params[:3]), params[3:]
+        return {c.name: (c.R_cam_world @ R_WC, c.R_cam_world @ t_WC + c.t_cam_world)
+                for c in rig.cameras}
+
+    def residuals(params: np.ndarray) -> np.ndarray:
+        ps = poses(params)
+        return np.concatenate([(cam.camera.project(X, *ps[n]) - uv).ravel()
+                               for n, (cam, _, X, uv) in data.items()])
+
+    candidates = []
+    for cam, _, X, uv in data.values():
+        R_iC, t_iC = _single_camera_pose(cam, X, uv)
+        R_WC = cam.R_cam_world.T @ R_iC
+        t_WC = cam.R_cam_world.T @ (t_iC - cam.t_cam_world)
+        candidates.append(np.concatenate([rvec_from_rotation(R_WC), t_WC]))
+    x0 = min(candidates, key=lambda p: float(np.sum(residuals(p) ** 2)))
+    fit = least_squares(residuals, x0, method="lm", x_scale="jac")
+    final = poses(fit.x)
+
+    per_point: dict[str, dict[str, float]] = {}
+    all_err: list[float] = []
+    for n, (cam, names, X, uv) in data.items():
+        R, t = final[n]
+        if np.any((X @ R.T + t)[:, 2] <= 0):
+            raise CourtsideError(f"camera {n!r}: the fitted pose puts keypoints behind the "
+                                 "camera; check the clicks and their names")
+        err = _reproj(cam, R, t, X, uv)
+        per_point[n] = {k: float(e) for k, e in zip(names, err, strict=True)}
+        all_err += [float(e) for e in err]
+    rms = float(np.sqrt(np.mean(np.square(all_err))))
+
+    bad = sorted(((e, n, k) for n, d in per_point.items() for k, e in d.items()
+                  if e > max_px), reverse=True)
+    if bad:
+        listed = ", ".join(f"{n}/{k} {e:.1f} px" for e, n, k in bad[:5])
+        more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
+        raise CourtsideError(
+            f"points that do not fit (reprojection error above {max_px:g} px after the "
+            f"registration): {listed}{more}; rms {rms:.1f} px. Check that these clicks are on "
+            "the keypoints they are named for, or remove them")
+
+    cameras = tuple(PosedCamera(c.name, c.camera, final[c.name][0], final[c.name][1])
+                    for c in rig.cameras)
+    court_rig = replace(rig, cameras=cameras, frame="court")
+    positions = {c.name: c.centre_world for c in cameras}
+    return Registration(rig=court_rig, per_point_px=per_point, camera_positions=positions,
+                        rms_px=rms)
+
+
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"non-finite number {name}")
+
+
+def _finite(text: str) -> float:
+    v = float(text)
+    if not math.isfinite(v):
+        raise ValueError(f"non-finite number {text}")
+    return v
+
+
+def load_points(path: str | os.PathLike) -> dict[str, dict[str, tuple[float, float]]]:
+    """Read clicked court keypoints (POINTS.json of DESIGN.md).
+
+    The file is ``{"left": {"KEYPOINT": [u, v], ...}, "right": {...}}`` in distorted pixels;
+    an optional ``"format": "courtside.points/1"`` is accepted.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    dict
+        ``{camera: {keypoint: (u, v)}}``. Keypoint names are checked by
+        :func:`register_court`, not here.
+
+    Raises
+    ------
+    InputFileError
+        The file is missing or unreadable.
+    FormatError
+        Not JSON, not an object of objects, a value that is not two finite numbers.
+    """
+    p = Path(path)
+    text = read_text(p, "a POINTS.json file of clicked court keypoints")
+    hint = ('expected {"left": {"near_baseline_singles_left": [u, v], ...}, "right": {...}}')
+    try:
+        doc = json.loads(text, parse_constant=_refuse_constant, parse_float=_finite)
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"{p} is not valid JSON ({exc.msg} at line {exc.lineno}, column "
+                          f"{exc.colno}); {hint}") from exc
+    except ValueError as exc:
+        raise FormatError(f"{p} contains a {exc}; pixel coordinates must be finite") from exc
+    if not isinstance(doc, dict):
+        raise FormatError(f"{p}: expected a JSON object, got a JSON {type(doc).__name__}; "
+                          f"{hint}")
+    fmt = doc.pop("format", None)
+    if fmt is not None and fmt != "courtside.points/1":
+        raise FormatError(f"{p}: \"format\" is {fmt!r}; a POINTS.json file has no format or "
+                          "\"courtside.points/1\"")
+    if not doc:
+        raise FormatError(f"{p} holds no cameras; {hint}")
+    out: dict[str, dict[str, tuple[float, float]]] = {}
+    for cam, pts in doc.items():
+        if not isinstance(pts, dict):
+            raise FormatError(f"{p}: \"{cam}\" must be an object of keypoint: [u, v], got a "
+                              f"JSON {type(pts).__name__}; {hint}")
+        cam_pts: dict[str, tuple[float, float]] = {}
+        for name, uv in pts.items():
+            if (not isinstance(uv, list) or len(uv) != 2
+                    or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                               for v in uv)):
+                raise FormatError(f"{p}: \"{cam}\" / \"{name}\" must be [u, v], two numbers "
+                                  f"(pixels), got {json.dumps(uv)}")
+            u, v = float(uv[0]), float(uv[1])
+            if not (math.isfinite(u) and math.isfinite(v)):
+                raise FormatError(f"{p}: \"{cam}\" / \"{name}\" is not finite")
+            cam_pts[name] = (u, v)
+        out[cam] = cam_pts
+    return out
