@@ -1,0 +1,199 @@
+"""Rendered rallies with ground truth: an ITF court, two courtside cameras, and a ball whose
+flight follows :mod:`core.tracking.physics`, imaged with motion blur, sensor noise and
+distractors (a moving player-sized blob, a static ball-coloured object).
+
+The court and net are rendered once per camera (ray-plane intersections, supersampled);
+each frame then draws the ball into a small region of interest only, so a rally of
+thousands of frames renders at hundreds of frames per second.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from ..camera import CameraModel
+from ..court import NET_HEIGHT_CENTRE_M, NET_HEIGHT_POSTS_M, NET_POST_Y_M, court_lines
+from ..rig import PosedCamera, Rig
+from ..tracking.physics import BALL_RADIUS, Shot
+
+COURT_BGR = np.array([140, 95, 55], float)      # blue hard court
+SURROUND_BGR = np.array([80, 120, 60], float)   # green surround
+LINE_BGR = np.array([235, 235, 235], float)
+NET_BGR = np.array([40, 40, 40], float)
+BALL_BGR = np.array([60, 225, 215], float)      # optic yellow
+
+
+def look_at(centre: np.ndarray, target: np.ndarray, up=(0.0, 0.0, 1.0)):
+    """Pose ``(R_cam_world, t_cam_world)`` of a camera at ``centre`` looking at ``target``
+    (camera x right, y down, z forward)."""
+    c, tg = np.asarray(centre, float), np.asarray(target, float)
+    z = tg - c
+    z /= np.linalg.norm(z)
+    x = np.cross(z, np.asarray(up, float))
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    R = np.stack([x, y, z])
+    return R, -R @ c
+
+
+def courtside_rig(image_size=(1280, 720), focal_px: float = 1500.0) -> Rig:
+    """Two cameras high behind the near baseline, one each side, looking at the near half
+    (the baseline and both sidelines in view), in the court frame."""
+    w, h = image_size
+    cams = []
+    for name, side in (("left", 1.0), ("right", -1.0)):
+        cam = CameraModel(focal_px, focal_px, (w - 1) / 2 + 3 * side, (h - 1) / 2 - 2, 0.0,
+                          np.array([-0.05, 0.02, 0.0, 0.0, 0.0]), image_size)
+        R, t = look_at(np.array([-19.0, 6.5 * side, 6.5]), np.array([-7.0, 0.8 * side, 0.0]))
+        cams.append(PosedCamera(name, cam, R, t))
+    return Rig(tuple(cams), "court")
+
+
+def _render_background(pc: PosedCamera, supersample: int = 1) -> np.ndarray:
+    cam = pc.camera
+    w, h = cam.image_size
+    s = supersample
+    off = (np.arange(s) + 0.5) / s - 0.5
+    uu = (np.arange(w)[:, None] + off[None, :]).ravel()
+    vv = (np.arange(h)[:, None] + off[None, :]).ravel()
+    U, V = np.meshgrid(uu, vv)
+    rays = cam.rays(np.column_stack([U.ravel(), V.ravel()]))
+    Rt = pc.R_cam_world.T
+    d = rays @ Rt.T
+    o = pc.centre_world
+    img = np.empty((len(d), 3))
+    img[:] = SURROUND_BGR * 0.8
+    lam = np.where(d[:, 2] < -1e-9, -o[2] / np.where(d[:, 2] < -1e-9, d[:, 2], -1.0), np.inf)
+    g = o[None, :] + lam[:, None] * d
+    ground = np.isfinite(lam)
+    x, y = g[:, 0], g[:, 1]
+    court = ground & (np.abs(x) < 11.885 + 4.0) & (np.abs(y) < 5.485 + 2.5)
+    img[ground] = SURROUND_BGR
+    img[court] = COURT_BGR
+    for line in court_lines():
+        x0, x1 = sorted((line.x0, line.x1))
+        y0, y1 = sorted((line.y0, line.y1))
+        m = ground & (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+        img[m] = LINE_BGR
+    # the net: the plane x = 0 between the posts, sagging to its centre height
+    lam_n = np.where(np.abs(d[:, 0]) > 1e-9, -o[0] / np.where(np.abs(d[:, 0]) > 1e-9,
+                                                            d[:, 0], 1.0), np.inf)
+    pn = o[None, :] + lam_n[:, None] * d
+    top = NET_HEIGHT_CENTRE_M + (NET_HEIGHT_POSTS_M - NET_HEIGHT_CENTRE_M) * (
+        np.abs(pn[:, 1]) / NET_POST_Y_M) ** 2
+    net = (lam_n > 0) & (lam_n < lam) & (np.abs(pn[:, 1]) <= NET_POST_Y_M) & \
+        (pn[:, 2] >= 0) & (pn[:, 2] <= top)
+    img[net] = 0.5 * img[net] + 0.5 * NET_BGR
+    img = img.reshape(h, s, w, s, 3).mean(axis=(1, 3))
+    rng = np.random.default_rng(7)
+    texture = cv2.GaussianBlur(rng.normal(0, 6, (h, w)), (0, 0), 3)
+    return np.clip(img + texture[..., None], 0, 255).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class RallyFrameTruth:
+    frame: int
+    t: float
+    xyz: np.ndarray                  # ball centre at mid-exposure, court frame
+    uv: dict[str, np.ndarray] = field(default_factory=dict)   # per camera, distorted px
+    visible: dict[str, bool] = field(default_factory=dict)
+
+
+class RallyRenderer:
+    """Renders a shot seen by the rig's cameras, frame by frame (streaming).
+
+    Parameters
+    ----------
+    rig : Rig
+        Cameras posed in the court frame.
+    shot : Shot
+        The ball's flight (:func:`core.tracking.physics.simulate_shot`).
+    fps : float
+    exposure_s : float
+        Shutter time: the ball is drawn at ``blur_steps`` positions across it.
+    """
+
+    def __init__(self, rig: Rig, shot: Shot, *, fps: float = 340.0, exposure_s: float = 1e-3,
+                 blur_steps: int = 6, noise_std: float = 2.5, distractors: bool = True,
+                 seed: int = 0) -> None:
+        self.rig, self.shot, self.fps = rig, shot, float(fps)
+        self.exposure_s, self.blur_steps = exposure_s, blur_steps
+        self.noise_std, self.distractors = noise_std, distractors
+        self.rng = np.random.default_rng(seed)
+        self.background = {c.name: _render_background(c) for c in rig.cameras}
+        # Sensor noise from a bank of frames, cycled: drawing 1280x720x3 normals per frame
+        # would cost more than the rest of the rendering.
+        w, h = rig.cameras[0].camera.image_size
+        self._noise = [self.rng.normal(0, noise_std, (h, w, 3)).astype(np.float32)
+                       for _ in range(7)]
+        self.n_frames = int(np.floor((shot.t_end - shot.t_start) * self.fps))
+
+    def _project(self, pc: PosedCamera, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        Xc = X @ pc.R_cam_world.T + pc.t_cam_world
+        uv = pc.camera.project(X, pc.R_cam_world, pc.t_cam_world)
+        r = pc.camera.fx * BALL_RADIUS / Xc[:, 2]
+        return uv, r
+
+    @staticmethod
+    def _draw_disc(img: np.ndarray, uv: np.ndarray, r: np.ndarray, colour: np.ndarray) -> None:
+        """Composite a ball imaged at positions ``uv`` (K, 2) with radii ``r`` (K,) over the
+        exposure: the coverage of each pixel is averaged over the K positions (motion
+        blur), each disc anti-aliased by 4x supersampling within the region it touches."""
+        h, w = img.shape[:2]
+        x0 = int(np.floor(np.min(uv[:, 0] - r) - 2))
+        x1 = int(np.ceil(np.max(uv[:, 0] + r) + 2))
+        y0 = int(np.floor(np.min(uv[:, 1] - r) - 2))
+        y1 = int(np.ceil(np.max(uv[:, 1] + r) + 2))
+        if x1 < 0 or y1 < 0 or x0 >= w or y0 >= h or not np.all(np.isfinite(uv)):
+            return
+        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w - 1), min(y1, h - 1)
+        s = 4
+        ys = y0 + (np.arange((y1 - y0 + 1) * s) + 0.5) / s - 0.5
+        xs = x0 + (np.arange((x1 - x0 + 1) * s) + 0.5) / s - 0.5
+        cover = np.zeros((len(ys), len(xs)))
+        for (u, v), rr in zip(uv, r, strict=True):
+            cover += ((xs[None, :] - u) ** 2 + (ys[:, None] - v) ** 2) <= rr * rr
+        cover /= len(uv)
+        a = cover.reshape(y1 - y0 + 1, s, x1 - x0 + 1, s).mean(axis=(1, 3))[..., None]
+        roi = img[y0:y1 + 1, x0:x1 + 1]
+        img[y0:y1 + 1, x0:x1 + 1] = (1 - a) * roi + a * colour[None, None, :]
+
+    def frames(self) -> Iterator[tuple[dict[str, np.ndarray], RallyFrameTruth]]:
+        """Yield ``({camera: BGR uint8 frame}, truth)`` for every frame."""
+        offsets = (np.arange(self.blur_steps) + 0.5) / self.blur_steps - 0.5
+        for i in range(self.n_frames):
+            t = self.shot.t_start + i / self.fps  # mid-exposure; frame i is at i / fps
+            ts = np.clip(t + offsets * self.exposure_s, self.shot.t_start, self.shot.t_end)
+            X = self.shot.positions(ts)
+            Xmid = self.shot.positions(np.array([t]))[0]
+            out, uvs, vis = {}, {}, {}
+            for pc in self.rig.cameras:
+                img = self.background[pc.name].copy()
+                if self.distractors:
+                    self._distract(img, pc, i)
+                uv, r = self._project(pc, X)
+                self._draw_disc(img, uv, r, BALL_BGR)
+                if self.noise_std > 0 and img.shape == self._noise[0].shape:
+                    img += self._noise[(i + len(out)) % len(self._noise)]
+                out[pc.name] = np.clip(img, 0, 255).astype(np.uint8)
+                uvm, _ = self._project(pc, Xmid[None, :])
+                uvs[pc.name] = uvm[0]
+                w, h = pc.camera.image_size
+                vis[pc.name] = bool(0 <= uvm[0, 0] < w and 0 <= uvm[0, 1] < h)
+            yield out, RallyFrameTruth(i, t, Xmid, uvs, vis)
+
+    def _distract(self, img: np.ndarray, pc: PosedCamera, i: int) -> None:
+        # a player: a tall dark blob moving along the baseline
+        y = -3.0 + 6.0 * ((i / max(self.n_frames, 1)) % 1.0)
+        body = np.array([[-13.0, y, 0.9]])
+        uv, r = self._project(pc, body)
+        cv2.ellipse(img, (int(uv[0, 0]), int(uv[0, 1])),
+                    (max(int(r[0] * 7), 3), max(int(r[0] * 26), 6)), 0, 0, 360,
+                    (50, 60, 80), -1, cv2.LINE_AA)
+        # a spare ball lying by the net post: ball-coloured, never moving
+        uv, r = self._project(pc, np.array([[-0.5, NET_POST_Y_M + 0.4, BALL_RADIUS]]))
+        self._draw_disc(img, uv, r, BALL_BGR)

@@ -1,0 +1,350 @@
+"""Tennis-ball detection in one camera's frames, streamed one frame at a time.
+
+Two stages keep it fast enough for 1280x720 frames at 340 fps on one core:
+
+1. **Motion**, on a copy downscaled ``downscale`` times (320x180 for the default 4): the
+   absolute difference to a running-average background (``cv2.accumulateWeighted``),
+   largest over the three colour channels (grey levels alone barely separate a yellow
+   ball from a white line; the blue channel does), is thresholded and dilated, and its
+   connected components give regions of interest.
+   Anything that does not move (a ball lying on the court, the lines, a still player) is
+   absorbed into the background and never reaches the second stage.
+2. **Colour and shape**, at full resolution but only inside those regions: an HSV gate for
+   optic yellow, connected components gated by size, circularity ``4 pi A / P^2`` (relaxed
+   for motion-blurred streaks, whose minor axis must fit the radius range instead) and the
+   fraction of the blob that moved. The sub-pixel centre is the centroid weighted by
+   "yellowness" ``min(R, G) - B`` above the local background, over the blob grown by two
+   pixels: partially covered edge pixels weigh in proportion to their coverage, so the
+   centroid is unbiased, and for a streak it is the mid-exposure position.
+
+Several candidates per frame are kept, best first; choosing among them is the job of the
+stereo association and the trajectory fit. Pixel (0, 0) is the centre of the top-left
+pixel (OpenCV); coordinates are distorted full-resolution pixels.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..errors import CourtsideError, ImageError
+
+_KERNEL3 = np.ones((3, 3), np.uint8)
+_GROW = 2   # pixels by which a blob is grown for the weighted centroid
+
+
+class FrameError(ImageError):
+    """A frame handed to the detector has the wrong type, shape or size."""
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Settings of :class:`BallDetector`.
+
+    Attributes
+    ----------
+    hue_range : (int, int)
+        Ball hue in OpenCV's 0-180 scale. Optic yellow is ~30-35; 25-45 tolerates white
+        balance errors while excluding skin and clay (hue < 20) and green courts (> 50).
+    min_saturation, min_value : int
+        HSV gate floors (0-255): a washed-out or dark yellow is not the ball. White lines
+        fail the saturation floor, shadows the value floor.
+    min_radius_px, max_radius_px : float
+        Expected ball radius at full resolution (for a streak: its half-width).
+    min_circularity : float
+        Minimum ``4 pi A / P^2`` (perimeter corrected by half a pixel) of a round blob.
+    max_elongation : float
+        Longest accepted streak, major / minor axis.
+    min_fill : float
+        A streak's area over that of its moment ellipse: rejects ragged shapes.
+    diff_threshold : int
+        Difference in any colour channel, grey levels, to the background that counts as motion.
+    downscale : int
+        Reduction of the motion stage (2 or 4: 640x360 or 320x180 for 1280x720).
+    background_alpha : float
+        Weight of a new frame in the running background (0.05: time constant ~20 frames).
+    min_motion_fraction : float
+        Fraction of a blob's downscaled footprint that must have moved.
+    yellowness_ref : float
+        ``min(R, G) - B`` of a well-lit ball, for the colour part of the score.
+    max_candidates : int
+        Candidates kept per frame.
+    max_regions : int
+        Motion regions examined per frame (smallest first), bounding the cost of a frame
+        in which much moves (a camera bump).
+    """
+
+    hue_range: tuple[int, int] = (25, 45)
+    min_saturation: int = 80
+    min_value: int = 90
+    min_radius_px: float = 2.0
+    max_radius_px: float = 12.0
+    min_circularity: float = 0.6
+    max_elongation: float = 6.0
+    min_fill: float = 0.65
+    diff_threshold: int = 18
+    downscale: int = 4
+    background_alpha: float = 0.05
+    min_motion_fraction: float = 0.2
+    yellowness_ref: float = 100.0
+    max_candidates: int = 8
+    max_regions: int = 32
+
+    def __post_init__(self) -> None:
+        h0, h1 = self.hue_range
+        if not 0 <= h0 <= h1 <= 180:
+            raise CourtsideError(f"hue_range {self.hue_range} must satisfy 0 <= lo <= hi "
+                                 "<= 180 (OpenCV hue scale)")
+        if not 0 < self.min_radius_px <= self.max_radius_px:
+            raise CourtsideError(f"radius range ({self.min_radius_px}, {self.max_radius_px})"
+                                 " must be positive and increasing")
+        if int(self.downscale) != self.downscale or self.downscale < 1:
+            raise CourtsideError(f"downscale {self.downscale} must be a positive integer")
+        if not 0 < self.background_alpha <= 1:
+            raise CourtsideError(f"background_alpha {self.background_alpha} must be in (0, 1]")
+        if self.max_candidates < 1 or self.max_regions < 1:
+            raise CourtsideError("max_candidates and max_regions must be at least 1")
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One ball candidate in one frame.
+
+    Attributes
+    ----------
+    u, v : float
+        Sub-pixel centre, full-resolution distorted pixels, (0, 0) at the centre of the
+        top-left pixel.
+    radius_px : float
+        Ball radius (for a streak: half its width).
+    score : float
+        0..1, the product of colour strength, shape (circularity or streak fill), size fit
+        and the fraction of the blob that moved.
+    area_px : int
+        Pixels passing the colour gate.
+    elongation : float
+        Major over minor axis of the blob's moment ellipse (1 for a round ball, larger for
+        a motion-blur streak).
+    angle_rad : float
+        Direction of the major axis (the blur direction), from the +u axis towards +v, in
+        (-pi/2, pi/2].
+    frame_index : int
+        The frame it was found in.
+    """
+
+    u: float
+    v: float
+    radius_px: float
+    score: float
+    area_px: int
+    elongation: float
+    angle_rad: float
+    frame_index: int
+
+
+class BallDetector:
+    """Streaming tennis-ball detector for one camera; memory stays constant.
+
+    It holds one downscaled background image (and scratch buffers of that size), nothing
+    per frame. The first frame after construction, :meth:`reset` or a backwards jump of
+    ``frame_index`` only initializes the background and yields no candidates.
+
+    Parameters
+    ----------
+    config : DetectorConfig
+    image_size : (width, height)
+        Size of every frame, full resolution.
+    """
+
+    def __init__(self, config: DetectorConfig | None = None, *,
+                 image_size: tuple[int, int]) -> None:
+        self.config = config if config is not None else DetectorConfig()
+        w, h = (int(x) for x in image_size)
+        if w < 16 or h < 16:
+            raise CourtsideError(f"image_size {image_size} is too small (width, height)")
+        self.image_size = (w, h)
+        f = int(self.config.downscale)
+        self._small_size = (max(w // f, 1), max(h // f, 1))
+        self._sx = w / self._small_size[0]
+        self._sy = h / self._small_size[1]
+        self._halvings = f.bit_length() - 1 if f & (f - 1) == 0 else -1
+        self._background: np.ndarray | None = None
+        self._last_index: int | None = None
+        c = self.config
+        self._hsv_lo = np.array([c.hue_range[0], c.min_saturation, c.min_value], np.uint8)
+        self._hsv_hi = np.array([c.hue_range[1], 255, 255], np.uint8)
+        self._pad = math.ceil(c.max_radius_px) + 2 + _GROW
+
+    def reset(self) -> None:
+        """Forget the background (after a cut or a seek)."""
+        self._background = None
+        self._last_index = None
+
+    # -- stage 1 -----------------------------------------------------------------------
+    def _downscaled(self, frame: np.ndarray) -> np.ndarray:
+        g = frame
+        if self._halvings >= 0:
+            for _ in range(self._halvings):
+                g = cv2.resize(g, (g.shape[1] // 2, g.shape[0] // 2),
+                               interpolation=cv2.INTER_AREA)
+            if (g.shape[1], g.shape[0]) == self._small_size:
+                return g
+        return cv2.resize(g, self._small_size, interpolation=cv2.INTER_AREA)
+
+    def _check(self, frame: np.ndarray) -> None:
+        w, h = self.image_size
+        if not isinstance(frame, np.ndarray):
+            raise FrameError(f"a frame must be a numpy array, got {type(frame).__name__}")
+        if frame.dtype != np.uint8:
+            raise FrameError(f"a frame must be uint8 BGR, got dtype {frame.dtype}; convert "
+                             "it with cv2.convertScaleAbs or read it with cv2")
+        if frame.shape != (h, w, 3):
+            raise FrameError(f"a frame must have shape ({h}, {w}, 3) (BGR, {w}x{h}), got "
+                             f"{frame.shape}")
+
+    # -- stage 2 -----------------------------------------------------------------------
+    def detect(self, frame_bgr: np.ndarray, frame_index: int) -> list[Candidate]:
+        """Find ball candidates in one frame.
+
+        Parameters
+        ----------
+        frame_bgr : ndarray, shape (height, width, 3), uint8
+            The frame as ``cv2.VideoCapture`` delivers it.
+        frame_index : int
+            Its index in the stream; a backwards jump resets the background.
+
+        Returns
+        -------
+        list of Candidate
+            At most ``max_candidates``, sorted by score, best first.
+
+        Raises
+        ------
+        FrameError
+            The frame is not a uint8 BGR array of the configured size.
+        """
+        self._check(frame_bgr)
+        c = self.config
+        frame_index = int(frame_index)
+        if self._last_index is not None and frame_index <= self._last_index:
+            self.reset()
+        self._last_index = frame_index
+        small = self._downscaled(frame_bgr)
+        if self._background is None:
+            self._background = small.astype(np.float32)
+            return []
+        db, dg, dr = cv2.split(cv2.absdiff(small, cv2.convertScaleAbs(self._background)))
+        diff = cv2.max(cv2.max(db, dg), dr)
+        cv2.accumulateWeighted(small, self._background, c.background_alpha)
+        _, moving = cv2.threshold(diff, c.diff_threshold, 255, cv2.THRESH_BINARY)
+        grown = cv2.dilate(moving, _KERNEL3)
+        n, _, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
+        if n <= 1:
+            return []
+        regions = stats[1:]
+        if len(regions) > c.max_regions:
+            regions = regions[np.argsort(regions[:, cv2.CC_STAT_AREA])[: c.max_regions]]
+        w, h = self.image_size
+        found: list[Candidate] = []
+        for lx, ly, lw, lh, _area in regions:
+            x0 = max(int(lx * self._sx) - self._pad, 0)
+            y0 = max(int(ly * self._sy) - self._pad, 0)
+            x1 = min(math.ceil((lx + lw) * self._sx) + self._pad, w)
+            y1 = min(math.ceil((ly + lh) * self._sy) + self._pad, h)
+            found.extend(self._blobs_in(frame_bgr, x0, y0, x1, y1, moving, frame_index))
+        return _best_distinct(found, c.max_candidates)
+
+    def _blobs_in(self, frame: np.ndarray, x0: int, y0: int, x1: int, y1: int,
+                  moving: np.ndarray, frame_index: int) -> list[Candidate]:
+        c = self.config
+        roi = frame[y0:y1, x0:x1]
+        mask = cv2.inRange(cv2.cvtColor(roi, cv2.COLOR_BGR2HSV), self._hsv_lo, self._hsv_hi)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        if n <= 1:
+            return []
+        rmin, rmax = c.min_radius_px, c.max_radius_px
+        min_area = 0.5 * math.pi * rmin * rmin
+        max_area = math.pi * rmax * rmax * c.max_elongation
+        keep = [k for k in range(1, n) if min_area <= stats[k, cv2.CC_STAT_AREA] <= max_area]
+        if not keep:
+            return []
+        b, g, r = cv2.split(roi)
+        yellow = cv2.subtract(cv2.min(g, r), b)
+        rh, rw = mask.shape
+        out = []
+        for k in keep:
+            bx, by, bw, bh, area = (int(s) for s in stats[k])
+            comp = (labels[by:by + bh, bx:bx + bw] == k).astype(np.uint8)
+            m = cv2.moments(comp, binaryImage=True)
+            mu20, mu02, mu11 = m["mu20"] / area, m["mu02"] / area, m["mu11"] / area
+            half = 0.5 * (mu20 + mu02)
+            dev = math.sqrt(max(0.25 * (mu20 - mu02) ** 2 + mu11 * mu11, 0.0))
+            major = 2.0 * math.sqrt(max(half + dev, 1e-12))
+            minor = 2.0 * math.sqrt(max(half - dev, 1.0 / 12.0))
+            elongation = major / minor
+            contours, _ = cv2.findContours(comp, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            perim = sum(cv2.arcLength(ct, True) for ct in contours) + math.pi
+            circularity = min(1.0, 4.0 * math.pi * area / (perim * perim))
+            if circularity >= c.min_circularity:
+                radius = math.sqrt(area / math.pi)
+                shape = circularity
+            elif elongation > 1.3 and elongation <= c.max_elongation:
+                fill = area / (math.pi * major * minor)
+                if fill < c.min_fill:
+                    continue
+                radius = minor
+                shape = min(1.0, fill)
+            else:
+                continue
+            if not 0.75 * rmin <= radius <= 1.25 * rmax:
+                continue
+            # motion: fraction of the blob's downscaled footprint that moved
+            gx0, gy0 = x0 + bx, y0 + by
+            lx0, ly0 = int(gx0 / self._sx), int(gy0 / self._sy)
+            lx1 = max(math.ceil((gx0 + bw) / self._sx), lx0 + 1)
+            ly1 = max(math.ceil((gy0 + bh) / self._sy), ly0 + 1)
+            foot = moving[ly0:ly1, lx0:lx1]
+            motion = cv2.countNonZero(foot) / max(foot.size, 1)
+            if motion < c.min_motion_fraction:
+                continue
+            # sub-pixel centre: yellowness-weighted centroid over the blob grown by _GROW px
+            wx0, wy0 = max(bx - _GROW, 0), max(by - _GROW, 0)
+            wx1, wy1 = min(bx + bw + _GROW, rw), min(by + bh + _GROW, rh)
+            win_mask = (labels[wy0:wy1, wx0:wx1] == k).astype(np.uint8)
+            win_mask = cv2.dilate(win_mask, _KERNEL3, iterations=_GROW)
+            win_y = yellow[wy0:wy1, wx0:wx1]
+            outside = cv2.bitwise_not(win_mask * 255)
+            level = cv2.mean(win_y, mask=outside)[0] if cv2.countNonZero(outside) else 0.0
+            weights = cv2.subtract(win_y, level + 4.0)
+            weights = cv2.bitwise_and(weights, weights, mask=win_mask)
+            mw = cv2.moments(weights)
+            if mw["m00"] <= 0:
+                continue
+            u = x0 + wx0 + mw["m10"] / mw["m00"]
+            v = y0 + wy0 + mw["m01"] / mw["m00"]
+            colour = min(1.0, cv2.mean(yellow[by:by + bh, bx:bx + bw], mask=comp)[0]
+                         / c.yellowness_ref)
+            size = 1.0 if rmin <= radius <= rmax else 0.5
+            score = colour * shape * size * min(1.0, motion / 0.5)
+            angle = 0.5 * math.atan2(2.0 * mu11, mu20 - mu02)
+            out.append(Candidate(u=float(u), v=float(v), radius_px=float(radius),
+                                 score=float(score), area_px=area,
+                                 elongation=float(elongation), angle_rad=float(angle),
+                                 frame_index=frame_index))
+        return out
+
+
+def _best_distinct(found: list[Candidate], limit: int) -> list[Candidate]:
+    """Sort by score and drop duplicates (overlapping regions see the same blob)."""
+    found.sort(key=lambda cand: cand.score, reverse=True)
+    kept: list[Candidate] = []
+    for cand in found:
+        if all((cand.u - k.u) ** 2 + (cand.v - k.v) ** 2 > max(k.radius_px, 2.0) ** 2
+               for k in kept):
+            kept.append(cand)
+            if len(kept) == limit:
+                break
+    return kept

@@ -1,0 +1,191 @@
+"""From two synchronized videos to a 3D ball path and a call for each bounce.
+
+Streaming: frames are read, searched for the ball and dropped one pair at a time, so memory
+stays flat however long the rally is; only the 3D points are kept. Then the track is split
+at bounces and hits (:mod:`.segments`), each flight is fitted with the physics model
+(:mod:`.trajectory_fit`), each bounce placed where the incoming and outgoing fits meet the
+ground, and called against the court (:mod:`.line_call`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import CourtsideError
+from ..progress import Cancelled, Progress, check, report
+from ..rig import Rig
+from ..triangulate import triangulate
+from .association import StereoAssociator
+from .detection import BallDetector, DetectorConfig
+from .line_call import LineCall, call_bounce
+from .physics import BALL_RADIUS
+from .segments import find_events, split
+from .trajectory_fit import bounce_point, fit_segment
+
+POINT_SIGMA_M = 0.01  # prior 3D point noise for the flight fits, refined by the fit's RMS
+
+
+@dataclass(frozen=True)
+class TrackPoint:
+    frame: int
+    t: float
+    xyz: np.ndarray          # (3,) court frame, m
+    reproj_px: np.ndarray    # (2,) RMS reprojection error in the left and right image
+
+
+@dataclass(frozen=True)
+class BounceCall:
+    t: float
+    xy: np.ndarray           # (2,)
+    sigma_m: np.ndarray      # (2,)
+    call: LineCall
+    speed_in_kmh: float
+    speed_out_kmh: float
+
+
+@dataclass(frozen=True)
+class Gap:
+    """A stretch without a 3D point: what a reviewer must not mistake for a clean track."""
+
+    first_frame: int
+    last_frame: int
+    reason: str
+
+
+@dataclass(frozen=True)
+class Track:
+    fps: float
+    points: tuple[TrackPoint, ...]
+    bounces: tuple[BounceCall, ...]
+    gaps: tuple[Gap, ...]
+    frames: int
+    warnings: tuple[str, ...] = ()
+
+
+def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
+                 right: Iterable[tuple[int, np.ndarray]], fps: float, *,
+                 n_frames: int | None = None, line_set: str = "singles",
+                 config: DetectorConfig | None = None, max_reproj_px: float = 3.0,
+                 progress: Progress | None = None, cancelled: Cancelled | None = None
+                 ) -> Track:
+    """Track the ball through synchronized frame pairs and call its bounces.
+
+    Parameters
+    ----------
+    rig : Rig
+        Registered to the court (``frame == "court"``).
+    left, right : iterable of (int, ndarray)
+        ``(index, BGR frame)`` of each camera, in step.
+    fps : float
+        Frame rate of both cameras.
+    n_frames : int, optional
+        For the progress bar.
+    """
+    if rig.frame != "court":
+        raise CourtsideError("the rig is not registered to the court; run "
+                             "`courtside register-court` first")
+    if not (np.isfinite(fps) and fps > 0):
+        raise CourtsideError(f"--fps must be a positive frame rate, got {fps}")
+    a, b = rig.cameras[0], rig.cameras[1]
+    det_l = BallDetector(config or DetectorConfig(), image_size=a.camera.image_size)
+    det_r = BallDetector(config or DetectorConfig(), image_size=b.camera.image_size)
+    assoc = StereoAssociator(rig)
+    points: list[TrackPoint] = []
+    gaps: list[Gap] = []
+    warnings: list[str] = []
+    gap_start: int | None = None
+    gap_reason = ""
+    frames = 0
+    it_r = iter(right)
+    for i, img_l in left:
+        try:
+            j, img_r = next(it_r)
+        except StopIteration:
+            warnings.append(f"the right video ended at frame {frames}; the left one goes on: "
+                            "the videos differ in length, the rest is not tracked")
+            break
+        check(cancelled)
+        frames += 1
+        if n_frames and frames % 50 == 0:
+            report(progress, frames / n_frames, f"tracking frame {frames} of {n_frames}")
+        cl, cr = det_l.detect(img_l, i), det_r.detect(img_r, j)
+        reason = ""
+        match = None
+        if not cl and not cr:
+            reason = "no ball seen by either camera"
+        elif not cl or not cr:
+            reason = f"the ball was seen by the {'right' if not cl else 'left'} camera only"
+        else:
+            match = assoc.match(i, np.array([[c.u, c.v] for c in cl]),
+                                np.array([[c.u, c.v] for c in cr]),
+                                [c.score for c in cl], [c.score for c in cr])
+            if match is None:
+                reason = "no candidate pair agrees with the epipolar geometry"
+        if match is not None:
+            tri = triangulate(np.array([[cl[match.left].u, cl[match.left].v]]),
+                              np.array([[cr[match.right].u, cr[match.right].v]]), rig)
+            if float(np.max(tri.reprojection_px[0])) > max_reproj_px:
+                match, reason = None, "reprojection error too high"
+            else:
+                assoc.accept(i, tri.points[0])
+                points.append(TrackPoint(i, i / fps, tri.points[0], tri.reprojection_px[0]))
+        if match is None:
+            if gap_start is None:
+                gap_start, gap_reason = i, reason
+        elif gap_start is not None:
+            if points and len(points) > 1:
+                gaps.append(Gap(gap_start, i - 1, gap_reason))
+            gap_start = None
+    else:
+        try:
+            next(it_r)
+            warnings.append("the left video ended before the right one: the videos differ in "
+                            "length")
+        except StopIteration:
+            pass
+    if not points:
+        raise CourtsideError("no ball was found in any frame pair: check the videos, the "
+                             "rig and the frame offset")
+    report(progress, 0.97, "fitting flights and calling bounces")
+    bounces = analyse(points, line_set=line_set)
+    report(progress, 1.0, "tracked")
+    return Track(float(fps), tuple(points), tuple(bounces), tuple(gaps), frames,
+                 tuple(warnings))
+
+
+def analyse(points: list[TrackPoint] | tuple[TrackPoint, ...], *,
+            line_set: str = "singles") -> list[BounceCall]:
+    """Split the track into flights, fit them, and call every bounce."""
+    t = np.array([p.t for p in points])
+    xyz = np.array([p.xyz for p in points])
+    events = find_events(t, xyz)
+    segs = split(t, xyz, events)
+    fits = []
+    for a, b in segs:
+        if b - a < 6:
+            fits.append(None)
+            continue
+        try:
+            fits.append(fit_segment(t[a:b], xyz[a:b], sigma=POINT_SIGMA_M, fit_spin=True))
+        except (CourtsideError, ValueError, np.linalg.LinAlgError):
+            fits.append(None)
+    out = []
+    for k, e in enumerate(events):
+        if e.kind != "bounce" or k + 1 >= len(fits):
+            continue
+        inc, outg = fits[k], fits[k + 1]
+        if inc is None and outg is None:
+            continue
+        est = bounce_point(inc, outg, BALL_RADIUS)
+        v_in = inc.velocity(est.t) if inc is not None else outg.velocity(est.t)
+        v_out = outg.velocity(est.t) if outg is not None else v_in
+        v_in, v_out = np.asarray(v_in).reshape(-1)[:3], np.asarray(v_out).reshape(-1)[:3]
+        lc = call_bounce(est.xy, est.cov_xy, normal_speed_mps=abs(float(v_in[2])),
+                         line_set=line_set)
+        out.append(BounceCall(float(est.t), np.asarray(est.xy), est.sigma_m, lc,
+                              float(np.linalg.norm(v_in) * 3.6),
+                              float(np.linalg.norm(v_out) * 3.6)))
+    return out

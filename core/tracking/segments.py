@@ -1,0 +1,82 @@
+"""Splitting a 3D ball track into flight segments between bounces and hits.
+
+A bounce is where the height reaches a minimum near the ground while the vertical velocity
+turns from down to up; a hit is where the velocity along the court reverses (the racket).
+Both are found on the raw points with a short smoothing window, then the segments between
+them are fitted with the flight model, and each bounce is placed where the incoming and the
+outgoing fits meet the ground (:func:`.trajectory_fit.bounce_point`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+BOUNCE_HEIGHT_M = 0.12   # ball centre below this at the minimum: a ground contact
+MIN_SEGMENT_POINTS = 6
+
+
+@dataclass(frozen=True)
+class Event:
+    kind: str      # "bounce" or "hit"
+    index: int     # index of the point nearest the event
+
+
+def _velocity(t: np.ndarray, x: np.ndarray, half: int = 2) -> np.ndarray:
+    """Central differences over +-half samples, shape like x."""
+    n = len(t)
+    v = np.zeros_like(x)
+    for i in range(n):
+        a, b = max(0, i - half), min(n - 1, i + half)
+        if b > a:
+            v[i] = (x[b] - x[a]) / (t[b] - t[a])
+    return v
+
+
+def find_events(t: np.ndarray, xyz: np.ndarray) -> list[Event]:
+    """Bounces and hits along a track.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Times (s), increasing.
+    xyz : ndarray, shape (N, 3)
+        Ball centres in the court frame (m).
+    """
+    t = np.asarray(t, float)
+    xyz = np.asarray(xyz, float)
+    if len(t) < 2 * MIN_SEGMENT_POINTS:
+        return []
+    v = _velocity(t, xyz)
+    events: list[Event] = []
+    z = xyz[:, 2]
+    for i in range(2, len(t) - 2):
+        if z[i] <= z[i - 1] and z[i] <= z[i + 1] and z[i] < BOUNCE_HEIGHT_M \
+                and v[i - 2, 2] < 0 < v[i + 2, 2]:
+            if not events or i - events[-1].index >= MIN_SEGMENT_POINTS:
+                events.append(Event("bounce", i))
+    vx = v[:, 0]
+    for i in range(3, len(t) - 3):
+        if np.sign(vx[i - 3]) != np.sign(vx[i + 3]) and abs(vx[i - 3]) > 2 and \
+                abs(vx[i + 3]) > 2 and np.sign(vx[i]) != np.sign(vx[i - 1]):
+            if all(abs(i - e.index) >= MIN_SEGMENT_POINTS for e in events):
+                events.append(Event("hit", i))
+    return sorted(events, key=lambda e: e.index)
+
+
+def split(t: np.ndarray, xyz: np.ndarray, events: list[Event], *, guard: int = 2
+          ) -> list[tuple[int, int]]:
+    """Index ranges ``[a, b)`` of the flight segments between events, leaving ``guard``
+    points out on each side of an event (the ball is on the ground or the racket there)."""
+    cuts = [e.index for e in events]
+    bounds = [0, *cuts, len(t)]
+    out = []
+    for k in range(len(bounds) - 1):
+        a = bounds[k] + (guard if k > 0 else 0)
+        b = bounds[k + 1] - (guard if k + 1 < len(bounds) - 1 else 0)
+        if b - a >= MIN_SEGMENT_POINTS:
+            out.append((a, b))
+        else:
+            out.append((a, a))  # too short to fit; kept so indices stay aligned
+    return out

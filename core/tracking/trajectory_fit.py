@@ -1,0 +1,521 @@
+"""Fit the physics model to one flight segment of triangulated ball positions.
+
+A segment is the stretch of a track between two ground contacts (or a racket hit). The
+model is :func:`core.tracking.physics.acceleration` integrated from ``(p0, v0)`` at the
+segment's first sample time; the unknowns are ``p0``, ``v0`` and optionally the spin ``w0``
+and a drag scale (``C_D = drag_scale * params.drag_cd``). We minimise the whitened residual
+``L_i^-1 (x(t_i) - x_i)`` (``C_i = L_i L_i^T``) with ``scipy.optimize.least_squares``; the
+model is integrated by a fixed-step RK4 that steps through all sample times in one pass and
+is vectorized over a batch of parameter vectors, so the finite-difference Jacobian costs one
+batched integration. The parameter covariance is ``(J^T J)^-1`` of the whitened problem
+(the measurement covariance is taken as known, not rescaled by the residual).
+
+Spin about the flight direction makes no Magnus force, so a segment cannot see it: a fitted
+spin is constrained perpendicular to the starting velocity (two coordinates in a fixed
+basis ``spin_basis``), which removes that null direction from the problem.
+
+The bounce point is where a fitted flight's centre reaches ``z = radius``. Incoming and
+outgoing fits each give one estimate (the outgoing one extrapolated backwards);
+:func:`bounce_point` merges them by inverse-covariance weighting. The rigid-ball model has
+an instantaneous bounce; a real ball skids a few centimetres during its ~4 ms contact, so the
+two estimates bracket the footprint and their disagreement is reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, least_squares
+
+from .physics import DEFAULT_BALL, GRAVITY, BallParams
+
+RK4_STEP = 4.0e-3
+"""Largest RK4 step, s. Drag changes the velocity on a ~2 s scale, so the global position
+error of RK4 at this step is below a micrometre over a second of flight."""
+MAX_SPIN = 1000.0
+"""Bound on each fitted spin coordinate, rad/s (a heavy topspin forehand: ~500 rad/s)."""
+
+
+# --- integration -----------------------------------------------------------------------------
+def _deriv(y, w, kcd, klr, two_r, g):
+    """d/dt of states y (6, B) with spin w (3, B): components as rows, for speed."""
+    vx, vy, vz = y[3], y[4], y[5]
+    wx, wy, wz = w
+    speed = np.sqrt(vx * vx + vy * vy + vz * vz)
+    spin = np.sqrt(wx * wx + wy * wy + wz * wz)
+    drag = kcd * speed
+    lift = klr * speed / np.maximum(speed + two_r * spin, 1e-12)
+    return np.stack([
+        vx, vy, vz,
+        -drag * vx + lift * (wy * vz - wz * vy),
+        -drag * vy + lift * (wz * vx - wx * vz),
+        -drag * vz + lift * (wx * vy - wy * vx) - g,
+    ])
+
+
+def _rk4_one_way(y0, w, cd, times, params, h_max):
+    """Propagate states y0 (B, 6) from time 0 to the sorted offsets ``times`` (M,), all of
+    one sign, and return (B, M, 6). Same equations as :func:`physics.acceleration`."""
+    out = np.empty((times.size, 6, y0.shape[0]))
+    y = y0.T.copy()
+    wt = np.ascontiguousarray(w.T)
+    k = params.k_aero
+    kcd = k * params.drag_cd * cd
+    klr = k * params.lift_scale * params.radius
+    two_r = 2.0 * params.radius
+    t_prev = 0.0
+    for j, tj in enumerate(times):
+        span = tj - t_prev
+        n = int(np.ceil(abs(span) / h_max - 1e-9))
+        if n > 0:
+            h = span / n
+            for _ in range(n):
+                k1 = _deriv(y, wt, kcd, klr, two_r, GRAVITY)
+                k2 = _deriv(y + 0.5 * h * k1, wt, kcd, klr, two_r, GRAVITY)
+                k3 = _deriv(y + 0.5 * h * k2, wt, kcd, klr, two_r, GRAVITY)
+                k4 = _deriv(y + h * k3, wt, kcd, klr, two_r, GRAVITY)
+                y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out[j] = y
+        t_prev = tj
+    return out.transpose(2, 0, 1)
+
+
+def propagate(
+    p0: np.ndarray,
+    v0: np.ndarray,
+    w0: np.ndarray,
+    t0: float,
+    t: np.ndarray,
+    params: BallParams = DEFAULT_BALL,
+    *,
+    drag_scale: np.ndarray | float = 1.0,
+    h_max: float = RK4_STEP,
+) -> np.ndarray:
+    """Fixed-step RK4 flight from ``t0`` to every time in ``t``, batched over B balls.
+
+    Parameters
+    ----------
+    p0, v0, w0 : ndarray, shape (B, 3) or (3,)
+        Position, velocity and spin at ``t0``.
+    t0 : float
+    t : ndarray, shape (M,)
+        Times, any order, before or after ``t0``.
+    params : BallParams
+    drag_scale : float or ndarray, shape (B,)
+    h_max : float
+        Largest step, s.
+
+    Returns
+    -------
+    ndarray, shape (B, M, 6)
+        ``[x, y, z, vx, vy, vz]`` at each time (no ground contact is applied).
+    """
+    p0 = np.atleast_2d(np.asarray(p0, float))
+    v0 = np.atleast_2d(np.asarray(v0, float))
+    b = max(p0.shape[0], v0.shape[0])
+    y0 = np.concatenate([np.broadcast_to(p0, (b, 3)), np.broadcast_to(v0, (b, 3))], axis=1)
+    w = np.broadcast_to(np.atleast_2d(np.asarray(w0, float)), (b, 3))
+    cd = np.broadcast_to(np.asarray(drag_scale, float), (b,))
+    dt = np.asarray(t, float).reshape(-1) - float(t0)
+    out = np.empty((b, dt.size, 6))
+    for sign in (1.0, -1.0):
+        sel = np.flatnonzero(dt >= 0) if sign > 0 else np.flatnonzero(dt < 0)
+        if sel.size:
+            order = sel[np.argsort(sign * dt[sel])]
+            out[:, order] = _rk4_one_way(y0, w, cd, dt[order], params, h_max)
+    return out
+
+
+# --- results ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GroundContact:
+    """Where a fitted flight's centre reaches ``z = radius``.
+
+    Attributes
+    ----------
+    t : float
+        Contact time, s.
+    xy : ndarray, shape (2,)
+        Ball centre x, y at the contact, m.
+    cov_xy : ndarray, shape (2, 2)
+        Covariance of ``xy`` propagated from the fit's parameter covariance, m^2.
+    var_t : float
+        Variance of ``t``, s^2.
+    """
+
+    t: float
+    xy: np.ndarray
+    cov_xy: np.ndarray
+    var_t: float
+
+
+@dataclass(frozen=True)
+class SegmentFit:
+    """A fitted flight segment.
+
+    Attributes
+    ----------
+    p0, v0, w0 : ndarray, shape (3,)
+        Position, velocity and spin at ``t0`` (``w0`` is zero unless the spin was fitted).
+    cov : ndarray, shape (k, k)
+        Covariance of the fitted parameters, in the order ``p0, v0, [spin], [drag_scale]``
+        where ``spin`` are the 2 coordinates of ``w0`` in ``spin_basis``.
+    rms_m : float
+        RMS of the 3D position residual, m.
+    t0 : float
+        Time of the first sample (``p0`` is the position then), s.
+    model : str
+        ``"drag"``, ``"drag+spin"``, ``"drag+cd"`` or ``"drag+spin+cd"``: what was fitted.
+    t_end : float
+        Time of the last sample, s.
+    drag_scale : float
+        Fitted (or fixed, 1.0) multiplier of ``params.drag_cd``.
+    params : BallParams
+    n_points : int
+    spin_basis : ndarray, shape (2, 3), or None
+        Orthonormal rows perpendicular to the starting velocity; ``w0 = c @ spin_basis``.
+    """
+
+    p0: np.ndarray
+    v0: np.ndarray
+    w0: np.ndarray
+    cov: np.ndarray
+    rms_m: float
+    t0: float
+    model: str
+    t_end: float = 0.0
+    drag_scale: float = 1.0
+    params: BallParams = DEFAULT_BALL
+    n_points: int = 0
+    spin_basis: np.ndarray | None = None
+
+    @property
+    def theta(self) -> np.ndarray:
+        """The fitted parameter vector, shape (k,)."""
+        parts = [self.p0, self.v0]
+        if "spin" in self.model:
+            parts.append(self.spin_basis @ self.w0)
+        if "cd" in self.model:
+            parts.append([self.drag_scale])
+        return np.concatenate(parts)
+
+    def _states_for(self, thetas: np.ndarray, t: np.ndarray) -> np.ndarray:
+        p0, v0, w0, cd = _unpack(thetas, self.model, self.w0, self.drag_scale,
+                                 self.spin_basis)
+        return propagate(p0, v0, w0, self.t0, t, self.params, drag_scale=cd)
+
+    def position(self, t: np.ndarray | float) -> np.ndarray:
+        """Fitted ball centre at times ``t``: shape (N, 3), or (3,) for a scalar time."""
+        scalar = np.ndim(t) == 0
+        pos = self._states_for(self.theta[None], np.atleast_1d(t))[0, :, :3]
+        return pos[0] if scalar else pos
+
+    def velocity(self, t: np.ndarray | float) -> np.ndarray:
+        """Fitted ball velocity at times ``t``: shape (N, 3), or (3,) for a scalar time."""
+        scalar = np.ndim(t) == 0
+        vel = self._states_for(self.theta[None], np.atleast_1d(t))[0, :, 3:]
+        return vel[0] if scalar else vel
+
+    def ground_contact(
+        self, radius: float | None = None, *, side: str = "auto", horizon_s: float = 1.0,
+    ) -> GroundContact | None:
+        """When and where the fitted ball's bottom reaches the ground (centre at ``radius``).
+
+        Parameters
+        ----------
+        radius : float, optional
+            Ball radius, m; ``params.radius`` by default.
+        side : {"auto", "after", "before"}
+            Search forward from the last sample (an incoming flight), backward from the
+            first (an outgoing flight), or pick by the sign of the vertical velocity there.
+        horizon_s : float
+            How far to search, s.
+
+        Returns
+        -------
+        GroundContact or None
+            None when the fitted flight does not reach the ground within the horizon.
+        """
+        r = self.params.radius if radius is None else float(radius)
+        if side == "auto":
+            side = "after" if self.velocity(self.t_end)[2] < 0 else "before"
+        if side not in ("after", "before"):
+            raise ValueError(f"side must be 'auto', 'after' or 'before', got {side!r}")
+        start = self.t_end if side == "after" else self.t0
+        sign = 1.0 if side == "after" else -1.0
+        grid = start + sign * np.linspace(0.0, horizon_s, int(np.ceil(horizon_s / 2e-3)) + 1)
+        z = self.position(grid)[:, 2] - r
+        below = np.flatnonzero(z <= 0)
+        if below.size == 0:
+            return None
+        i = below[0]
+        if i == 0:
+            # The data already reach the ground at the end searched from: look inwards.
+            grid = start - sign * np.linspace(0.0, self.t_end - self.t0, 200)
+            z = self.position(grid)[:, 2] - r
+            above = np.flatnonzero(z > 0)
+            if above.size == 0:
+                return None
+            i = above[0]
+        a, b = sorted((grid[i - 1], grid[i]))
+        t_c = brentq(lambda s: self.position(s)[2] - r, a, b, xtol=1e-12)
+        return self._contact_uncertainty(t_c)
+
+    def _contact_uncertainty(self, t_c: float) -> GroundContact:
+        theta = self.theta
+        k = theta.size
+        steps = _fd_steps(theta)
+        thetas = np.vstack([theta, theta + np.diag(steps)])
+        states = self._states_for(thetas, np.array([t_c]))[:, 0]  # (k+1, 6)
+        pos, vel = states[0, :3], states[0, 3:]
+        d_pos = (states[1:, :3] - pos) / steps[:, None]  # (k, 3): d x(t_c) / d theta
+        # The contact time moves with the parameters: z(t_c(theta), theta) = r.
+        dt_dtheta = -d_pos[:, 2] / vel[2]
+        d_xy = d_pos[:, :2] + dt_dtheta[:, None] * vel[None, :2]  # (k, 2)
+        cov_xy = d_xy.T @ self.cov[:k, :k] @ d_xy
+        var_t = float(dt_dtheta @ self.cov[:k, :k] @ dt_dtheta)
+        return GroundContact(float(t_c), pos[:2].copy(), cov_xy, var_t)
+
+
+@dataclass(frozen=True)
+class BounceEstimate:
+    """A bounce located from the flights before and after it.
+
+    Attributes
+    ----------
+    t : float
+        Contact time, s.
+    xy : ndarray, shape (2,)
+        Ball centre x, y at the contact, m (the footprint's centre).
+    cov_xy : ndarray, shape (2, 2)
+        Covariance of ``xy``, m^2.
+    incoming, outgoing : GroundContact or None
+        The two estimates that were merged.
+    mahalanobis : float
+        Distance between the two estimates in units of their combined sigma (NaN with one).
+    """
+
+    t: float
+    xy: np.ndarray
+    cov_xy: np.ndarray
+    incoming: GroundContact | None = None
+    outgoing: GroundContact | None = None
+    mahalanobis: float = float("nan")
+
+    @property
+    def sigma_m(self) -> np.ndarray:
+        """Standard deviations of x and y, m, shape (2,)."""
+        return np.sqrt(np.diag(self.cov_xy))
+
+
+# --- fitting ---------------------------------------------------------------------------------
+def _unpack(thetas, model, w_fixed, cd_fixed, basis):
+    thetas = np.atleast_2d(thetas)
+    p0, v0 = thetas[:, 0:3], thetas[:, 3:6]
+    j = 6
+    if "spin" in model:
+        w0 = thetas[:, j:j + 2] @ basis
+        j += 2
+    else:
+        w0 = np.broadcast_to(np.asarray(w_fixed, float), (thetas.shape[0], 3))
+    cd = thetas[:, j] if "cd" in model else np.full(thetas.shape[0], float(cd_fixed))
+    return p0, v0, w0, cd
+
+
+def _fd_steps(theta: np.ndarray) -> np.ndarray:
+    return 1e-6 * np.maximum(np.abs(theta), 1.0)
+
+
+def _perpendicular_basis(v: np.ndarray) -> np.ndarray:
+    """Two orthonormal rows perpendicular to ``v``, shape (2, 3)."""
+    u = np.asarray(v, float) / max(float(np.linalg.norm(v)), 1e-12)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e1 = np.cross(u, helper)
+    e1 /= np.linalg.norm(e1)
+    return np.vstack([e1, np.cross(u, e1)])
+
+
+def _spin_guess(coef: np.ndarray, s: np.ndarray, params: BallParams) -> np.ndarray:
+    """Spin that explains a parabola's non-gravity, non-drag acceleration by Magnus lift.
+
+    ``w x v`` points along the lift ``a_M`` (perpendicular to ``v``), so ``w`` is along
+    ``v x a_M``; its size inverts ``|a_M| = k C_L |v|^2`` with ``C_L = S / (1 + 2S)``.
+    """
+    v = coef[1] + coef[2] * 0.5 * (s[0] + s[-1])
+    speed = float(np.linalg.norm(v))
+    if speed < 1e-3:
+        return np.zeros(3)
+    k = params.k_aero
+    a_m = coef[2] + np.array([0.0, 0.0, GRAVITY]) + k * params.drag_cd * speed * v
+    a_m = a_m - (a_m @ v) * v / speed**2
+    axis = np.cross(v, a_m)
+    if np.linalg.norm(axis) < 1e-12:
+        return np.zeros(3)
+    c_l = min(float(np.linalg.norm(a_m)) / (k * params.lift_scale * speed**2), 0.45)
+    spin = min(c_l / (1.0 - 2.0 * c_l) * speed / params.radius, 0.9 * MAX_SPIN)
+    return spin * axis / np.linalg.norm(axis)
+
+
+def _whiteners(n: int, sigma: float | None, cov: np.ndarray | None) -> np.ndarray:
+    if cov is None:
+        if sigma is None or not sigma > 0:
+            raise ValueError(f"give a positive sigma or per-point covariances, got sigma={sigma}")
+        return np.broadcast_to(np.eye(3) / float(sigma), (n, 3, 3))
+    cov = np.asarray(cov, dtype=float)
+    if cov.shape == (3, 3):
+        cov = np.broadcast_to(cov, (n, 3, 3))
+    if cov.shape != (n, 3, 3):
+        raise ValueError(f"point covariances must have shape ({n}, 3, 3), got {cov.shape}")
+    L = np.linalg.cholesky(cov)
+    return np.linalg.inv(L)
+
+
+def fit_segment(
+    t: np.ndarray,
+    points: np.ndarray,
+    *,
+    sigma: float | None = 0.005,
+    point_cov: np.ndarray | None = None,
+    fit_spin: bool = False,
+    fit_drag: bool = False,
+    params: BallParams = DEFAULT_BALL,
+    w0: np.ndarray | None = None,
+) -> SegmentFit:
+    """Fit a flight (gravity, drag, optional Magnus spin) to 3D ball positions.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Sample times, s, increasing.
+    points : ndarray, shape (N, 3)
+        Triangulated ball centres, m.
+    sigma : float, optional
+        Isotropic position noise, m; used when ``point_cov`` is not given.
+    point_cov : ndarray, shape (N, 3, 3) or (3, 3), optional
+        Per-point position covariance, m^2 (triangulation noise is larger along depth).
+    fit_spin : bool
+        Also estimate the spin ``w0``, perpendicular to the starting velocity (otherwise it
+        is fixed at ``w0`` or zero).
+    fit_drag : bool
+        Also estimate a multiplier of ``params.drag_cd``.
+    params : BallParams
+    w0 : ndarray, shape (3,), optional
+        Fixed spin when ``fit_spin`` is False, or the start when True.
+
+    Returns
+    -------
+    SegmentFit
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    x = np.asarray(points, dtype=float)
+    if x.shape != (t.size, 3):
+        raise ValueError(f"points must have shape ({t.size}, 3), got {x.shape}")
+    k = 6 + 2 * fit_spin + fit_drag
+    if t.size * 3 < k + 1:
+        raise ValueError(f"a {k}-parameter flight needs at least {(k + 3) // 3} points, "
+                         f"got {t.size}")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("sample times must be strictly increasing")
+    W = _whiteners(t.size, sigma, point_cov)
+    model = "drag" + ("+spin" if fit_spin else "") + ("+cd" if fit_drag else "")
+    w_start = np.zeros(3) if w0 is None else np.asarray(w0, float).reshape(3)
+    t0 = float(t[0])
+
+    # Start: a parabola through the points (least squares, per axis).
+    s = t - t0
+    A = np.column_stack([np.ones_like(s), s, 0.5 * s * s])
+    coef, *_ = np.linalg.lstsq(A, x, rcond=None)
+    start = [coef[0], coef[1]]
+    basis = None
+    lower, upper = [np.full(6, -np.inf)], [np.full(6, np.inf)]
+    if fit_spin:
+        basis = _perpendicular_basis(coef[1])
+        w_guess = w_start if w0 is not None else _spin_guess(coef, s, params)
+        start.append(basis @ w_guess)
+        lower.append(np.full(2, -MAX_SPIN))
+        upper.append(np.full(2, MAX_SPIN))
+    if fit_drag:
+        start.append([1.0])
+        lower.append([0.2])
+        upper.append([3.0])
+    theta0 = np.concatenate(start)
+    bounds = (np.concatenate(lower), np.concatenate(upper))
+
+    def residuals_batch(thetas):
+        p0, v0, w, cd = _unpack(thetas, model, w_start, 1.0, basis)
+        pos = propagate(p0, v0, w, t0, t, params, drag_scale=cd)[:, :, :3]
+        d = pos - x[None]
+        return np.einsum("nij,bnj->bni", W, d).reshape(thetas.shape[0], -1)
+
+    def fun(theta):
+        return residuals_batch(theta[None])[0]
+
+    def jac(theta):
+        steps = _fd_steps(theta)
+        thetas = np.vstack([theta, theta + np.diag(steps)])
+        r = residuals_batch(thetas)
+        return ((r[1:] - r[0]) / steps[:, None]).T
+
+    if fit_spin or fit_drag:
+        sol = least_squares(fun, theta0, jac=jac, method="trf", bounds=bounds, x_scale="jac",
+                            xtol=1e-10, ftol=1e-10)
+    else:
+        sol = least_squares(fun, theta0, jac=jac, method="lm", xtol=1e-10, ftol=1e-10)
+    theta = sol.x
+    J = jac(theta)
+    cov = np.linalg.pinv(J.T @ J)
+    p0, v0, w, cd = _unpack(theta, model, w_start, 1.0, basis)
+    pos = propagate(p0, v0, w, t0, t, params, drag_scale=cd)[0, :, :3]
+    rms = float(np.sqrt(np.mean(np.sum((pos - x) ** 2, axis=1))))
+    return SegmentFit(
+        p0=p0[0].copy(), v0=v0[0].copy(), w0=np.array(w[0]), cov=cov, rms_m=rms, t0=t0,
+        model=model, t_end=float(t[-1]), drag_scale=float(cd[0]), params=params,
+        n_points=int(t.size), spin_basis=basis,
+    )
+
+
+def bounce_point(
+    incoming: SegmentFit | None,
+    outgoing: SegmentFit | None,
+    radius: float | None = None,
+) -> BounceEstimate:
+    """Locate a bounce from the fitted flights before and after it.
+
+    Each fit is followed to where the ball's centre is at ``z = radius`` (the incoming one
+    forward, the outgoing one backward); the two contacts are merged by inverse-covariance
+    weighting, ``C = (C_in^-1 + C_out^-1)^-1``, ``xy = C (C_in^-1 xy_in + C_out^-1 xy_out)``,
+    and likewise the times with their variances.
+
+    Parameters
+    ----------
+    incoming, outgoing : SegmentFit or None
+        The flights before and after the bounce; one may be missing.
+    radius : float, optional
+        Ball radius, m (the fits' ``params.radius`` by default).
+
+    Returns
+    -------
+    BounceEstimate
+
+    Raises
+    ------
+    ValueError
+        When neither flight reaches the ground.
+    """
+    c_in = incoming.ground_contact(radius, side="after") if incoming is not None else None
+    c_out = outgoing.ground_contact(radius, side="before") if outgoing is not None else None
+    contacts = [c for c in (c_in, c_out) if c is not None]
+    if not contacts:
+        raise ValueError("neither flight reaches the ground: no bounce to locate")
+    if len(contacts) == 1:
+        c = contacts[0]
+        return BounceEstimate(c.t, c.xy, c.cov_xy, c_in, c_out)
+    infos = [np.linalg.inv(c.cov_xy + 1e-18 * np.eye(2)) for c in contacts]
+    cov = np.linalg.inv(infos[0] + infos[1])
+    xy = cov @ (infos[0] @ contacts[0].xy + infos[1] @ contacts[1].xy)
+    wt = np.array([1.0 / max(c.var_t, 1e-18) for c in contacts])
+    t_c = float(np.sum(wt * np.array([c.t for c in contacts])) / np.sum(wt))
+    d = contacts[0].xy - contacts[1].xy
+    maha = float(np.sqrt(d @ np.linalg.solve(contacts[0].cov_xy + contacts[1].cov_xy, d)))
+    return BounceEstimate(t_c, xy, cov, c_in, c_out, maha)

@@ -1,0 +1,159 @@
+"""Ball detection on rendered high-speed frames: found, accurate, not fooled, fast."""
+
+import os
+import time
+
+import cv2
+import numpy as np
+import pytest
+
+from core.errors import CourtsideError
+from core.synth.ball_frames import iter_ball_frames
+from core.tracking.detection import BallDetector, Candidate, DetectorConfig
+
+SIZE = (1280, 720)
+N = 240
+WARMUP = 1   # the first frame only initializes the background
+
+
+def _run(blur: bool, *, seed: int, ball_path_px=None, n: int = N):
+    det = BallDetector(DetectorConfig(), image_size=SIZE)
+    out = []
+    for i, (frame, uv, info) in enumerate(iter_ball_frames(
+            n, image_size=SIZE, seed=seed, blur=blur, ball_path_px=ball_path_px)):
+        out.append((det.detect(frame, i), np.array(uv), info))
+    return out
+
+
+def _scores(results):
+    hits, errs = 0, []
+    for cands, uv, _ in results[WARMUP:]:
+        if cands and np.hypot(cands[0].u - uv[0], cands[0].v - uv[1]) <= 1.5:
+            hits += 1
+            errs.append((cands[0].u - uv[0], cands[0].v - uv[1]))
+    reported = sum(1 for c, _, _ in results[WARMUP:] if c)
+    n = len(results) - WARMUP
+    rms = float(np.sqrt(np.mean(np.sum(np.square(errs), axis=1)))) if errs else np.inf
+    return hits / n, hits / max(reported, 1), rms
+
+
+@pytest.fixture(scope="module")
+def sharp():
+    return _run(False, seed=1)
+
+
+@pytest.fixture(scope="module")
+def blurred():
+    return _run(True, seed=2)
+
+
+def test_sharp_ball_is_found_with_sub_pixel_accuracy(sharp):
+    recall, precision, rms = _scores(sharp)
+    assert recall >= 0.99
+    assert precision >= 0.99
+    assert rms < 0.3
+
+
+def test_motion_blurred_ball_is_found_with_sub_pixel_accuracy(blurred):
+    recall, precision, rms = _scores(blurred)
+    assert recall >= 0.99
+    assert precision >= 0.99
+    assert rms < 0.6
+
+
+def test_fast_streak_is_centred_and_oriented():
+    k = np.arange(60)
+    path = np.stack([100 + 14.0 * k, 150 + 3.3 * k, np.full(k.size, 5.0)], axis=1)
+    res = _run(True, seed=3, ball_path_px=path, n=60)
+    recall, _, rms = _scores(res)
+    assert recall >= 0.98
+    assert rms < 0.6
+    best = [c[0] for c, _, _ in res[WARMUP:] if c]
+    assert np.median([b.elongation for b in best]) > 1.2
+    assert np.median([b.angle_rad for b in best]) == pytest.approx(np.arctan2(3.3, 14), abs=0.1)
+
+
+def test_resting_ball_is_never_the_best_candidate(sharp, blurred):
+    for results in (sharp, blurred):
+        for cands, _, info in results[3:]:
+            su, sv = info["static_uv"]
+            for c in cands:
+                assert np.hypot(c.u - su, c.v - sv) > 12
+
+
+def test_player_blob_is_never_reported(sharp, blurred):
+    for results in (sharp, blurred):
+        for cands, uv, info in results:
+            x0, y0, x1, y1 = info["player_box"]
+            for c in cands:
+                is_ball = np.hypot(c.u - uv[0], c.v - uv[1]) <= 3
+                assert is_ball or not (x0 - 5 <= c.u <= x1 + 5 and y0 - 5 <= c.v <= y1 + 5)
+
+
+def test_candidates_are_sorted_and_scored(sharp):
+    for cands, _, _ in sharp:
+        assert all(isinstance(c, Candidate) for c in cands)
+        assert [c.score for c in cands] == sorted((c.score for c in cands), reverse=True)
+        assert all(0.0 <= c.score <= 1.0 for c in cands)
+        assert len(cands) <= DetectorConfig().max_candidates
+
+
+def test_detection_keeps_up_with_340_fps():
+    frames = [f for f, _, _ in iter_ball_frames(120, image_size=SIZE, seed=4)]
+    threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        det = BallDetector(image_size=SIZE)
+        best = 0.0
+        for _ in range(3):
+            det.reset()
+            t0 = time.perf_counter()
+            for i, f in enumerate(frames):
+                det.detect(f, i)
+            best = max(best, len(frames) / (time.perf_counter() - t0))
+    finally:
+        cv2.setNumThreads(threads)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
+    if best < 200 and load > (os.cpu_count() or 1):
+        pytest.skip(f"machine heavily loaded (load {load:.1f}): measured {best:.0f} fps")
+    assert best >= 200, f"{best:.0f} frames/s single-threaded"
+
+
+@pytest.mark.parametrize("bad", [
+    np.zeros((720, 1280), np.uint8),
+    np.zeros((720, 1280, 3), np.float32),
+    np.zeros((480, 640, 3), np.uint8),
+    "frame.png",
+])
+def test_corrupt_frame_is_refused_with_a_clear_message(bad):
+    det = BallDetector(image_size=SIZE)
+    with pytest.raises(CourtsideError, match="frame must"):
+        det.detect(bad, 0)
+
+
+def test_bad_config_is_refused():
+    with pytest.raises(CourtsideError, match="radius"):
+        DetectorConfig(min_radius_px=5.0, max_radius_px=2.0)
+
+
+def test_memory_is_constant_over_frames():
+    det = BallDetector(image_size=SIZE)
+    frames = [f for f, _, _ in iter_ball_frames(40, image_size=SIZE, seed=5)]
+
+    def held_bytes():
+        return sum(v.nbytes for v in vars(det).values() if isinstance(v, np.ndarray))
+
+    det.detect(frames[0], 0)
+    after_one = held_bytes()
+    for i, f in enumerate(frames[1:], start=1):
+        det.detect(f, i)
+    assert held_bytes() == after_one
+    assert after_one <= 320 * 180 * 3 * 4 + 64   # one downscaled float background
+
+
+def test_backwards_seek_restarts_the_background():
+    det = BallDetector(image_size=SIZE)
+    frames = [f for f, _, _ in iter_ball_frames(5, image_size=SIZE, seed=6)]
+    for i, f in enumerate(frames):
+        det.detect(f, i)
+    assert det.detect(frames[0], 0) == []

@@ -1,0 +1,100 @@
+"""From rendered rallies seen by two courtside cameras to 3D points and called bounces."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from core.cli import main
+from core.errors import CourtsideError
+from core.io import save_rig
+from core.rig import Rig
+from core.synth.rally import RallyRenderer, courtside_rig
+from core.tracking.physics import simulate_shot
+from core.tracking.pipeline import track_frames
+
+RIG = courtside_rig()
+
+
+def _rally(v0=(-30.0, -0.8, 3.2), w0=(0.0, -150.0, 0.0), p0=(10.0, 1.0, 1.0), seed=1,
+           duration=0.9):
+    shot = simulate_shot(np.array(p0), np.array(v0), np.array(w0), duration, n_bounces_max=1)
+    frames = list(RallyRenderer(RIG, shot, fps=340, seed=seed).frames())
+    return shot, frames
+
+
+@pytest.fixture(scope="module")
+def rally():
+    return _rally()
+
+
+def test_bounce_is_located_within_millimetres_and_called(rally):
+    shot, frames = rally
+    left = [(t.frame, f["left"]) for f, t in frames]
+    right = [(t.frame, f["right"]) for f, t in frames]
+    track = track_frames(RIG, left, right, 340.0)
+    truth = {t.frame: t.xyz for _, t in frames}
+    err = np.array([np.linalg.norm(p.xyz - truth[p.frame]) for p in track.points])
+    assert len(track.points) > 0.6 * len(frames)
+    assert np.sqrt(np.mean(err ** 2)) < 0.005
+    assert len(track.bounces) == 1
+    b = track.bounces[0]
+    assert np.linalg.norm(b.xy - shot.bounces[0].xy) < 0.005
+    assert b.call.call == "IN" and b.sigma_m.max() < 0.02
+    assert 40 < b.speed_in_kmh < 120
+
+
+def test_tracking_refuses_a_rig_not_registered_to_the_court(rally):
+    _, _frames = rally
+    rig = Rig(RIG.cameras, "left")
+    with pytest.raises(CourtsideError, match="register-court"):
+        track_frames(rig, [], [], 340.0)
+
+
+def test_videos_of_different_lengths_are_tracked_with_a_warning(rally):
+    _, frames = rally
+    left = [(t.frame, f["left"]) for f, t in frames]
+    right = [(t.frame, f["right"]) for f, t in frames[:-40]]
+    track = track_frames(RIG, left, right, 340.0)
+    assert track.warnings and "differ in length" in track.warnings[0]
+
+
+def test_no_ball_anywhere_is_a_clear_error():
+    blank = [(i, np.zeros((720, 1280, 3), np.uint8)) for i in range(10)]
+    with pytest.raises(CourtsideError, match="no ball"):
+        track_frames(RIG, blank, blank, 340.0)
+
+
+def test_courtside_track_writes_the_track_file(tmp_path, capsys, rally):
+    _, frames = rally
+    for side in ("left", "right"):
+        (tmp_path / side).mkdir()
+        for f, t in frames[120:260]:
+            cv2.imwrite(str(tmp_path / side / f"{t.frame:05d}.png"), f[side])
+    rig_path = tmp_path / "rig.json"
+    save_rig(rig_path, RIG)
+    out = tmp_path / "track.json"
+    code = main(["track", "--rig", str(rig_path), "--left", str(tmp_path / "left"),
+                 "--right", str(tmp_path / "right"), "--fps", "340", "--out", str(out)])
+    assert code == 0
+    doc = json.loads(out.read_text())
+    assert doc["format"] == "courtside.track/1" and doc["fps"] == 340
+    assert doc["points"] and set(doc["points"][0]) >= {"frame", "t", "xyz", "reproj_px"}
+    assert doc["bounces"] and doc["bounces"][0]["call"] in ("IN", "OUT")
+    assert set(doc["bounces"][0]) >= {"t", "xy", "sigma_m", "call", "line", "margin_m",
+                                      "confidence"}
+    assert "bounce at" in capsys.readouterr().out
+
+
+def test_courtside_track_refuses_a_corrupt_video(tmp_path, capsys):
+    bad = tmp_path / "left.avi"
+    bad.write_bytes(b"RIFF not a video")
+    rig_path = tmp_path / "rig.json"
+    save_rig(rig_path, RIG)
+    code = main(["track", "--rig", str(rig_path), "--left", str(bad), "--right", str(bad),
+                 "--fps", "340", "--out", str(tmp_path / "t.json")])
+    assert code == 2 and "not a readable video" in capsys.readouterr().err
+    assert not (tmp_path / "t.json").exists()
