@@ -42,6 +42,7 @@ class BounceCall:
     xy: np.ndarray           # (2,)
     sigma_m: np.ndarray      # (2,)
     call: LineCall
+    cov_xy: np.ndarray       # (2, 2)
     speed_in_kmh: float
     speed_out_kmh: float
 
@@ -186,6 +187,6 @@ def analyse(points: list[TrackPoint] | tuple[TrackPoint, ...], *,
         lc = call_bounce(est.xy, est.cov_xy, normal_speed_mps=abs(float(v_in[2])),
                          line_set=line_set)
         out.append(BounceCall(float(est.t), np.asarray(est.xy), est.sigma_m, lc,
-                              float(np.linalg.norm(v_in) * 3.6),
+                              np.asarray(est.cov_xy), float(np.linalg.norm(v_in) * 3.6),
                               float(np.linalg.norm(v_out) * 3.6)))
     return out

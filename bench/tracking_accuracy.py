@@ -1,0 +1,173 @@
+"""Tracking accuracy on rendered rallies with ground truth (two courtside cameras, 340 fps,
+1280x720, motion blur, sensor noise, a moving player and a resting spare ball).
+
+Each rally is a serve or a groundstroke of 20-60 m/s with topspin or slice, aimed (by a
+shooting method on the flight model) to bounce within 10 cm of a line of the near half: the
+baseline, a singles sideline, or for serves the service line. Reported: the mean and maximum
+bounce-point error (mm), the call accuracy where the true |margin| exceeds 10 mm, the RMS
+error of the 3D points, and the detection recall and precision per camera.
+
+    .venv/bin/python bench/tracking_accuracy.py [--rallies 30] [--jobs 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import scipy.optimize
+
+from core.court import HALF_LENGTH_M, HALF_SINGLES_M, SERVICE_LINE_FROM_NET_M, signed_margin
+from core.synth.rally import RallyRenderer, courtside_rig
+from core.tracking.detection import BallDetector
+from core.tracking.line_call import contact_radius
+from core.tracking.physics import simulate_shot
+from core.tracking.pipeline import track_frames
+
+
+def aim(p0, speed, spin, target):
+    """Launch direction that puts the first bounce at ``target`` (xy)."""
+    d = np.asarray(target) - p0[:2]
+    az0 = np.arctan2(d[1], d[0])
+
+    def first_bounce(x):
+        az, el = x
+        v0 = speed * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        shot = simulate_shot(p0, v0, spin, 3.0, n_bounces_max=1)
+        if not shot.bounces:
+            return np.array([10.0, 10.0]), shot
+        return shot.bounces[0].xy - target, shot
+
+    sol = scipy.optimize.least_squares(lambda x: first_bounce(x)[0], [az0, 0.05],
+                                       bounds=([-np.pi, -0.6], [np.pi, 0.8]), xtol=1e-10)
+    err, shot = first_bounce(sol.x)
+    return shot, float(np.linalg.norm(err))
+
+
+def make_rally(k: int):
+    rng = np.random.default_rng(100 + k)
+    serve = k % 3 == 0
+    line = "service" if serve else ("baseline" if k % 3 == 1 else "sideline")
+    offset = rng.uniform(-0.1, 0.1)
+    if line == "baseline":
+        target = np.array([-HALF_LENGTH_M + 0.03 + offset, rng.uniform(-3, 3)])
+    elif line == "sideline":
+        side = rng.choice([-1, 1])
+        target = np.array([rng.uniform(-11, -6.5), side * (HALF_SINGLES_M - 0.03 + offset)])
+    else:
+        target = np.array([-SERVICE_LINE_FROM_NET_M + 0.03 + offset, rng.uniform(0.3, 3.8)])
+    if serve:
+        p0 = np.array([11.9, rng.uniform(-1.5, -0.3), 2.7])
+        speed = rng.uniform(40, 60)
+    else:
+        p0 = np.array([rng.uniform(9, 12), rng.uniform(-3, 3), rng.uniform(0.6, 1.2)])
+        speed = rng.uniform(20, 38)
+    top = rng.choice([True, False])
+    mag = rng.uniform(80, 300)
+    d = target - p0[:2]
+    horiz = np.array([d[0], d[1], 0.0]) / np.linalg.norm(d)
+    axis = np.cross(horiz, [0, 0, 1.0])  # topspin axis
+    spin = (1 if top else -1) * mag * axis
+    shot, miss = aim(p0, speed, spin, target)
+    return shot, miss, line, bool(top), speed
+
+
+def run(k: int) -> dict:
+    shot, miss, line, top, speed = make_rally(k)
+    rig = courtside_rig()
+    b = shot.bounces[0]
+    # end the rally a quarter second after the bounce
+    from core.tracking.physics import simulate_shot as sim
+
+    shot = sim(shot.positions(np.array([shot.t_start]))[0], shot.velocities(
+        np.array([shot.t_start]))[0], shot.spins[0], b.t + 0.25, n_bounces_max=1)
+    rend = RallyRenderer(rig, shot, fps=340, seed=k)
+    left, right, truth = [], [], []
+    det = {c.name: BallDetector(image_size=c.camera.image_size) for c in rig.cameras}
+    hits = {c.name: [0, 0, 0] for c in rig.cameras}  # visible, found, reported
+    for frames, tr in rend.frames():
+        left.append((tr.frame, frames["left"]))
+        right.append((tr.frame, frames["right"]))
+        truth.append(tr)
+        for c in rig.cameras:
+            cands = det[c.name].detect(frames[c.name], tr.frame)
+            if tr.frame == 0:
+                continue
+            vis = tr.visible[c.name]
+            hits[c.name][0] += vis
+            if cands:
+                hits[c.name][2] += 1
+                ok = np.hypot(cands[0].u - tr.uv[c.name][0], cands[0].v - tr.uv[c.name][1]) < 2
+                hits[c.name][1] += bool(vis and ok)
+    t0 = time.perf_counter()
+    track = track_frames(rig, left, right, 340.0)
+    dt = time.perf_counter() - t0
+    tx = {t.frame: t.xyz for t in truth}
+    e3 = np.array([np.linalg.norm(p.xyz - tx[p.frame]) for p in track.points])
+    r = contact_radius(abs(b.v_in[2]))
+    box = "near_left" if line == "service" else None  # the serve goes cross-court
+    true_margin, _true_line = signed_margin(b.xy, "singles", serve_box=box,
+                                            footprint_radius_m=r)
+    out = {"k": k, "line": line, "top": top, "speed": speed, "aim_miss": miss,
+           "true_margin": true_margin, "rms3d": float(np.sqrt(np.mean(e3 ** 2))),
+           "n_points": len(track.points), "frames": len(left), "track_s": dt,
+           "recall": sum(h[1] for h in hits.values()) / max(sum(h[0] for h in hits.values()),
+                                                             1),
+           "precision": sum(h[1] for h in hits.values()) / max(sum(h[2] for h in
+                                                                   hits.values()), 1)}
+    near = [bb for bb in track.bounces if abs(bb.t - b.t) < 0.05]
+    if near:
+        bb = near[0]
+        lc = bb.call
+        if box is not None:  # a serve is called against its service box
+            from core.tracking.line_call import call_bounce
+
+            lc = call_bounce(bb.xy, bb.cov_xy, normal_speed_mps=0.0, serve_box=box,
+                             contact_radius_m=bb.call.contact_radius_m)
+        out.update(err=float(np.linalg.norm(bb.xy - b.xy)), call=lc.call,
+                   margin=lc.margin_m, sigma=float(lc.sigma_m))
+    else:
+        out.update(err=np.nan, call=None, margin=np.nan, sigma=np.nan)
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rallies", type=int, default=30)
+    ap.add_argument("--jobs", type=int, default=2)
+    a = ap.parse_args()
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(a.jobs) as ex:
+        rows = list(ex.map(run, range(a.rallies)))
+    found = [r for r in rows if np.isfinite(r["err"])]
+    err = np.array([r["err"] for r in found]) * 1000
+    decided = [r for r in found if abs(r["true_margin"]) > 0.010]
+    correct = [r for r in decided if r["call"] == ("IN" if r["true_margin"] >= 0 else "OUT")]
+    allc = [r for r in found if r["call"] == ("IN" if r["true_margin"] >= 0 else "OUT")]
+    print(f"{len(rows)} rendered rallies ({sum(r['line'] == 'service' for r in rows)} serves), "
+          f"speeds {min(r['speed'] for r in rows):.0f}-{max(r['speed'] for r in rows):.0f} "
+          f"m/s, |true margin| <= {1000 * max(abs(r['true_margin']) for r in rows):.0f} mm")
+    print(f"  bounces located        {len(found)} of {len(rows)}")
+    print(f"  bounce-point error     mean {err.mean():.2f} mm, max {err.max():.2f} mm   "
+          "(targets 5 and 10 mm; tournament system 2.6-3.6 mm)")
+    print(f"  call accuracy          {len(correct)} of {len(decided)} where |margin| > 10 mm "
+          f"({100 * len(correct) / max(len(decided), 1):.1f}%), {len(allc)} of {len(found)} "
+          "overall")
+    print(f"  3D point RMS error     {1000 * np.mean([r['rms3d'] for r in rows]):.2f} mm")
+    print(f"  detection recall       {100 * np.mean([r['recall'] for r in rows]):.2f}%, "
+          f"precision {100 * np.mean([r['precision'] for r in rows]):.2f}%  (targets 99%)")
+    worst = sorted(found, key=lambda r: -r["err"])[:3]
+    for r in worst:
+        print(f"    rally {r['k']:2d} ({r['line']}, {'topspin' if r['top'] else 'slice'}, "
+              f"{r['speed']:.0f} m/s): error {1000 * r['err']:.2f} mm, margin "
+              f"{1000 * r['true_margin']:+.1f} mm, called {r['call']} "
+              f"({1000 * r['margin']:+.1f} ± {1000 * r['sigma']:.1f} mm)")
+    print(f"in {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
