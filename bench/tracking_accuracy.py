@@ -103,12 +103,12 @@ def run(k: int) -> dict:
                 ok = np.hypot(cands[0].u - tr.uv[c.name][0], cands[0].v - tr.uv[c.name][1]) < 2
                 hits[c.name][1] += bool(vis and ok)
     t0 = time.perf_counter()
-    track = track_frames(rig, left, right, 340.0)
+    box = "near_left" if line == "service" else None  # the serve goes cross-court
+    track = track_frames(rig, left, right, 340.0, serve_box=box)
     dt = time.perf_counter() - t0
     tx = {t.frame: t.xyz for t in truth}
     e3 = np.array([np.linalg.norm(p.xyz - tx[p.frame]) for p in track.points])
     r = contact_radius(abs(b.v_in[2]))
-    box = "near_left" if line == "service" else None  # the serve goes cross-court
     true_margin, _true_line = signed_margin(b.xy, "singles", serve_box=box,
                                             footprint_radius_m=r)
     out = {"k": k, "line": line, "top": top, "speed": speed, "aim_miss": miss,
@@ -122,11 +122,6 @@ def run(k: int) -> dict:
     if near:
         bb = near[0]
         lc = bb.call
-        if box is not None:  # a serve is called against its service box
-            from core.tracking.line_call import call_bounce
-
-            lc = call_bounce(bb.xy, bb.cov_xy, normal_speed_mps=0.0, serve_box=box,
-                             contact_radius_m=bb.call.contact_radius_m)
         out.update(err=float(np.linalg.norm(bb.xy - b.xy)), call=lc.call,
                    margin=lc.margin_m, sigma=float(lc.sigma_m))
     else:

@@ -207,7 +207,7 @@ def cmd_track(args) -> int:
     bar = ProgressBar("tracking")
     n = min(len(left), len(right)) or None
     track = track_frames(rig, iter(left), iter(right), args.fps, n_frames=n,
-                         line_set=args.court, progress=bar)
+                         line_set=args.court, serve_box=args.serve_box, progress=bar)
     bar.close()
     for w in track.warnings:
         sys.stderr.write(f"courtside: warning: {w}\n")
@@ -296,6 +296,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--offset", type=int, default=0,
                    help="frames the right camera is ahead of the left (default 0)")
     q.add_argument("--court", choices=("singles", "doubles"), default="singles")
+    q.add_argument("--serve-box", choices=("near_left", "near_right", "far_left", "far_right"),
+                   default=None, help="the rally starts with a serve: call its first bounce "
+                   "against this service box")
     q.add_argument("--out", required=True, metavar="TRACK.json")
     q.set_defaults(func=cmd_track)
 

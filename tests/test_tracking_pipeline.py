@@ -98,3 +98,37 @@ def test_courtside_track_refuses_a_corrupt_video(tmp_path, capsys):
                  "--fps", "340", "--out", str(tmp_path / "t.json")])
     assert code == 2 and "not a readable video" in capsys.readouterr().err
     assert not (tmp_path / "t.json").exists()
+
+
+def test_a_serve_is_called_against_its_service_box():
+    # A serve from the far baseline towards the near-left box: its first bounce is judged
+    # against the box's lines, not the whole court's.
+    shot = simulate_shot(np.array([11.9, -0.8, 2.7]), np.array([-45.0, 2.1, -4.0]),
+                         np.array([0.0, -100.0, 0.0]), 0.55, n_bounces_max=1)
+    rend = RallyRenderer(RIG, shot, fps=340, seed=4)
+    frames = list(rend.frames())
+    left = [(t.frame, f["left"]) for f, t in frames]
+    right = [(t.frame, f["right"]) for f, t in frames]
+    rally = track_frames(RIG, left, right, 340.0)
+    serve = track_frames(RIG, left, right, 340.0, serve_box="near_left")
+    assert rally.bounces and serve.bounces
+    from core.court import signed_margin
+    from core.tracking.line_call import contact_radius
+
+    b = shot.bounces[0]
+    r = contact_radius(abs(b.v_in[2]))
+    want, _ = signed_margin(b.xy, "singles", serve_box="near_left", footprint_radius_m=r)
+    got = serve.bounces[0].call
+    assert got.call == ("IN" if want >= 0 else "OUT")
+    assert abs(got.margin_m - want) < 0.01
+    assert serve.bounces[0].call.margin_m != rally.bounces[0].call.margin_m
+
+
+def test_a_rally_is_written_as_image_folders_with_ground_truth(tmp_path):
+    shot = simulate_shot(np.array([5.0, 0.0, 1.0]), np.array([-20.0, 0.0, 1.0]),
+                         np.zeros(3), 0.05)
+    n = RallyRenderer(RIG, shot, fps=340, seed=5).write(tmp_path)
+    assert n == len(list((tmp_path / "left").glob("*.png"))) == len(
+        list((tmp_path / "right").glob("*.png")))
+    doc = json.loads((tmp_path / "ground_truth.json").read_text())
+    assert doc["format"] == "courtside.synthetic-rally/1" and len(doc["frames"]) == n

@@ -40,15 +40,15 @@ def look_at(centre: np.ndarray, target: np.ndarray, up=(0.0, 0.0, 1.0)):
     return R, -R @ c
 
 
-def courtside_rig(image_size=(1280, 720), focal_px: float = 1500.0) -> Rig:
-    """Two cameras high behind the near baseline, one each side, looking at the near half
-    (the baseline and both sidelines in view), in the court frame."""
+def courtside_rig(image_size=(1280, 720), focal_px: float = 1300.0) -> Rig:
+    """Two cameras high behind the near baseline, one each side, both seeing the whole near
+    half of the court (baseline, sidelines and service lines), in the court frame."""
     w, h = image_size
     cams = []
     for name, side in (("left", 1.0), ("right", -1.0)):
         cam = CameraModel(focal_px, focal_px, (w - 1) / 2 + 3 * side, (h - 1) / 2 - 2, 0.0,
                           np.array([-0.05, 0.02, 0.0, 0.0, 0.0]), image_size)
-        R, t = look_at(np.array([-19.0, 6.5 * side, 6.5]), np.array([-7.0, 0.8 * side, 0.0]))
+        R, t = look_at(np.array([-19.0, 6.5 * side, 6.5]), np.array([-8.5, 0.0, 0.0]))
         cams.append(PosedCamera(name, cam, R, t))
     return Rig(tuple(cams), "court")
 
@@ -185,6 +185,31 @@ class RallyRenderer:
                 w, h = pc.camera.image_size
                 vis[pc.name] = bool(0 <= uvm[0, 0] < w and 0 <= uvm[0, 1] < h)
             yield out, RallyFrameTruth(i, t, Xmid, uvs, vis)
+
+    def write(self, folder, *, progress=None) -> int:
+        """Write the frames as image folders (``<folder>/<camera>/00000.png`` ...) and the
+        ground truth (every frame's ball centre, every bounce) as ``ground_truth.json``;
+        returns the number of frames."""
+        from pathlib import Path
+
+        from ..io.json_files import write_json
+
+        root = Path(folder)
+        for pc in self.rig.cameras:
+            (root / pc.name).mkdir(parents=True, exist_ok=True)
+        truth = []
+        for frames, tr in self.frames():
+            for name, img in frames.items():
+                cv2.imwrite(str(root / name / f"{tr.frame:05d}.png"), img)
+            truth.append({"frame": tr.frame, "t": tr.t, "xyz": [float(v) for v in tr.xyz],
+                          "uv": {k: [float(x) for x in v] for k, v in tr.uv.items()}})
+            if progress is not None and tr.frame % 50 == 0:
+                progress(tr.frame / max(self.n_frames, 1), f"rendering frame {tr.frame}")
+        write_json(root / "ground_truth.json", {
+            "format": "courtside.synthetic-rally/1", "fps": self.fps, "frames": truth,
+            "bounces": [{"t": b.t, "xy": [float(v) for v in b.xy],
+                         "v_in": [float(v) for v in b.v_in]} for b in self.shot.bounces]})
+        return len(truth)
 
     def _distract(self, img: np.ndarray, pc: PosedCamera, i: int) -> None:
         # a player: a tall dark blob moving along the baseline

@@ -69,6 +69,7 @@ class Track:
 def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
                  right: Iterable[tuple[int, np.ndarray]], fps: float, *,
                  n_frames: int | None = None, line_set: str = "singles",
+                 serve_box: str | None = None,
                  config: DetectorConfig | None = None, max_reproj_px: float = 3.0,
                  progress: Progress | None = None, cancelled: Cancelled | None = None
                  ) -> Track:
@@ -90,6 +91,8 @@ def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
                              "`courtside register-court` first")
     if not (np.isfinite(fps) and fps > 0):
         raise CourtsideError(f"--fps must be a positive frame rate, got {fps}")
+    if line_set not in ("singles", "doubles"):
+        raise CourtsideError(f"the court is singles or doubles, got {line_set!r}")
     a, b = rig.cameras[0], rig.cameras[1]
     det_l = BallDetector(config or DetectorConfig(), image_size=a.camera.image_size)
     det_r = BallDetector(config or DetectorConfig(), image_size=b.camera.image_size)
@@ -151,15 +154,16 @@ def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
         raise CourtsideError("no ball was found in any frame pair: check the videos, the "
                              "rig and the frame offset")
     report(progress, 0.97, "fitting flights and calling bounces")
-    bounces = analyse(points, line_set=line_set)
+    bounces = analyse(points, line_set=line_set, serve_box=serve_box)
     report(progress, 1.0, "tracked")
     return Track(float(fps), tuple(points), tuple(bounces), tuple(gaps), frames,
                  tuple(warnings))
 
 
 def analyse(points: list[TrackPoint] | tuple[TrackPoint, ...], *,
-            line_set: str = "singles") -> list[BounceCall]:
-    """Split the track into flights, fit them, and call every bounce."""
+            line_set: str = "singles", serve_box: str | None = None) -> list[BounceCall]:
+    """Split the track into flights, fit them, and call every bounce (the first against
+    ``serve_box`` when the rally starts with a serve)."""
     t = np.array([p.t for p in points])
     xyz = np.array([p.xyz for p in points])
     events = find_events(t, xyz)
@@ -185,7 +189,7 @@ def analyse(points: list[TrackPoint] | tuple[TrackPoint, ...], *,
         v_out = outg.velocity(est.t) if outg is not None else v_in
         v_in, v_out = np.asarray(v_in).reshape(-1)[:3], np.asarray(v_out).reshape(-1)[:3]
         lc = call_bounce(est.xy, est.cov_xy, normal_speed_mps=abs(float(v_in[2])),
-                         line_set=line_set)
+                         line_set=line_set, serve_box=serve_box if not out else None)
         out.append(BounceCall(float(est.t), np.asarray(est.xy), est.sigma_m, lc,
                               np.asarray(est.cov_xy), float(np.linalg.norm(v_in) * 3.6),
                               float(np.linalg.norm(v_out) * 3.6)))
