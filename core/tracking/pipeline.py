@@ -153,6 +153,8 @@ def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
     if not points:
         raise CourtsideError("no ball was found in any frame pair: check the videos, the "
                              "rig and the frame offset")
+    if gap_start is not None and gap_start > points[-1].frame:
+        gaps.append(Gap(gap_start, frames - 1, gap_reason + " (to the end of the video)"))
     report(progress, 0.97, "fitting flights and calling bounces")
     bounces = analyse(points, line_set=line_set, serve_box=serve_box)
     report(progress, 1.0, "tracked")
