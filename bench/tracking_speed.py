@@ -28,6 +28,21 @@ from core.tracking.pipeline import track_frames
 from core.triangulate import triangulate
 
 
+def _detect_rate(args) -> float:
+    """Detection rate of one camera in its own process (frames rendered there)."""
+    side, seed = args
+    cv2.setNumThreads(1)
+    rig = courtside_rig()
+    shot = simulate_shot(np.array([10.0, 1.0, 1.0]), np.array([-30.0, -0.8, 3.2]),
+                         np.array([0, -150.0, 0]), 0.9, n_bounces_max=1)
+    frames = [f[side] for f, _ in RallyRenderer(rig, shot, fps=340, seed=seed).frames()][:150]
+    det = BallDetector(image_size=(1280, 720))
+    t0 = time.perf_counter()
+    for i, f in enumerate(frames * 3):
+        det.detect(f, i)
+    return 3 * len(frames) / (time.perf_counter() - t0)
+
+
 def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
@@ -74,6 +89,12 @@ def main() -> int:
           "(target 340)")
     print(f"  OpenCV MOG2, full frame        {mog_fps:7.0f} fps per camera")
     print(f"  detection / MOG2               {det_fps / mog_fps:7.1f} x")
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(2) as ex:
+        both = list(ex.map(_detect_rate, [("left", 3), ("right", 3)]))
+    print(f"  both cameras at once, one process each: {both[0]:.0f} and {both[1]:.0f} fps "
+          "(the 2 cores each running one camera's detection)")
 
     def stream(count, side):
         for i in range(count):
@@ -92,7 +113,45 @@ def main() -> int:
               f"{npts} points, {count / dt:5.0f} pairs/s end to end")
     grow = peaks[-1][1] - peaks[0][1]
     print(f"  growth from {peaks[0][0]} to {peaks[-1][0]} frames: {grow:+.1f} MB")
+    end_to_end(rig, pairs)
     return 0
+
+
+def end_to_end(rig, pairs) -> None:
+    """``courtside track``'s path: two MJPG videos, decoding included, with one process per
+    camera (:mod:`core.tracking.parallel`) against everything in one process."""
+    import os
+    import tempfile
+
+    from core.tracking.frames import FrameStream
+    from core.tracking.parallel import track_videos
+
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = {s: os.path.join(tmp, f"{s}.avi") for s in ("left", "right")}
+        writers = {s: cv2.VideoWriter(p, cv2.VideoWriter_fourcc(*"MJPG"), 340, (1280, 720))
+                   for s, p in paths.items()}
+        for _ in range(6):
+            for fl, fr in pairs:
+                writers["left"].write(fl)
+                writers["right"].write(fr)
+        for w in writers.values():
+            w.release()
+        n = 6 * len(pairs)
+        t0 = time.perf_counter()
+        track_videos(rig, paths["left"], paths["right"], 340.0)
+        par = n / (time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        track_frames(rig, iter(FrameStream(paths["left"])), iter(FrameStream(paths["right"])),
+                     340.0)
+        one = n / (time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        for _ in FrameStream(paths["left"]):
+            pass
+        dec = n / (time.perf_counter() - t0)
+    print(f"end to end from two MJPG videos ({n} frame pairs, decoding included)")
+    print(f"  one process per camera   {par:6.0f} pairs/s")
+    print(f"  all in one process       {one:6.0f} pairs/s   ratio {par / one:.1f} x")
+    print(f"  decoding alone           {dec:6.0f} frames/s per camera (the bound here)")
 
 
 if __name__ == "__main__":

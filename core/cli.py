@@ -189,7 +189,7 @@ def cmd_track(args) -> int:
     from .io.rig_file import load_rig
     from .io.track_file import save_track
     from .tracking.frames import FrameStream
-    from .tracking.pipeline import track_frames
+    from .tracking.parallel import track_videos
 
     rig = load_rig(args.rig)
     left = FrameStream(args.left)
@@ -206,7 +206,7 @@ def cmd_track(args) -> int:
                              f"tracking at --fps {args.fps:g}\n")
     bar = ProgressBar("tracking")
     n = min(len(left), len(right)) or None
-    track = track_frames(rig, iter(left), iter(right), args.fps, n_frames=n,
+    track = track_videos(rig, args.left, args.right, args.fps, offset=args.offset, n_frames=n,
                          line_set=args.court, serve_box=args.serve_box, progress=bar)
     bar.close()
     for w in track.warnings:

@@ -66,6 +66,19 @@ class Track:
     warnings: tuple[str, ...] = ()
 
 
+def check_inputs(rig: Rig, fps: float, line_set: str) -> None:
+    """Refuse what cannot be tracked, with a message that says what to do."""
+    if rig.frame != "court":
+        raise CourtsideError("the rig is not registered to the court; run "
+                             "`courtside register-court` first")
+    if len(rig.cameras) < 2:
+        raise CourtsideError("tracking needs a rig of two cameras")
+    if not (np.isfinite(fps) and fps > 0):
+        raise CourtsideError(f"--fps must be a positive frame rate, got {fps}")
+    if line_set not in ("singles", "doubles"):
+        raise CourtsideError(f"the court is singles or doubles, got {line_set!r}")
+
+
 def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
                  right: Iterable[tuple[int, np.ndarray]], fps: float, *,
                  n_frames: int | None = None, line_set: str = "singles",
@@ -86,16 +99,37 @@ def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
     n_frames : int, optional
         For the progress bar.
     """
-    if rig.frame != "court":
-        raise CourtsideError("the rig is not registered to the court; run "
-                             "`courtside register-court` first")
-    if not (np.isfinite(fps) and fps > 0):
-        raise CourtsideError(f"--fps must be a positive frame rate, got {fps}")
-    if line_set not in ("singles", "doubles"):
-        raise CourtsideError(f"the court is singles or doubles, got {line_set!r}")
+    check_inputs(rig, fps, line_set)
     a, b = rig.cameras[0], rig.cameras[1]
     det_l = BallDetector(config or DetectorConfig(), image_size=a.camera.image_size)
     det_r = BallDetector(config or DetectorConfig(), image_size=b.camera.image_size)
+
+    def detected():
+        it_r = iter(right)
+        for i, img_l in left:
+            try:
+                j, img_r = next(it_r)
+            except StopIteration:
+                yield "warning", "the right video ended first: the videos differ in length, " \
+                    "the rest is not tracked"
+                return
+            yield i, det_l.detect(img_l, i), det_r.detect(img_r, j)
+        if next(it_r, None) is not None:
+            yield "warning", "the left video ended first: the videos differ in length"
+
+    return track_detections(rig, detected(), fps, n_frames=n_frames, line_set=line_set,
+                            serve_box=serve_box, max_reproj_px=max_reproj_px,
+                            progress=progress, cancelled=cancelled)
+
+
+def track_detections(rig: Rig, detected: Iterable, fps: float, *, n_frames: int | None = None,
+                     line_set: str = "singles", serve_box: str | None = None,
+                     max_reproj_px: float = 3.0, progress: Progress | None = None,
+                     cancelled: Cancelled | None = None) -> Track:
+    """The stereo half of :func:`track_frames`: from each frame pair's candidates
+    ``(index, left candidates, right candidates)`` (or ``("warning", text)``) to the track.
+    Detection may run elsewhere, e.g. one process per camera (:mod:`.parallel`)."""
+    check_inputs(rig, fps, line_set)
     assoc = StereoAssociator(rig)
     points: list[TrackPoint] = []
     gaps: list[Gap] = []
@@ -103,19 +137,15 @@ def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
     gap_start: int | None = None
     gap_reason = ""
     frames = 0
-    it_r = iter(right)
-    for i, img_l in left:
-        try:
-            j, img_r = next(it_r)
-        except StopIteration:
-            warnings.append(f"the right video ended at frame {frames}; the left one goes on: "
-                            "the videos differ in length, the rest is not tracked")
-            break
+    for item in detected:
+        if item[0] == "warning":
+            warnings.append(str(item[1]))
+            continue
+        i, cl, cr = item
         check(cancelled)
         frames += 1
         if n_frames and frames % 50 == 0:
             report(progress, frames / n_frames, f"tracking frame {frames} of {n_frames}")
-        cl, cr = det_l.detect(img_l, i), det_r.detect(img_r, j)
         reason = ""
         match = None
         if not cl and not cr:
@@ -143,13 +173,6 @@ def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
             if points and len(points) > 1:
                 gaps.append(Gap(gap_start, i - 1, gap_reason))
             gap_start = None
-    else:
-        try:
-            next(it_r)
-            warnings.append("the left video ended before the right one: the videos differ in "
-                            "length")
-        except StopIteration:
-            pass
     if not points:
         raise CourtsideError("no ball was found in any frame pair: check the videos, the "
                              "rig and the frame offset")

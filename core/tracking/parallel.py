@@ -1,0 +1,93 @@
+"""Tracking with one process per camera: each reads and searches its own video, so the two
+cores of a courtside PC each carry one camera, and only the candidates (a few numbers a
+frame) travel to the process that pairs, triangulates and calls."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import queue
+from pathlib import Path
+
+from ..errors import CourtsideError
+from ..progress import Cancelled, Progress
+from ..rig import Rig
+from .detection import BallDetector, DetectorConfig
+from .frames import FrameStream
+from .pipeline import Track, check_inputs, track_detections
+
+BATCH = 64
+
+
+def _detect_worker(path: str, offset: int, image_size, config, out) -> None:
+    """Runs in a child process: detect in every frame, send batches of candidates."""
+    import cv2
+
+    cv2.setNumThreads(1)
+    try:
+        det = BallDetector(config or DetectorConfig(), image_size=image_size)
+        batch = []
+        for i, img in FrameStream(path, offset=offset):
+            batch.append((i, det.detect(img, i)))
+            if len(batch) >= BATCH:
+                out.put(("frames", batch))
+                batch = []
+        out.put(("frames", batch))
+        out.put(("end", None))
+    except CourtsideError as exc:
+        out.put(("error", str(exc)))
+    except Exception as exc:  # a bug: report it rather than hang the parent
+        out.put(("error", f"internal error in the detector process: {exc!r}"))
+
+
+def _frames_of(q, proc):
+    while True:
+        try:
+            kind, payload = q.get(timeout=5.0)
+        except queue.Empty:
+            if not proc.is_alive():
+                raise CourtsideError("a detector process died unexpectedly") from None
+            continue
+        if kind == "error":
+            raise CourtsideError(payload)
+        if kind == "end":
+            return
+        yield from payload
+
+
+def track_videos(rig: Rig, left: str | Path, right: str | Path, fps: float, *,
+                 offset: int = 0, n_frames: int | None = None, line_set: str = "singles",
+                 serve_box: str | None = None, config: DetectorConfig | None = None,
+                 progress: Progress | None = None, cancelled: Cancelled | None = None
+                 ) -> Track:
+    """:func:`~.pipeline.track_frames` on two videos (or frame folders), with each camera's
+    reading and detection in its own process."""
+    check_inputs(rig, fps, line_set)
+    ctx = mp.get_context("spawn")
+    qs, procs = [], []
+    for path, off, cam in ((left, 0, rig.cameras[0]), (right, offset, rig.cameras[1])):
+        q = ctx.Queue(maxsize=8)  # bounded: a fast reader waits, memory stays flat
+        p = ctx.Process(target=_detect_worker,
+                        args=(str(path), off, cam.camera.image_size, config, q), daemon=True)
+        p.start()
+        qs.append(q)
+        procs.append(p)
+
+    def pairs():
+        it_l, it_r = _frames_of(qs[0], procs[0]), _frames_of(qs[1], procs[1])
+        for i, cl in it_l:
+            nxt = next(it_r, None)
+            if nxt is None:
+                yield "warning", "the right video ended first: the videos differ in length, " \
+                    "the rest is not tracked"
+                return
+            yield i, cl, nxt[1]
+        if next(it_r, None) is not None:
+            yield "warning", "the left video ended first: the videos differ in length"
+
+    try:
+        return track_detections(rig, pairs(), fps, n_frames=n_frames, line_set=line_set,
+                                serve_box=serve_box, progress=progress, cancelled=cancelled)
+    finally:
+        for p in procs:
+            p.terminate()
+            p.join(timeout=5)
