@@ -56,3 +56,16 @@ def skew_matrix(v: np.ndarray) -> np.ndarray:
     """Cross-product matrix ``[v]_x``, shape (3, 3)."""
     x, y, z = np.asarray(v, dtype=float).reshape(3)
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def look_at(centre: np.ndarray, target: np.ndarray, up=(0.0, 0.0, 1.0)):
+    """Pose ``(R_cam_world, t_cam_world)`` of a camera at ``centre`` looking at ``target``
+    (camera x right, y down, z forward, as OpenCV's), with ``up`` the world's up."""
+    c, tg = np.asarray(centre, float), np.asarray(target, float)
+    z = tg - c
+    z /= np.linalg.norm(z)
+    x = np.cross(z, np.asarray(up, float))
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    R = np.stack([x, y, z])
+    return R, -R @ c

@@ -17,6 +17,7 @@ from core.court import (
 )
 from core.court_registration import load_points, register_court
 from core.errors import CourtsideError, FormatError
+from core.geometry import look_at
 from core.io import load_rig, save_rig
 from core.rig import PosedCamera, Rig
 
@@ -140,18 +141,6 @@ def test_vectorized_margins_match_the_scalar_ones():
 
 CAM = CameraModel(1400.0, 1400.0, 640.0, 360.0, dist=np.array([-0.08, 0.02, 0, 0, 0]),
                   image_size=(1280, 720))
-
-
-def look_at(eye, target):
-    """``(R_cam_world, t_cam_world)`` of an OpenCV camera at ``eye`` looking at ``target``."""
-    eye, target = np.asarray(eye, float), np.asarray(target, float)
-    z = target - eye
-    z /= np.linalg.norm(z)
-    x = np.cross(z, [0.0, 0.0, 1.0])
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    R = np.stack([x, y, z])
-    return R, -R @ eye
 
 
 TRUE_LEFT = look_at([-20.0, 7.0, 8.0], [-4.0, 0.0, 0.0])

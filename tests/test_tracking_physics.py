@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from core.camera import CameraModel
+from core.geometry import look_at
 from core.rig import PosedCamera, Rig
 from core.tracking import (
     BALL_RADIUS,
@@ -163,18 +164,6 @@ def test_bounce_point_merges_incoming_and_outgoing_fits(shot):
 
 
 # --- triangulation ------------------------------------------------------------------------
-def _look_at(centre, target, up=(0.0, 0.0, 1.0)):
-    """Pose of a camera at ``centre`` looking at ``target`` (z forward, y down in image)."""
-    centre, target = np.asarray(centre, float), np.asarray(target, float)
-    z = target - centre
-    z /= np.linalg.norm(z)
-    x = np.cross(z, np.asarray(up, float))
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    R = np.vstack([x, y, z])
-    return R, -R @ centre
-
-
 @pytest.fixture(scope="module")
 def court_rig():
     target = np.array([6.0, 0.0, 0.5])
@@ -183,7 +172,7 @@ def court_rig():
         ("left", [0.0, -8.0, 4.0], [-0.08, 0.02, 0.001, -0.0005, 0.0]),
         ("right", [12.0, -8.0, 4.0], [-0.05, 0.01, -0.0008, 0.0004, 0.0]),
     ):
-        R, t = _look_at(centre, target)
+        R, t = look_at(centre, target)
         cam = CameraModel(1400.0, 1400.0, 640.0, 360.0, 0.0, dist, (1280, 720))
         cams.append(PosedCamera(name, cam, R, t))
     return Rig(tuple(cams), frame="court")

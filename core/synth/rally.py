@@ -17,6 +17,7 @@ import numpy as np
 
 from ..camera import CameraModel
 from ..court import NET_HEIGHT_CENTRE_M, NET_HEIGHT_POSTS_M, NET_POST_Y_M, court_lines
+from ..geometry import look_at
 from ..rig import PosedCamera, Rig
 from ..tracking.physics import BALL_RADIUS, Shot
 
@@ -25,19 +26,6 @@ SURROUND_BGR = np.array([80, 120, 60], float)   # green surround
 LINE_BGR = np.array([235, 235, 235], float)
 NET_BGR = np.array([40, 40, 40], float)
 BALL_BGR = np.array([60, 225, 215], float)      # optic yellow
-
-
-def look_at(centre: np.ndarray, target: np.ndarray, up=(0.0, 0.0, 1.0)):
-    """Pose ``(R_cam_world, t_cam_world)`` of a camera at ``centre`` looking at ``target``
-    (camera x right, y down, z forward)."""
-    c, tg = np.asarray(centre, float), np.asarray(target, float)
-    z = tg - c
-    z /= np.linalg.norm(z)
-    x = np.cross(z, np.asarray(up, float))
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    R = np.stack([x, y, z])
-    return R, -R @ c
 
 
 def courtside_rig(image_size=(1280, 720), focal_px: float = 1300.0) -> Rig:
