@@ -214,6 +214,39 @@ def distort_jacobians(
     return np.stack([xd, yd], axis=1), d_xn, d_dist
 
 
+def perspective_jacobian(Xc: np.ndarray) -> np.ndarray:
+    """``d (X/Z, Y/Z) / d (X, Y, Z)`` of camera-frame points, shape (N, 3) -> (N, 2, 3)."""
+    iz = 1.0 / Xc[:, 2]
+    J = np.zeros((len(Xc), 2, 3))
+    J[:, 0, 0] = iz
+    J[:, 1, 1] = iz
+    J[:, 0, 2] = -Xc[:, 0] * iz * iz
+    J[:, 1, 2] = -Xc[:, 1] * iz * iz
+    return J
+
+
+def intrinsics_jacobian(xd: np.ndarray, d_dist: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """``d (u, v) / d [fx, fy, cx, cy, skew, k1, k2, p1, p2, k3]``, shape (N, 2, 10).
+
+    Parameters
+    ----------
+    xd : ndarray, shape (N, 2)
+        Distorted normalized coordinates.
+    d_dist : ndarray, shape (N, 2, 5)
+        Their derivatives with respect to the distortion (:func:`distort_jacobians`).
+    A : ndarray, shape (2, 2) or (N, 2, 2)
+        ``[[fx, skew], [0, fy]]``.
+    """
+    J = np.zeros((len(xd), 2, 10))
+    J[:, 0, 0] = xd[:, 0]
+    J[:, 1, 1] = xd[:, 1]
+    J[:, 0, 2] = 1.0
+    J[:, 1, 3] = 1.0
+    J[:, 0, 4] = xd[:, 1]
+    J[:, :, 5:10] = A @ d_dist
+    return J
+
+
 def undistort(xd: np.ndarray, dist: np.ndarray, *, iterations: int = 20) -> np.ndarray:
     """Invert :func:`distort` by Newton's method, vectorized over points.
 

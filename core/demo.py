@@ -27,6 +27,7 @@ import numpy as np
 from . import __version__
 from .board import detect_views
 from .board_spec import BoardSpec
+from .calibration.pipeline import METHODS
 from .calibration.result import CalibrationResult
 from .calibration.split_halves import SplitHalvesReport, split_halves
 from .calibration.stereo import StereoCalibration, stereo_calibrate
@@ -43,7 +44,7 @@ BASELINE_M = 0.13
 TOE_IN_DEG = 3.0
 MIN_PAIRS = 8
 DATA_VERSION = 1  # raise when the rendering changes, so old caches are not reused
-METHODS = ("default", "refined")
+
 CAMERAS = ("left", "right")
 _STALE_TEMP_S = 3600.0
 

@@ -11,15 +11,13 @@ from PySide6.QtCore import QObject, Signal
 
 from core.board import Detection, detect_corners
 from core.board_spec import BoardSpec
-from core.calibration.pipeline import MIN_VIEWS, calibrate
+from core.calibration.pipeline import METHODS, MIN_VIEWS, calibrate
 from core.calibration.result import CalibrationResult
 from core.calibration.split_halves import SplitHalvesReport, split_halves
 from core.calibration.stereo import StereoCalibration, stereo_calibrate
 from core.errors import CalibrationError, CourtsideError
 from core.io.images import read_gray
 from core.progress import Cancelled, Progress, check, sub_progress
-
-METHODS = ("default", "refined")
 
 
 @dataclass

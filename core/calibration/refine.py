@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..camera import CameraModel, distort_jacobians
+from ..camera import CameraModel, distort_jacobians, intrinsics_jacobian, perspective_jacobian
 from ..errors import CalibrationError
 from ..geometry import rotation_and_jacobian, rvec_from_rotation
 from ..progress import Cancelled
@@ -133,22 +133,11 @@ class _Problem:
         m = len(Z)
         A = np.zeros((m, 2, 2))
         A[:, 0, 0], A[:, 0, 1], A[:, 1, 1] = fx, s, fy
-        d_xc = np.zeros((m, 2, 3))
-        iz = 1.0 / Z
-        d_xc[:, 0, 0] = iz
-        d_xc[:, 1, 1] = iz
-        d_xc[:, 0, 2] = -Xc[:, 0] * iz * iz
-        d_xc[:, 1, 2] = -Xc[:, 1] * iz * iz
+        d_xc = perspective_jacobian(Xc)
         d_uv_xc = A @ d_xn @ d_xc  # (m, 2, 3)
         d_xc_r = np.einsum("mikj,mj->mki", dRs[v], self.X)  # (m, 3, 3): d Xc_k / d r_i
         d_uv_r = d_uv_xc @ d_xc_r
-        d_intr = np.zeros((m, 2, 10))
-        d_intr[:, 0, 0] = xd[:, 0]
-        d_intr[:, 1, 1] = xd[:, 1]
-        d_intr[:, 0, 2] = 1.0
-        d_intr[:, 1, 3] = 1.0
-        d_intr[:, 0, 4] = xd[:, 1]
-        d_intr[:, :, 5:10] = A @ d_dist
+        d_intr = intrinsics_jacobian(xd, d_dist, A)
         blocks = np.concatenate([d_intr[:, :, self.free_idx], d_uv_r, d_uv_xc], axis=2)
         return res, self._normal_equations(blocks.reshape(2 * m, -1), res)
 

@@ -29,9 +29,9 @@ import numpy as np
 from ..board import Detection
 from ..board_spec import BoardSpec
 from ..camera import CameraModel
-from ..epipolar import fundamental_matrix, symmetric_epipolar_distance
+from ..epipolar import essential_matrix, fundamental_matrix, symmetric_epipolar_distance
 from ..errors import CalibrationError, CourtsideError
-from ..geometry import rotation_angle, rotation_from_rvec, rvec_from_rotation
+from ..geometry import rotation_from_rvec, rvec_from_rotation
 from ..progress import Cancelled, Progress, check, report, sub_progress
 from ..rig import FlaggedPair, PosedCamera, Rig, StereoReport
 from . import lm
@@ -342,8 +342,6 @@ def stereo_calibrate(
         pairs_used=len(use))
     rig = Rig((PosedCamera("left", cam_l, np.eye(3), np.zeros(3)),
                PosedCamera("right", cam_r, R_rl, t_rl.copy())), "left", stereo)
-    from ..epipolar import essential_matrix
-
     report(progress, 1.0, "stereo calibrated")
     return StereoCalibration(rig, cal_l, cal_r, tuple(reports), R_rl, t_rl.copy(), cov_rel,
                              essential_matrix(R_rl, t_rl), F)
@@ -398,8 +396,3 @@ def _reason(ang: float, dist: float, maha: float) -> str:
                 "the cameras (a symmetric board seen upside down?)")
     return (f"relative pose differs from the rig by {ang:.2f} degrees and {1000 * dist:.1f} mm "
             f"({maha:.1f} sigma): a camera moved, or the pair was not shot at one moment")
-
-
-def rotation_between_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
-    """Angle between two rotations in degrees."""
-    return float(np.degrees(rotation_angle(R_a @ R_b.T)))

@@ -48,7 +48,13 @@ import numpy as np
 from ..board_spec import BoardSpec
 from ..calibration.refine import FULL_MODEL, INTRINSIC_NAMES
 from ..calibration.result import CalibrationResult
-from ..camera import CameraModel, distort, distort_jacobians
+from ..camera import (
+    CameraModel,
+    distort,
+    distort_jacobians,
+    intrinsics_jacobian,
+    perspective_jacobian,
+)
 from ..errors import CourtsideError
 from ..geometry import rotation_from_rvec
 
@@ -286,12 +292,7 @@ def _jacobians(camera: CameraModel, free_idx: np.ndarray, R: np.ndarray, t: np.n
     fx, fy, s = camera.fx, camera.fy, camera.skew
     xd, d_xn, d_dist = distort_jacobians(xn, camera.dist)
     A = np.array([[fx, s], [0.0, fy]])
-    iz = 1.0 / Z
-    d_xc = np.zeros((len(Z), 2, 3))
-    d_xc[:, 0, 0] = iz
-    d_xc[:, 1, 1] = iz
-    d_xc[:, 0, 2] = -Xc[:, 0] * iz * iz
-    d_xc[:, 1, 2] = -Xc[:, 1] * iz * iz
+    d_xc = perspective_jacobian(Xc)
     d_uv_xc = A @ (d_xn @ d_xc)
     # d(exp([w]) Xc) / dw at w = 0 is -[Xc]_x.
     x, y, z = Xc[:, 0], Xc[:, 1], Xc[:, 2]
@@ -299,13 +300,7 @@ def _jacobians(camera: CameraModel, free_idx: np.ndarray, R: np.ndarray, t: np.n
     neg_skew = np.stack([np.stack([zero, z, -y], -1), np.stack([-z, zero, x], -1),
                          np.stack([y, -x, zero], -1)], axis=1)
     d_uv_w = d_uv_xc @ neg_skew
-    d_intr = np.zeros((len(Z), 2, 10))
-    d_intr[:, 0, 0] = xd[:, 0]
-    d_intr[:, 1, 1] = xd[:, 1]
-    d_intr[:, 0, 2] = 1.0
-    d_intr[:, 1, 3] = 1.0
-    d_intr[:, 0, 4] = xd[:, 1]
-    d_intr[:, :, 5:10] = A @ d_dist
+    d_intr = intrinsics_jacobian(xd, d_dist, A)
     J_intr = d_intr[:, :, free_idx].reshape(V, 2 * N, len(free_idx))
     J_pose = np.concatenate([d_uv_w, d_uv_xc], axis=2).reshape(V, 2 * N, 6)
     return J_intr, J_pose
