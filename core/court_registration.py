@@ -2,10 +2,23 @@
 
 Each camera's clicked keypoints (named as in :data:`core.court.KEYPOINTS`) first give that
 camera's court pose on its own (``cv2.solvePnP``: IPPE on the ground points for a start,
-then iterative refinement). The rig's relative poses, known from the stereo calibration,
-are then held fixed and ONE pose -- the rig's world frame in the court frame -- is refined
-by least squares on the reprojection errors of every point in every camera, so both
-cameras end up consistent with each other and with the court.
+then iterative refinement); the best of them, carried to the first camera through the rig,
+starts the fit.
+
+The fit is refined jointly with the stereo calibration. Its parameters are the first
+camera's court pose (6) and the pose of the second camera relative to the first (6); its
+residuals are every keypoint's reprojection error in every camera divided by the clicked
+points' noise ``point_sigma_px``, and a Gaussian prior that keeps the relative pose near
+the stereo calibration's, whitened by that calibration's covariance
+(:attr:`core.rig.StereoReport.relative_pose_cov`). This is the linearized equivalent of one
+bundle adjustment over the stereo board views and the court keypoints together: the board
+views enter through the Gaussian they left on the relative pose. Further cameras keep their
+rig pose relative to the first.
+
+A rig without that covariance (a file written before it was kept, or a rig without a stereo
+report) has its relative poses held fixed, and the result says so. A relative pose that moves
+by many of its sigmas means the rig changed between the stereo calibration and the
+registration (a camera was bumped); the result warns about it.
 """
 
 from __future__ import annotations
@@ -20,14 +33,25 @@ import cv2
 import numpy as np
 from scipy.optimize import least_squares
 
+from .calibration.stereo import FLAG_CHI2
 from .court import KEYPOINTS
 from .errors import CourtsideError, FormatError
-from .geometry import rotation_from_rvec, rvec_from_rotation
+from .geometry import rotation_angle, rotation_from_rvec, rvec_from_rotation
 from .io.json_files import read_text
 from .rig import PosedCamera, Rig
 
 MIN_POINTS = 4
 _MIN_SPREAD_M = 0.25  # rms spread across the main direction below which points are "a line"
+POINT_SIGMA_PX = 1.0  # default noise (std, each axis) of a clicked keypoint, pixels
+# A relative pose that moves by more than this many sigmas (Mahalanobis distance under the
+# stereo covariance) is reported as a bumped rig: the chi-square threshold stereo-calibrate
+# flags a moved pair with (6 degrees of freedom, p = 1e-4), about 5.3.
+BUMP_SIGMAS = math.sqrt(FLAG_CHI2)
+# The prior is never tighter than this std (radians for the rotation vector, metres for the
+# translation): it keeps a singular or zero covariance invertible, 0.1 microradian / 0.1 um.
+PRIOR_FLOOR_SIGMA = 1e-7
+RELATIVE_POSE_JOINT = "refined jointly"
+RELATIVE_POSE_FIXED = "held fixed (no stereo covariance in the rig)"
 
 
 @dataclass(frozen=True)
@@ -37,19 +61,39 @@ class Registration:
     Attributes
     ----------
     rig : Rig
-        The cameras posed in the court frame (``frame == "court"``), stereo report kept.
+        The cameras posed in the court frame (``frame == "court"``), stereo report kept as
+        the stereo calibration wrote it (its relative pose covariance included).
     per_point_px : dict of str to dict of str to float
         ``per_point_px[camera][keypoint]``: reprojection error in pixels after the fit.
     camera_positions : dict of str to ndarray, shape (3,)
         Each camera's optical centre in the court frame, metres.
     rms_px : float
         Root mean square reprojection error over every point of every camera.
+    relative_pose : str
+        :data:`RELATIVE_POSE_JOINT` (``"refined jointly"``) when the second camera's pose
+        relative to the first was refined with the stereo covariance as its prior, or
+        :data:`RELATIVE_POSE_FIXED` (``"held fixed (no stereo covariance in the rig)"``).
+    relative_pose_moved_deg, relative_pose_moved_mm : float
+        How far the refinement moved the relative pose from the stereo calibration's: the
+        angle of the rotation change (degrees) and the length of the translation change
+        (millimetres). 0 when held fixed.
+    relative_pose_moved_sigmas : float or None
+        That move as a Mahalanobis distance under the stereo covariance (floored at
+        :data:`PRIOR_FLOOR_SIGMA`; 6 degrees of freedom); ``None`` when held fixed.
+    warnings : tuple of str
+        Things the user should know, such as a relative pose that moved by more than
+        ``bump_sigmas`` (the rig was probably bumped after the stereo calibration).
     """
 
     rig: Rig
     per_point_px: dict[str, dict[str, float]]
     camera_positions: dict[str, np.ndarray]
     rms_px: float
+    relative_pose: str = RELATIVE_POSE_FIXED
+    relative_pose_moved_deg: float = 0.0
+    relative_pose_moved_mm: float = 0.0
+    relative_pose_moved_sigmas: float | None = None
+    warnings: tuple[str, ...] = ()
 
 
 def _valid_names() -> str:
@@ -125,25 +169,62 @@ def _single_camera_pose(cam: PosedCamera, X: np.ndarray, uv: np.ndarray
     return best[1], best[2]
 
 
+def _prior_whitener(cov: np.ndarray) -> np.ndarray:
+    """``W``, shape (6, 6), with ``W.T @ W`` the inverse of ``cov`` (floored): ``W @ d`` is a
+    relative-pose change ``d`` in sigmas.
+
+    ``cov`` is symmetrized and ``PRIOR_FLOOR_SIGMA ** 2`` added to its diagonal, so a
+    singular (even zero) covariance still gives a finite, very stiff prior.
+    """
+    C = 0.5 * (cov + cov.T) + PRIOR_FLOOR_SIGMA**2 * np.eye(6)
+    try:
+        L = np.linalg.cholesky(C)
+    except np.linalg.LinAlgError:  # indefinite: clip its eigenvalues to the floor
+        w, V = np.linalg.eigh(C)
+        L = np.linalg.cholesky((V * np.maximum(w, PRIOR_FLOOR_SIGMA**2)) @ V.T)
+    return np.linalg.inv(L)
+
+
+def _relative_to_first(rig: Rig) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each camera's pose relative to the first camera, ``x_i = R_i0 x_0 + t_i0``."""
+    c0 = rig.cameras[0]
+    out = {}
+    for c in rig.cameras:
+        R_i0 = c.R_cam_world @ c0.R_cam_world.T
+        out[c.name] = (R_i0, c.t_cam_world - R_i0 @ c0.t_cam_world)
+    return out
+
+
 def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], *,
-                   max_px: float = 3.0) -> Registration:
+                   max_px: float = 3.0, point_sigma_px: float = POINT_SIGMA_PX,
+                   bump_sigmas: float = BUMP_SIGMAS) -> Registration:
     """Pose a calibrated rig in the court frame from clicked court keypoints.
 
     Parameters
     ----------
     rig : Rig
         The calibrated cameras in any common frame (usually ``"left"``, from
-        ``stereo-calibrate``); their relative poses are kept exactly.
+        ``stereo-calibrate``). When ``rig.stereo.relative_pose_cov`` is known, the second
+        camera's pose relative to the first is refined jointly with the court pose, with
+        that covariance as its prior; otherwise all relative poses are kept exactly.
+        Cameras after the second always keep their pose relative to the first.
     points : dict
         ``{camera_name: {keypoint_name: (u, v)}}``, distorted pixels, keypoint names from
         :data:`core.court.KEYPOINTS`. Every camera named must have at least 4 keypoints,
         not all on one line. Rig cameras without points are posed through the rig.
     max_px : float
         The largest reprojection error any point may keep after the fit.
+    point_sigma_px : float
+        Noise (standard deviation in u and in v, pixels) of a clicked keypoint: it weighs
+        the clicks against the stereo calibration. Default :data:`POINT_SIGMA_PX` (1 px).
+    bump_sigmas : float
+        A relative pose that moves by more than this Mahalanobis distance gives a warning
+        that the rig was probably bumped. Default :data:`BUMP_SIGMAS` (about 5.3).
 
     Returns
     -------
     Registration
+        Poses, per-point errors, whether and how far the relative pose moved, warnings.
 
     Raises
     ------
@@ -151,7 +232,11 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
         An unknown camera or keypoint name, fewer than 4 keypoints or collinear keypoints in
         a camera, no valid pose, or points that do not fit (error above ``max_px``: the
         message names the worst of them).
+        Also a ``point_sigma_px`` that is not a positive number.
     """
+    if not (math.isfinite(point_sigma_px) and point_sigma_px > 0):
+        raise CourtsideError(f"the clicked points' noise must be a positive number of "
+                             f"pixels, got {point_sigma_px:g} (--point-sigma-px)")
     if not points:
         raise CourtsideError("no keypoints given; give clicked court keypoints for at least "
                              "one camera of the rig")
@@ -165,24 +250,39 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
         names, X, uv = _check_camera_points(cam_name, pts)
         data[cam_name] = (cam, names, X, uv)
 
-    # Unknown: the rig's world frame W in the court frame C, x_W = R_WC x_C + t_WC; then
-    # camera i: R_iC = R_iW R_WC, t_iC = R_iW t_WC + t_iW.
+    rel0 = _relative_to_first(rig)
+    cov = rig.stereo.relative_pose_cov if rig.stereo is not None else None
+    joint = cov is not None and len(rig.cameras) >= 2
+    second = rig.cameras[1].name if len(rig.cameras) >= 2 else None
+    if joint:
+        W = _prior_whitener(np.asarray(cov, dtype=float))
+        R_10, t_10 = rel0[second]
+        prior = np.concatenate([rvec_from_rotation(R_10), t_10])
+
+    # Parameters: the first camera's court pose [rvec, t], x_0 = R_0C x_C + t_0C, then (joint
+    # only) the second camera's pose relative to the first [rvec, t]. Camera i in the court
+    # frame: R_iC = R_i0 R_0C, t_iC = R_i0 t_0C + t_i0.
     def poses(params: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        R_WC, t_WC = rotation_from_rvec(params[:3]), params[3:]
-        return {c.name: (c.R_cam_world @ R_WC, c.R_cam_world @ t_WC + c.t_cam_world)
-                for c in rig.cameras}
+        R_0C, t_0C = rotation_from_rvec(params[:3]), params[3:6]
+        rel = dict(rel0)
+        if joint:
+            rel[second] = (rotation_from_rvec(params[6:9]), params[9:12])
+        return {n: (R_i0 @ R_0C, R_i0 @ t_0C + t_i0) for n, (R_i0, t_i0) in rel.items()}
 
     def residuals(params: np.ndarray) -> np.ndarray:
         ps = poses(params)
-        return np.concatenate([(cam.camera.project(X, *ps[n]) - uv).ravel()
-                               for n, (cam, _, X, uv) in data.items()])
+        parts = [(cam.camera.project(X, *ps[n]) - uv).ravel() / point_sigma_px
+                 for n, (cam, _, X, uv) in data.items()]
+        if joint:
+            parts.append(W @ (params[6:12] - prior))
+        return np.concatenate(parts)
 
     candidates = []
-    for cam, _, X, uv in data.values():
+    for n, (cam, _, X, uv) in data.items():
         R_iC, t_iC = _single_camera_pose(cam, X, uv)
-        R_WC = cam.R_cam_world.T @ R_iC
-        t_WC = cam.R_cam_world.T @ (t_iC - cam.t_cam_world)
-        candidates.append(np.concatenate([rvec_from_rotation(R_WC), t_WC]))
+        R_i0, t_i0 = rel0[n]
+        start = [rvec_from_rotation(R_i0.T @ R_iC), R_i0.T @ (t_iC - t_i0)]
+        candidates.append(np.concatenate(start + ([prior] if joint else [])))
     x0 = min(candidates, key=lambda p: float(np.sum(residuals(p) ** 2)))
     fit = least_squares(residuals, x0, method="lm", x_scale="jac")
     final = poses(fit.x)
@@ -209,12 +309,32 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
             f"registration): {listed}{more}; rms {rms:.1f} px. Check that these clicks are on "
             "the keypoints they are named for, or remove them")
 
+    moved_deg = moved_mm = 0.0
+    moved_sigmas = None
+    warnings: list[str] = []
+    if joint:
+        R_10_new, t_10_new = rotation_from_rvec(fit.x[6:9]), fit.x[9:12]
+        moved_deg = math.degrees(rotation_angle(R_10_new @ R_10.T))
+        moved_mm = 1000.0 * float(np.linalg.norm(t_10_new - t_10))
+        moved_sigmas = float(np.linalg.norm(W @ (fit.x[6:12] - prior)))
+        if moved_sigmas > bump_sigmas:
+            first = rig.cameras[0].name
+            warnings.append(
+                f"the registration moved camera {second!r} relative to camera {first!r} by "
+                f"{moved_deg:.3f} degrees and {moved_mm:.1f} mm, {moved_sigmas:.1f} sigma of "
+                f"the stereo calibration (more than {bump_sigmas:.1f}): a camera was probably "
+                "bumped between the stereo calibration and the registration, or the clicks "
+                f"are less precise than {point_sigma_px:g} px; calibrate the stereo pair again")
+
     cameras = tuple(PosedCamera(c.name, c.camera, final[c.name][0], final[c.name][1])
                     for c in rig.cameras)
     court_rig = replace(rig, cameras=cameras, frame="court")
     positions = {c.name: c.centre_world for c in cameras}
     return Registration(rig=court_rig, per_point_px=per_point, camera_positions=positions,
-                        rms_px=rms)
+                        rms_px=rms,
+                        relative_pose=RELATIVE_POSE_JOINT if joint else RELATIVE_POSE_FIXED,
+                        relative_pose_moved_deg=moved_deg, relative_pose_moved_mm=moved_mm,
+                        relative_pose_moved_sigmas=moved_sigmas, warnings=tuple(warnings))
 
 
 def _refuse_constant(name: str) -> float:

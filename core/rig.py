@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -41,7 +41,28 @@ class FlaggedPair:
 
 @dataclass(frozen=True)
 class StereoReport:
-    """How well the pair was solved and how rigid the rig stayed during capture."""
+    """How well the pair was solved and how rigid the rig stayed during capture.
+
+    Attributes
+    ----------
+    rms_px, epipolar_px : float
+        Reprojection rms and mean symmetric epipolar distance over the pairs used, pixels.
+    baseline_m, baseline_3sigma_m : float
+        Length of the relative translation and its 3-sigma uncertainty, metres.
+    rigid : bool
+        False when some pairs disagreed with the rig (``flagged_pairs``).
+    flagged_pairs : tuple of FlaggedPair
+    rotation_3sigma_rad, translation_3sigma_m : tuple of 3 float
+        3-sigma uncertainty of each component of the relative pose's rotation vector
+        (radians) and translation (metres).
+    pairs_used : int
+    relative_pose_cov : ndarray, shape (6, 6), or None
+        Covariance of the relative pose of the second camera with respect to the first,
+        ``x_right = R x_left + t``, over the parameters ``[r1, r2, r3, tx, ty, tz]``: the
+        Rodrigues vector of ``R`` (radians) then ``t`` (metres), so the blocks are rad^2,
+        rad m and m^2. ``None`` when unknown (rigs written before it was kept). Stored
+        read-only; two reports compare equal when their covariances are equal.
+    """
 
     rms_px: float
     epipolar_px: float
@@ -52,6 +73,30 @@ class StereoReport:
     rotation_3sigma_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
     translation_3sigma_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     pairs_used: int = 0
+    relative_pose_cov: np.ndarray | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        if self.relative_pose_cov is not None:
+            cov = np.array(self.relative_pose_cov, dtype=float)
+            if cov.shape != (6, 6):
+                raise ValueError(f"relative_pose_cov must have shape (6, 6), got {cov.shape}")
+            cov.setflags(write=False)
+            object.__setattr__(self, "relative_pose_cov", cov)
+
+    def _plain_fields(self) -> tuple:
+        return tuple(getattr(self, f.name) for f in fields(self)
+                     if f.name != "relative_pose_cov")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, StereoReport):
+            return NotImplemented
+        a, b = self.relative_pose_cov, other.relative_pose_cov
+        same_cov = (a is None and b is None) or (
+            a is not None and b is not None and np.array_equal(a, b))
+        return same_cov and self._plain_fields() == other._plain_fields()
+
+    def __hash__(self) -> int:
+        return hash(self._plain_fields())
 
 
 @dataclass(frozen=True)

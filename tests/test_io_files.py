@@ -282,6 +282,47 @@ def test_rig_json_dict_matches_saved_file(tmp_path):
     assert json.loads(path.read_text()) == json.loads(json.dumps(rig_to_dict(rig)))
 
 
+def _rig_with_relative_pose_cov() -> Rig:
+    from dataclasses import replace
+
+    rig = make_rig()
+    A = np.random.default_rng(4).normal(size=(6, 6)) * np.array([1e-3] * 3 + [2e-4] * 3)
+    return replace(rig, stereo=replace(rig.stereo, relative_pose_cov=A @ A.T))
+
+
+def test_rig_file_round_trip_keeps_the_relative_pose_covariance(tmp_path):
+    rig = _rig_with_relative_pose_cov()
+    path = save_rig(tmp_path / "rig.json", rig)
+    doc = json.loads(path.read_text())
+    assert np.shape(doc["stereo"]["relative_pose_cov"]) == (6, 6)
+    back = load_rig(path)
+    np.testing.assert_array_equal(back.stereo.relative_pose_cov, rig.stereo.relative_pose_cov)
+    assert back.stereo == rig.stereo
+    assert back.stereo != make_rig().stereo  # the covariance takes part in the comparison
+
+
+def test_rig_file_without_relative_pose_covariance_loads(tmp_path):
+    path = save_rig(tmp_path / "rig.json", _rig_with_relative_pose_cov())
+    edit_json(path, lambda d: d["stereo"].pop("relative_pose_cov"))
+    back = load_rig(path)
+    assert back.stereo is not None and back.stereo.relative_pose_cov is None
+    assert "relative_pose_cov" not in json.loads(
+        save_rig(tmp_path / "again.json", back).read_text())["stereo"]
+
+
+@pytest.mark.parametrize("change, problem", [
+    (lambda c: c.pop(), "6x6"),
+    (lambda c: c[0].__setitem__(1, c[0][1] + 1.0), "symmetric"),
+    (lambda c: c[2].__setitem__(2, -1e-6), "non-negative"),
+])
+def test_bad_relative_pose_covariance_is_named(tmp_path, change, problem):
+    path = save_rig(tmp_path / "rig.json", _rig_with_relative_pose_cov())
+    edit_json(path, lambda d: change(d["stereo"]["relative_pose_cov"]))
+    with pytest.raises(FormatError, match=problem) as err:
+        load_rig(path)
+    assert "'stereo.relative_pose_cov'" in str(err.value)
+
+
 # --- atomic writes ------------------------------------------------------------------------
 
 @pytest.mark.parametrize("step", ["fsync", "replace"])

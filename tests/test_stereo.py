@@ -54,6 +54,17 @@ def test_a_rigid_rig_is_recovered_and_reported_rigid(rigid):
     assert st.rig.stereo.epipolar_px < 0.05
 
 
+def test_the_relative_pose_covariance_is_kept_in_the_stereo_report(rigid):
+    cov = rigid.rig.stereo.relative_pose_cov
+    assert cov is not None and cov.shape == (6, 6)
+    np.testing.assert_allclose(cov, rigid.covariance, rtol=1e-9, atol=0)
+    np.testing.assert_array_equal(cov, cov.T)
+    assert np.all(np.linalg.eigvalsh(cov) > 0)
+    sigma3 = 3 * np.sqrt(np.diag(cov))
+    np.testing.assert_allclose(sigma3[:3], rigid.rig.stereo.rotation_3sigma_rad, rtol=1e-6)
+    np.testing.assert_allclose(sigma3[3:], rigid.rig.stereo.translation_3sigma_m, rtol=1e-6)
+
+
 def test_the_rig_file_frame_is_the_left_camera(rigid):
     left, right = rigid.rig.cameras
     assert rigid.rig.frame == "left" and np.allclose(left.R_cam_world, np.eye(3))

@@ -339,7 +339,7 @@ def stereo_calibrate(
         rotation_3sigma_rad=tuple(float(3 * np.sqrt(max(cov_rel[k, k], 0))) for k in range(3)),
         translation_3sigma_m=tuple(float(3 * np.sqrt(max(cov_rel[k, k], 0)))
                                    for k in range(3, 6)),
-        pairs_used=len(use))
+        pairs_used=len(use), relative_pose_cov=0.5 * (cov_rel + cov_rel.T))
     rig = Rig((PosedCamera("left", cam_l, np.eye(3), np.zeros(3)),
                PosedCamera("right", cam_r, R_rl, t_rl.copy())), "left", stereo)
     report(progress, 1.0, "stereo calibrated")

@@ -1,8 +1,10 @@
 """``courtside.rig/1``: cameras posed in one world frame, and the stereo report.
 
 The layout is the one of DESIGN.md ("Contracts"). Besides the contract's stereo fields,
-``"stereo"`` may hold the optional ``rotation_3sigma_rad``, ``translation_3sigma_m`` and
-``pairs_used`` of :class:`~core.rig.StereoReport`.
+``"stereo"`` may hold the optional ``rotation_3sigma_rad``, ``translation_3sigma_m``,
+``pairs_used`` and ``relative_pose_cov`` of :class:`~core.rig.StereoReport`. The last is the
+6x6 covariance of the second camera's pose with respect to the first, over
+``[rvec (rad), t (m)]``, as a list of 6 rows; files without it load with ``None``.
 """
 
 from __future__ import annotations
@@ -64,6 +66,9 @@ def rig_to_dict(rig: Rig) -> dict:
             "translation_3sigma_m": _floats(s.translation_3sigma_m),
             "pairs_used": int(s.pairs_used),
         }
+        if s.relative_pose_cov is not None:
+            doc["stereo"]["relative_pose_cov"] = np.asarray(
+                s.relative_pose_cov, dtype=float).tolist()
     return doc
 
 
@@ -74,6 +79,21 @@ def _non_negative_triple(f: Fields, key: str) -> tuple[float, float, float]:
     if (v < 0).any():
         f.fail(key, f"must hold non-negative uncertainties, got {v.tolist()}")
     return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _covariance(f: Fields, key: str) -> np.ndarray | None:
+    """An optional symmetric 6x6 covariance with a non-negative diagonal."""
+    if not f.has(key):
+        return None
+    C = f.array(key, (6, 6))
+    asym = float(np.max(np.abs(C - C.T)))
+    if asym > 1e-9 * max(float(np.max(np.abs(C))), 1e-300):
+        f.fail(key, f"must be a symmetric covariance matrix; it differs from its transpose "
+               f"by {asym:.2g}")
+    if (np.diag(C) < 0).any():
+        f.fail(key, f"must have non-negative variances on its diagonal, got "
+               f"{np.diag(C).tolist()}")
+    return C
 
 
 def _stereo_from_fields(s: Fields) -> StereoReport:
@@ -92,6 +112,7 @@ def _stereo_from_fields(s: Fields) -> StereoReport:
         rotation_3sigma_rad=_non_negative_triple(s, "rotation_3sigma_rad"),
         translation_3sigma_m=_non_negative_triple(s, "translation_3sigma_m"),
         pairs_used=s.integer("pairs_used", minimum=0, optional=True, default=0),
+        relative_pose_cov=_covariance(s, "relative_pose_cov"),
     )
 
 
