@@ -1,11 +1,15 @@
 """Tracking speed at 1280x720, and memory over a long input.
 
 - Frames per second per camera for ball detection, and for stereo association plus
-  triangulation per frame pair (target: 340 fps, real time for two cameras here);
+  triangulation per frame pair, each on one thread;
+- the whole pipeline as ``courtside track`` runs it (one detector process per camera,
+  pairing, triangulation and calls in the main process) on frames in memory: target
+  340 frame pairs per second, real time for two cameras on this 2-core machine;
 - beside it, in the same run, OpenCV's full-frame MOG2 background subtractor on the same
   frames (what a naive detector would start with);
 - the peak memory (RSS) of the whole tracking pipeline over 1,000 and 10,000 frame pairs,
-  which must not grow with the length.
+  which must not grow with the length;
+- end to end from two MJPG video files, decoding included.
 
     .venv/bin/python bench/tracking_speed.py [--frames 10000]
 """
@@ -13,8 +17,10 @@
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import sys
+import tempfile
 import time
 
 import cv2
@@ -24,27 +30,53 @@ from core.synth.rally import RallyRenderer, courtside_rig
 from core.tracking.association import StereoAssociator
 from core.tracking.detection import BallDetector
 from core.tracking.physics import simulate_shot
-from core.tracking.pipeline import track_frames
-from core.triangulate import triangulate
+from core.tracking.pipeline import BATCH_FRAMES, track_frames
 
 
-def _detect_rate(args) -> float:
-    """Detection rate of one camera in its own process (frames rendered there)."""
-    side, seed = args
+class LoopedFrames:
+    """A camera stream from frames held in memory (what a capture card hands over): the
+    frames of an ``.npy`` file, looped to ``count``. Picklable, so a detector process can
+    load it itself."""
+
+    def __init__(self, path: str, count: int) -> None:
+        self.path, self.count = path, count
+
+    def __call__(self):
+        frames = np.load(self.path)
+        for k in range(self.count):
+            yield k, frames[k % len(frames)]
+
+
+def _detect_rate(path: str) -> float:
+    """Detection rate of one camera in its own process."""
     cv2.setNumThreads(1)
-    rig = courtside_rig()
-    shot = simulate_shot(np.array([10.0, 1.0, 1.0]), np.array([-30.0, -0.8, 3.2]),
-                         np.array([0, -150.0, 0]), 0.9, n_bounces_max=1)
-    frames = [f[side] for f, _ in RallyRenderer(rig, shot, fps=340, seed=seed).frames()][:150]
+    frames = np.load(path)
     det = BallDetector(image_size=(1280, 720))
     t0 = time.perf_counter()
-    for i, f in enumerate(frames * 3):
-        det.detect(f, i)
+    for i in range(3 * len(frames)):
+        det.detect(frames[i % len(frames)], i)
     return 3 * len(frames) / (time.perf_counter() - t0)
 
 
 def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+class RateMeter:
+    """A progress callback that measures the steady-state frame rate between its first and
+    last report (process start-up and the final flight fit excluded)."""
+
+    def __init__(self, n_frames: int) -> None:
+        self.n = n_frames
+        self.marks: list[tuple[float, float]] = []
+
+    def __call__(self, fraction: float, message: str) -> None:
+        if message.startswith("tracking frame"):
+            self.marks.append((time.perf_counter(), fraction * self.n))
+
+    def rate(self) -> float:
+        (t0, f0), (t1, f1) = self.marks[0], self.marks[-1]
+        return (f1 - f0) / (t1 - t0)
 
 
 def main() -> int:
@@ -66,16 +98,15 @@ def main() -> int:
         cands.append((det_l.detect(fl, i), det_r.detect(fr, i)))
     det_fps = 2 * len(cands) / (time.perf_counter() - t0)  # frames per second, per camera
     assoc = StereoAssociator(rig)
+    reps = 10
     t0 = time.perf_counter()
-    for i, (cl, cr) in enumerate(cands):
-        if cl and cr:
-            m = assoc.match(i, np.array([[c.u, c.v] for c in cl]),
-                            np.array([[c.u, c.v] for c in cr]))
-            if m is not None:
-                tri = triangulate(np.array([[cl[m.left].u, cl[m.left].v]]),
-                                  np.array([[cr[m.right].u, cr[m.right].v]]), rig)
-                assoc.accept(i, tri.points[0])
-    assoc_fps = len(cands) / (time.perf_counter() - t0)
+    for _ in range(reps):
+        assoc.reset()
+        for b in range(0, len(cands), BATCH_FRAMES):
+            chunk = cands[b:b + BATCH_FRAMES]
+            assoc.associate(range(b, b + len(chunk)), [c[0] for c in chunk],
+                            [c[1] for c in chunk])
+    assoc_fps = reps * len(cands) / (time.perf_counter() - t0)
     per_pair = 2.0 / det_fps + 1.0 / assoc_fps
     mog = cv2.createBackgroundSubtractorMOG2()
     t0 = time.perf_counter()
@@ -85,29 +116,33 @@ def main() -> int:
     print(f"speed at 1280x720 over {2 * n} frames per camera (one thread)")
     print(f"  ball detection                 {det_fps:7.0f} fps per camera")
     print(f"  association + triangulation    {assoc_fps:7.0f} frame pairs per second")
-    print(f"  whole pair (2 detections + 1)  {1 / per_pair:7.0f} pairs per second   "
-          "(target 340)")
+    print(f"  all three on one core          {1 / per_pair:7.0f} frame pairs per second")
     print(f"  OpenCV MOG2, full frame        {mog_fps:7.0f} fps per camera")
     print(f"  detection / MOG2               {det_fps / mog_fps:7.1f} x")
-    from concurrent.futures import ProcessPoolExecutor
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = {}
+        for k, side in enumerate(("left", "right")):
+            paths[side] = os.path.join(tmp, f"{side}.npy")
+            np.save(paths[side], np.stack([p[k] for p in pairs]))
+        from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(2) as ex:
-        both = list(ex.map(_detect_rate, [("left", 3), ("right", 3)]))
-    print(f"  both cameras at once, one process each: {both[0]:.0f} and {both[1]:.0f} fps "
-          "(the 2 cores each running one camera's detection)")
+        with ProcessPoolExecutor(2) as ex:
+            both = list(ex.map(_detect_rate, [paths["left"], paths["right"]]))
+        print(f"  both cameras at once, one process each: {both[0]:.0f} and {both[1]:.0f} fps")
+        realtime(rig, paths)
+    peaks = []
 
     def stream(count, side):
         for i in range(count):
             yield i, pairs[i % n][0 if side == "left" else 1]
 
-    peaks = []
     for count in (1000, a.frames):
         before = rss_mb()
         t0 = time.perf_counter()
         tr = track_frames(rig, stream(count, "left"), stream(count, "right"), 340.0)
         dt = time.perf_counter() - t0
         peaks.append((count, rss_mb(), before, len(tr.points), dt))
-    print("memory of the whole pipeline (peak RSS of the process)")
+    print("memory of the whole pipeline in one process (peak RSS)")
     for count, peak, before, npts, dt in peaks:
         print(f"  {count:6d} frame pairs: peak {peak:7.1f} MB (was {before:7.1f} MB before), "
               f"{npts} points, {count / dt:5.0f} pairs/s end to end")
@@ -117,12 +152,36 @@ def main() -> int:
     return 0
 
 
+def realtime(rig, paths: dict[str, str], seconds: float = 10.0) -> None:
+    """The whole pipeline as ``courtside track`` runs it -- one detector process per camera,
+    association, triangulation and the line call in the main process -- on frames already
+    in memory (a live capture: no video decoding), against the same in one process."""
+    from core.tracking.parallel import track_videos
+
+    count = int(340 * seconds)
+    meter = RateMeter(count)
+    t0 = time.perf_counter()
+    tr = track_videos(rig, LoopedFrames(paths["left"], count),
+                      LoopedFrames(paths["right"], count), 340.0, n_frames=count,
+                      progress=meter)
+    wall = count / (time.perf_counter() - t0)
+    par = meter.rate()
+    meter1 = RateMeter(count)
+    track_frames(rig, LoopedFrames(paths["left"], count)(),
+                 LoopedFrames(paths["right"], count)(), 340.0, n_frames=count,
+                 progress=meter1)
+    one = meter1.rate()
+    print(f"whole pipeline, detection + association + triangulation, {count} frame pairs "
+          f"({seconds:g} s at 340 fps) from memory")
+    print(f"  one process per camera   {par:6.0f} frame pairs/s = fps per camera   "
+          f"(target 340; {wall:.0f} with start-up and the flight fit), {len(tr.points)} points")
+    print(f"  all in one process       {one:6.0f} frame pairs/s   ratio {par / one:.2f} x")
+    print(f"  real time at 340 fps     {'yes' if par >= 340 else 'NO'}")
+
+
 def end_to_end(rig, pairs) -> None:
     """``courtside track``'s path: two MJPG videos, decoding included, with one process per
     camera (:mod:`core.tracking.parallel`) against everything in one process."""
-    import os
-    import tempfile
-
     from core.tracking.frames import FrameStream
     from core.tracking.parallel import track_videos
 

@@ -132,3 +132,52 @@ def test_a_rally_is_written_as_image_folders_with_ground_truth(tmp_path):
         list((tmp_path / "right").glob("*.png")))
     doc = json.loads((tmp_path / "ground_truth.json").read_text())
     assert doc["format"] == "courtside.synthetic-rally/1" and len(doc["frames"]) == n
+
+
+def test_dropped_frames_are_gaps_and_do_not_shift_the_pairing(rally):
+    shot, frames = rally
+    dropped = {150, 151, 152, 230}
+    left = [(t.frame, f["left"]) for f, t in frames]
+    right = [(t.frame, f["right"]) for f, t in frames if t.frame not in dropped]
+    track = track_frames(RIG, left, right, 340.0)
+    assert any("right camera dropped 4 frame(s)" in w for w in track.warnings)
+    assert not {p.frame for p in track.points} & dropped
+    assert any(g.first_frame <= 150 and g.last_frame >= 152 and "dropped" in g.reason
+               for g in track.gaps)
+    truth = {t.frame: t.xyz for _, t in frames}
+    err = np.array([np.linalg.norm(p.xyz - truth[p.frame]) for p in track.points])
+    assert np.sqrt(np.mean(err ** 2)) < 0.005      # every later pair is still in step
+    assert np.linalg.norm(track.bounces[0].xy - shot.bounces[0].xy) < 0.005
+
+
+def test_frame_slots_come_from_file_numbers_and_video_timestamps(tmp_path):
+    from core.tracking.frames import FrameStream
+
+    img = np.full((32, 48, 3), 90, np.uint8)
+    for n in (10, 11, 13, 14, 17):
+        cv2.imwrite(str(tmp_path / f"cam_{n:06d}.png"), img)
+    assert [s for s, _ in FrameStream(tmp_path)] == [0, 1, 3, 4, 7]
+    assert [s for s, _ in FrameStream(tmp_path, offset=1)] == [0, 2, 3, 6]
+    (tmp_path / "x").mkdir()
+    for name in ("a.png", "b.png", "c.png"):      # no numbers: counted in order
+        cv2.imwrite(str(tmp_path / "x" / name), img)
+    assert [s for s, _ in FrameStream(tmp_path / "x")] == [0, 1, 2]
+    video = tmp_path / "v.avi"
+    w = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 340, (48, 32))
+    for _ in range(6):
+        w.write(img)
+    w.release()
+    assert [s for s, _ in FrameStream(video)] == list(range(6))
+
+
+def test_pairing_by_slot_reports_drops_and_the_shorter_stream():
+    from core.tracking.sync import SyncReport, pair_by_slot
+
+    rep = SyncReport()
+    got = list(pair_by_slot([(0, "a"), (1, "b"), (3, "d"), (4, "e")],
+                            [(0, "A"), (2, "C"), (3, "D")], rep))
+    assert got == [(0, "a", "A"), (1, "b", None), (2, None, "C"), (3, "d", "D")]
+    assert rep.dropped == {"left": [2], "right": [1]}
+    assert rep.ended_first == "right"
+    text = " ".join(rep.warnings())
+    assert "left camera dropped 1 frame(s)" in text and "right video ended first" in text

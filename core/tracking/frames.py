@@ -1,8 +1,18 @@
 """Colour frames for tracking, streamed from a video file or a folder of images, one at a
-time, so memory stays flat however long the rally is."""
+time, so memory stays flat however long the rally is.
+
+Each frame comes with its *frame slot*: its place on the camera's clock, counted from the
+first frame read, so that a frame the camera dropped leaves a hole in the numbering instead
+of shifting every later frame against the other camera. For a video the slot is the
+frame's timestamp (``CAP_PROP_POS_MSEC``) times the video's frame rate; for a folder it is
+the number in the file names (``frame_000123.png``) when every name carries one. Without
+either, frames are numbered in order.
+"""
 
 from __future__ import annotations
 
+import itertools
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -12,9 +22,25 @@ import numpy as np
 from ..errors import ImageError
 from ..io.images import IMAGE_SUFFIXES
 
+_NUMBER = re.compile(r"(\d+)(?!.*\d)")  # the last run of digits in a name
+
+
+def file_numbers(files: list[Path]) -> list[int] | None:
+    """The frame number in each file name (its last run of digits), or None when a name
+    has none or the numbers do not increase with the sorted names."""
+    nums = []
+    for p in files:
+        m = _NUMBER.search(p.stem)
+        if m is None:
+            return None
+        nums.append(int(m.group(1)))
+    if any(b <= a for a, b in itertools.pairwise(nums)):
+        return None
+    return nums
+
 
 class FrameStream:
-    """Frames of one camera: ``len()`` when known, iteration yields ``(index, bgr)``.
+    """Frames of one camera: ``len()`` when known, iteration yields ``(slot, bgr)``.
 
     Parameters
     ----------
@@ -23,6 +49,14 @@ class FrameStream:
         name.
     offset : int
         Frames to skip at the start (to synchronize two cameras).
+
+    Attributes
+    ----------
+    size : (width, height)
+    count : int or None
+        Frames after the offset, when known.
+    fps : float or None
+        The video's own frame rate, when it states one.
     """
 
     def __init__(self, source: str | Path, *, offset: int = 0) -> None:
@@ -41,6 +75,7 @@ class FrameStream:
             self.size = (first.shape[1], first.shape[0])
             self.count = max(len(self.files) - self.offset, 0)
             self.fps = None
+            self.numbers = file_numbers(self.files)
         elif self.path.is_file():
             self.files = None
             cap = cv2.VideoCapture(str(self.path))
@@ -66,6 +101,7 @@ class FrameStream:
 
     def __iter__(self) -> Iterator[tuple[int, np.ndarray]]:
         if self.files is not None:
+            nums = self.numbers[self.offset:] if self.numbers is not None else None
             for k, p in enumerate(self.files[self.offset:]):
                 img = cv2.imread(str(p), cv2.IMREAD_COLOR)
                 if img is None:
@@ -73,19 +109,26 @@ class FrameStream:
                 if (img.shape[1], img.shape[0]) != self.size:
                     raise ImageError(f"{p} is {img.shape[1]}x{img.shape[0]}, the others "
                                      f"{self.size[0]}x{self.size[1]}")
-                yield k, img
+                yield (k if nums is None else nums[k] - nums[0]), img
             return
         cap = cv2.VideoCapture(str(self.path))
         try:
             for _ in range(self.offset):
                 if not cap.grab():
                     return
-            k = 0
+            t0: float | None = None
+            last = -1
             while True:
                 ok, img = cap.read()
                 if not ok or img is None:
                     return  # a video that ends early just ends
-                yield k, img
-                k += 1
+                slot = last + 1
+                if self.fps:
+                    t_ms = float(cap.get(cv2.CAP_PROP_POS_MSEC))
+                    t0 = t_ms if t0 is None else t0
+                    # a backend without timestamps reports 0: frames are then counted
+                    slot = max(round((t_ms - t0) * self.fps / 1000.0), last + 1)
+                yield slot, img
+                last = slot
         finally:
             cap.release()

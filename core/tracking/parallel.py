@@ -6,7 +6,10 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import queue
+from collections.abc import Callable, Iterable
 from pathlib import Path
+
+import numpy as np
 
 from ..errors import CourtsideError
 from ..progress import Cancelled, Progress
@@ -14,19 +17,25 @@ from ..rig import Rig
 from .detection import BallDetector, DetectorConfig
 from .frames import FrameStream
 from .pipeline import Track, check_inputs, track_detections
+from .sync import SyncReport, pair_by_slot
 
 BATCH = 64
 
 
-def _detect_worker(path: str, offset: int, image_size, config, out) -> None:
+FrameSource = str | Path | Callable[[], Iterable[tuple[int, np.ndarray]]]
+
+
+def _detect_worker(source: FrameSource, offset: int, image_size, config, out) -> None:
     """Runs in a child process: detect in every frame, send batches of candidates."""
     import cv2
 
     cv2.setNumThreads(1)
     try:
         det = BallDetector(config or DetectorConfig(), image_size=image_size)
+        frames = (FrameStream(source, offset=offset) if isinstance(source, str | Path)
+                  else source())
         batch = []
-        for i, img in FrameStream(path, offset=offset):
+        for i, img in frames:
             batch.append((i, det.detect(img, i)))
             if len(batch) >= BATCH:
                 out.put(("frames", batch))
@@ -54,39 +63,36 @@ def _frames_of(q, proc):
         yield from payload
 
 
-def track_videos(rig: Rig, left: str | Path, right: str | Path, fps: float, *,
+def track_videos(rig: Rig, left: FrameSource, right: FrameSource, fps: float, *,
                  offset: int = 0, n_frames: int | None = None, line_set: str = "singles",
                  serve_box: str | None = None, config: DetectorConfig | None = None,
                  progress: Progress | None = None, cancelled: Cancelled | None = None
                  ) -> Track:
     """:func:`~.pipeline.track_frames` on two videos (or frame folders), with each camera's
-    reading and detection in its own process."""
+    reading and detection in its own process.
+
+    ``left`` and ``right`` are paths, or picklable callables returning an iterable of
+    ``(frame slot, BGR frame)`` (a capture card's stream, frames already in memory); a
+    callable's frames are taken as they come, ``offset`` applies to paths only.
+    """
     check_inputs(rig, fps, line_set)
     ctx = mp.get_context("spawn")
     qs, procs = [], []
     for path, off, cam in ((left, 0, rig.cameras[0]), (right, offset, rig.cameras[1])):
         q = ctx.Queue(maxsize=8)  # bounded: a fast reader waits, memory stays flat
+        src = str(path) if isinstance(path, str | Path) else path
         p = ctx.Process(target=_detect_worker,
-                        args=(str(path), off, cam.camera.image_size, config, q), daemon=True)
+                        args=(src, off, cam.camera.image_size, config, q), daemon=True)
         p.start()
         qs.append(q)
         procs.append(p)
 
-    def pairs():
-        it_l, it_r = _frames_of(qs[0], procs[0]), _frames_of(qs[1], procs[1])
-        for i, cl in it_l:
-            nxt = next(it_r, None)
-            if nxt is None:
-                yield "warning", "the right video ended first: the videos differ in length, " \
-                    "the rest is not tracked"
-                return
-            yield i, cl, nxt[1]
-        if next(it_r, None) is not None:
-            yield "warning", "the left video ended first: the videos differ in length"
-
+    sync = SyncReport()
+    pairs = pair_by_slot(_frames_of(qs[0], procs[0]), _frames_of(qs[1], procs[1]), sync)
     try:
-        return track_detections(rig, pairs(), fps, n_frames=n_frames, line_set=line_set,
-                                serve_box=serve_box, progress=progress, cancelled=cancelled)
+        return track_detections(rig, pairs, fps, n_frames=n_frames, line_set=line_set,
+                                serve_box=serve_box, sync=sync, progress=progress,
+                                cancelled=cancelled)
     finally:
         for p in procs:
             p.terminate()

@@ -9,22 +9,24 @@ ground, and called against the court (:mod:`.line_call`).
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ..errors import CourtsideError
 from ..progress import Cancelled, Progress, check, report
 from ..rig import Rig
-from ..triangulate import triangulate
 from .association import StereoAssociator
 from .detection import BallDetector, DetectorConfig
 from .line_call import LineCall, call_bounce
 from .physics import BALL_RADIUS
 from .segments import find_events, split
+from .sync import SyncReport, pair_by_slot
 from .trajectory_fit import bounce_point, fit_segment
 
+BATCH_FRAMES = 32    # frame pairs associated per vectorized batch (~0.1 s at 340 fps)
 POINT_SIGMA_M = 0.01  # prior 3D point noise for the flight fits, refined by the fit's RMS
 
 
@@ -93,7 +95,8 @@ def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
     rig : Rig
         Registered to the court (``frame == "court"``).
     left, right : iterable of (int, ndarray)
-        ``(index, BGR frame)`` of each camera, in step.
+        ``(frame slot, BGR frame)`` of each camera, slots increasing; a slot missing from
+        one camera is a dropped frame (:func:`~.sync.pair_by_slot`).
     fps : float
         Frame rate of both cameras.
     n_frames : int, optional
@@ -103,86 +106,75 @@ def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
     a, b = rig.cameras[0], rig.cameras[1]
     det_l = BallDetector(config or DetectorConfig(), image_size=a.camera.image_size)
     det_r = BallDetector(config or DetectorConfig(), image_size=b.camera.image_size)
-
-    def detected():
-        it_r = iter(right)
-        for i, img_l in left:
-            try:
-                j, img_r = next(it_r)
-            except StopIteration:
-                yield "warning", "the right video ended first: the videos differ in length, " \
-                    "the rest is not tracked"
-                return
-            yield i, det_l.detect(img_l, i), det_r.detect(img_r, j)
-        if next(it_r, None) is not None:
-            yield "warning", "the left video ended first: the videos differ in length"
-
-    return track_detections(rig, detected(), fps, n_frames=n_frames, line_set=line_set,
-                            serve_box=serve_box, max_reproj_px=max_reproj_px,
+    sync = SyncReport()
+    pairs = pair_by_slot(((i, det_l.detect(img, i)) for i, img in left),
+                         ((i, det_r.detect(img, i)) for i, img in right), sync)
+    return track_detections(rig, pairs, fps, n_frames=n_frames, line_set=line_set,
+                            serve_box=serve_box, max_reproj_px=max_reproj_px, sync=sync,
                             progress=progress, cancelled=cancelled)
 
 
-def track_detections(rig: Rig, detected: Iterable, fps: float, *, n_frames: int | None = None,
-                     line_set: str = "singles", serve_box: str | None = None,
-                     max_reproj_px: float = 3.0, progress: Progress | None = None,
+def track_detections(rig: Rig, detected: Iterable[tuple[int, Any, Any]], fps: float, *,
+                     n_frames: int | None = None, line_set: str = "singles",
+                     serve_box: str | None = None, max_reproj_px: float = 3.0,
+                     sync: SyncReport | None = None, progress: Progress | None = None,
                      cancelled: Cancelled | None = None) -> Track:
     """The stereo half of :func:`track_frames`: from each frame pair's candidates
-    ``(index, left candidates, right candidates)`` (or ``("warning", text)``) to the track.
-    Detection may run elsewhere, e.g. one process per camera (:mod:`.parallel`)."""
+    ``(slot, left candidates, right candidates)`` (``None`` for a dropped frame) to the
+    track. Detection may run elsewhere, e.g. one process per camera (:mod:`.parallel`);
+    ``sync`` is the report of the pairing, read for its warnings once the stream ends."""
     check_inputs(rig, fps, line_set)
-    assoc = StereoAssociator(rig)
+    assoc = StereoAssociator(rig, max_reproj_px=max_reproj_px)
     points: list[TrackPoint] = []
     gaps: list[Gap] = []
-    warnings: list[str] = []
     gap_start: int | None = None
-    gap_reason = ""
+    gap_reasons: list[str] = []   # distinct reasons within the open gap, in order
     frames = 0
-    for item in detected:
-        if item[0] == "warning":
-            warnings.append(str(item[1]))
-            continue
-        i, cl, cr = item
+    last_frame = -1
+    for batch in _batches(detected, BATCH_FRAMES):
         check(cancelled)
-        frames += 1
-        if n_frames and frames % 50 == 0:
-            report(progress, frames / n_frames, f"tracking frame {frames} of {n_frames}")
-        reason = ""
-        match = None
-        if not cl and not cr:
-            reason = "no ball seen by either camera"
-        elif not cl or not cr:
-            reason = f"the ball was seen by the {'right' if not cl else 'left'} camera only"
-        else:
-            match = assoc.match(i, np.array([[c.u, c.v] for c in cl]),
-                                np.array([[c.u, c.v] for c in cr]),
-                                [c.score for c in cl], [c.score for c in cr])
-            if match is None:
-                reason = "no candidate pair agrees with the epipolar geometry"
-        if match is not None:
-            tri = triangulate(np.array([[cl[match.left].u, cl[match.left].v]]),
-                              np.array([[cr[match.right].u, cr[match.right].v]]), rig)
-            if float(np.max(tri.reprojection_px[0])) > max_reproj_px:
-                match, reason = None, "reprojection error too high"
-            else:
-                assoc.accept(i, tri.points[0])
-                points.append(TrackPoint(i, i / fps, tri.points[0], tri.reprojection_px[0]))
-        if match is None:
-            if gap_start is None:
-                gap_start, gap_reason = i, reason
-        elif gap_start is not None:
-            if points and len(points) > 1:
-                gaps.append(Gap(gap_start, i - 1, gap_reason))
-            gap_start = None
+        idx = [item[0] for item in batch]
+        for fa in assoc.associate(idx, [item[1] for item in batch],
+                                  [item[2] for item in batch]):
+            i = fa.frame
+            if fa.xyz is not None:
+                points.append(TrackPoint(i, i / fps, fa.xyz, fa.reproj_px))
+                if gap_start is not None:
+                    if len(points) > 1:
+                        gaps.append(Gap(gap_start, i - 1, "; ".join(gap_reasons)))
+                    gap_start = None
+            elif gap_start is None:
+                gap_start, gap_reasons = i, [fa.reason]
+            elif fa.reason not in gap_reasons:
+                gap_reasons.append(fa.reason)
+        frames += len(batch)
+        last_frame = idx[-1]
+        if n_frames:
+            report(progress, min(frames / n_frames, 0.96),
+                   f"tracking frame {frames} of {n_frames}")
+    warnings = sync.warnings() if sync is not None else []
     if not points:
         raise CourtsideError("no ball was found in any frame pair: check the videos, the "
                              "rig and the frame offset")
     if gap_start is not None and gap_start > points[-1].frame:
-        gaps.append(Gap(gap_start, frames - 1, gap_reason + " (to the end of the video)"))
+        gaps.append(Gap(gap_start, last_frame,
+                        "; ".join(gap_reasons) + " (to the end of the video)"))
     report(progress, 0.97, "fitting flights and calling bounces")
     bounces = analyse(points, line_set=line_set, serve_box=serve_box)
     report(progress, 1.0, "tracked")
     return Track(float(fps), tuple(points), tuple(bounces), tuple(gaps), frames,
                  tuple(warnings))
+
+
+def _batches(items: Iterable, size: int) -> Iterator[list]:
+    batch: list = []
+    for item in items:
+        batch.append(item)
+        if len(batch) == size:
+            yield batch
+            batch = []
+    if batch:
+        yield batch
 
 
 def analyse(points: list[TrackPoint] | tuple[TrackPoint, ...], *,
