@@ -317,6 +317,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", required=True, metavar="TRACK.json")
     q.set_defaults(func=cmd_track)
 
+    from .beacons.cli import add_beacons_parser
+    add_beacons_parser(sub)
+
     q = sub.add_parser("gui", help="the desktop application (no argument: the demo session)")
     q.add_argument("session", nargs="?", metavar="SESSION",
                    help="a folder of calibration images to open")
