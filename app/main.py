@@ -14,16 +14,41 @@ def build_window(session: str | None = None, *, demo: bool = True) -> MainWindow
     """The main window with its workspaces; opens ``session`` (a folder of calibration
     images) or, when none is given and ``demo`` is true, the built-in demo capture."""
     from .calibration.workspace import CalibrationWorkspace
+    from .review.workspace import ReviewWorkspace
 
     window = MainWindow()
     cal = CalibrationWorkspace(window)
     window.add_workspace("Calibration", cal)
+    review = ReviewWorkspace(window)
+    window.add_workspace("Review", review)
+    window.review = review
+    if session is None and demo:
+        _open_review_demo_when_shown(window, review, window.stack.indexOf(review))
     window.openRequested.connect(lambda p: _open_folder(cal, p))
     if session is not None:
         QTimer.singleShot(0, lambda: window.open_path(str(session)))
     elif demo:
         QTimer.singleShot(0, lambda: open_demo(window, cal))
     return window
+
+
+def _open_review_demo_when_shown(window: MainWindow, review, index: int) -> None:
+    """In the demo, the review workspace opens the demo rally the first time it is shown
+    (once the window is free of other work)."""
+
+    def shown(row: int) -> None:
+        if row != index or review.demo_requested or review.session.inputs is not None:
+            return
+        if window.busy:
+            def later(busy: bool) -> None:
+                if not busy:
+                    window.busyChanged.disconnect(later)
+                    shown(window.sidebar.currentRow())
+            window.busyChanged.connect(later)
+            return
+        review.open_demo()
+
+    window.sidebar.currentRowChanged.connect(shown)
 
 
 def _open_folder(cal, path: str) -> None:

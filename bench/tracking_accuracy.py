@@ -18,33 +18,13 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-import scipy.optimize
 
 from core.court import HALF_LENGTH_M, HALF_SINGLES_M, SERVICE_LINE_FROM_NET_M, signed_margin
+from core.synth.aiming import aim
 from core.synth.rally import RallyRenderer, courtside_rig
 from core.tracking.detection import BallDetector
 from core.tracking.line_call import contact_radius
-from core.tracking.physics import simulate_shot
 from core.tracking.pipeline import track_frames
-
-
-def aim(p0, speed, spin, target):
-    """Launch direction that puts the first bounce at ``target`` (xy)."""
-    d = np.asarray(target) - p0[:2]
-    az0 = np.arctan2(d[1], d[0])
-
-    def first_bounce(x):
-        az, el = x
-        v0 = speed * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
-        shot = simulate_shot(p0, v0, spin, 3.0, n_bounces_max=1)
-        if not shot.bounces:
-            return np.array([10.0, 10.0]), shot
-        return shot.bounces[0].xy - target, shot
-
-    sol = scipy.optimize.least_squares(lambda x: first_bounce(x)[0], [az0, 0.05],
-                                       bounds=([-np.pi, -0.6], [np.pi, 0.8]), xtol=1e-10)
-    err, shot = first_bounce(sol.x)
-    return shot, float(np.linalg.norm(err))
 
 
 def make_rally(k: int):

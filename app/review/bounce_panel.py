@@ -1,0 +1,210 @@
+"""Bounce review: the list of bounces, the line close-up of the selected one, the raw
+frames around it from both cameras, and its speeds."""
+
+from __future__ import annotations
+
+import numpy as np
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QPixmap
+from PySide6.QtWidgets import (
+    QAbstractItemView,
+    QGridLayout,
+    QHeaderView,
+    QLabel,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
+
+from widgets.bounce_closeup import BounceCloseupView
+from widgets.image_view import numpy_to_qimage
+
+from .session import ReviewSession
+
+COLUMNS = ("t (s)", "call", "line", "margin (mm)", "± σ (mm)", "confidence",
+           "in / out (km/h)")
+AROUND = 3          # raw frames shown either side of the bounce
+CROP_PX = 128       # side of each raw-frame crop around the ball
+THUMB_PX = 112
+
+
+class BounceList(QTableWidget):
+    """One row per bounce of the track; selecting a row emits :attr:`bounceChosen`."""
+
+    bounceChosen = Signal(int)
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(0, len(COLUMNS), parent)
+        self.setHorizontalHeaderLabels(COLUMNS)
+        self.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
+        self.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
+        self.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
+        self.verticalHeader().setVisible(False)
+        self.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        self.horizontalHeader().setStretchLastSection(True)
+        self.itemSelectionChanged.connect(self._selected)
+
+    def set_rows(self, rows: list[tuple[str, ...]], too_close: list[bool]) -> None:
+        self.blockSignals(True)
+        self.setRowCount(len(rows))
+        for r, (row, close) in enumerate(zip(rows, too_close, strict=True)):
+            for c, text in enumerate(row):
+                item = QTableWidgetItem(text)
+                item.setTextAlignment(Qt.AlignmentFlag.AlignCenter)
+                if c == 1:
+                    item.setForeground(Qt.GlobalColor.darkGreen if text == "IN"
+                                       else Qt.GlobalColor.red)
+                if close and c in (1, 3):
+                    item.setBackground(Qt.GlobalColor.yellow)
+                    item.setToolTip("too close to call: |margin| is under 2 sigma")
+                self.setItem(r, c, item)
+        self.blockSignals(False)
+
+    def select(self, index: int) -> None:
+        if 0 <= index < self.rowCount() and self.currentRow() != index:
+            self.blockSignals(True)
+            self.selectRow(index)
+            self.blockSignals(False)
+
+    def _selected(self) -> None:
+        rows = {i.row() for i in self.selectedIndexes()}
+        if rows:
+            self.bounceChosen.emit(min(rows))
+
+
+class RawFrames(QWidget):
+    """The raw frames around a bounce, cropped around the ball, both cameras side by side
+    (one row per camera, one column per frame)."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.grid = QGridLayout(self)
+        self.grid.setSpacing(2)
+        self.grid.setContentsMargins(0, 0, 0, 0)
+        self.cells: list[QLabel] = []
+
+    def show_frames(self, crops: list[list[np.ndarray | None]], frames: list[int],
+                    names: tuple[str, str], bounce_frame: int) -> None:
+        while self.grid.count():
+            w = self.grid.takeAt(0).widget()
+            if w is not None:
+                w.deleteLater()
+        self.cells = []
+        for c, f in enumerate(frames):
+            head = QLabel(f"{f - bounce_frame:+d}" if f != bounce_frame else "bounce")
+            head.setAlignment(Qt.AlignmentFlag.AlignCenter)
+            head.setStyleSheet("font-weight: bold;" if f == bounce_frame else "")
+            self.grid.addWidget(head, 0, c + 1)
+        for r, row in enumerate(crops):
+            name = QLabel(names[r])
+            self.grid.addWidget(name, r + 1, 0)
+            for c, crop in enumerate(row):
+                cell = QLabel()
+                cell.setFixedSize(THUMB_PX, THUMB_PX)
+                cell.setAlignment(Qt.AlignmentFlag.AlignCenter)
+                if crop is None:
+                    cell.setText("dropped")
+                    cell.setStyleSheet("background: #555; color: white;")
+                else:
+                    pix = QPixmap.fromImage(numpy_to_qimage(crop[:, :, ::-1].copy()))
+                    cell.setPixmap(pix.scaled(THUMB_PX, THUMB_PX,
+                                              Qt.AspectRatioMode.KeepAspectRatio,
+                                              Qt.TransformationMode.SmoothTransformation))
+                border = "#ffe600" if frames[c] == bounce_frame else "#333"
+                cell.setStyleSheet(cell.styleSheet() + f"border: 2px solid {border};")
+                self.grid.addWidget(cell, r + 1, c + 1)
+                self.cells.append(cell)
+
+
+class BouncePanel(QWidget):
+    """The bounce list, the close-up of the selected bounce, and its raw frames."""
+
+    def __init__(self, session: ReviewSession, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.session = session
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(4, 4, 4, 4)
+        self.list = BounceList()
+        self.list.setMaximumHeight(150)
+        self.list.bounceChosen.connect(self._chosen)
+        lay.addWidget(self.list)
+        self.review = QWidget()   # what "export review image" saves
+        rl = QVBoxLayout(self.review)
+        rl.setContentsMargins(0, 0, 0, 0)
+        self.closeup = BounceCloseupView()
+        self.closeup.setMinimumSize(480, 360)
+        rl.addWidget(self.closeup, 1)
+        self.speeds = QLabel()
+        self.speeds.setStyleSheet("font-size: 13pt;")
+        rl.addWidget(self.speeds)
+        self.raw = RawFrames()
+        rl.addWidget(self.raw)
+        lay.addWidget(self.review, 1)
+        session.loaded.connect(self._on_loaded)
+        session.bounceSelected.connect(self._show_bounce)
+
+    def _on_loaded(self) -> None:
+        s = self.session
+        rows = [(f"{c.t:.4f}", c.call, c.line.replace("_", " "), f"{c.margin_mm:+.1f}",
+                 f"{c.sigma_mm:.1f}", f"{c.confidence:.3f}",
+                 f"{c.speed_in_kmh:.0f} / {c.speed_out_kmh:.0f}") for c in s.closeups]
+        self.list.set_rows(rows, [c.too_close for c in s.closeups])
+        if not s.closeups:
+            self.closeup.clear("No bounce in this track: nothing to review. The path is "
+                               "still shown in the player and the 3D view.")
+            self.speeds.setText("")
+            self.raw.show_frames([], [], ("left", "right"), 0)
+
+    def _chosen(self, index: int) -> None:
+        self.session.select_bounce(index)
+        if 0 <= index < len(self.session.bounce_frames):
+            self.session.set_frame(self.session.bounce_frames[index])
+
+    def _show_bounce(self, index: int) -> None:
+        s = self.session
+        c = s.closeups[index]
+        self.list.select(index)
+        self.closeup.set_closeup(
+            xy=c.xy, line=c.line, call=c.call, margin_mm=c.margin_mm, sigma_mm=c.sigma_mm,
+            confidence=c.confidence, too_close=c.too_close,
+            footprint_radius_m=c.footprint_radius_m, ellipse_axes_m=c.ellipse_axes_m,
+            ellipse_angle_rad=c.ellipse_angle_rad, line_polygons=list(c.line_polygons),
+            window_m=c.window_m, speed_in_kmh=c.speed_in_kmh, speed_out_kmh=c.speed_out_kmh)
+        self.speeds.setText(f"speed before the bounce <b>{c.speed_in_kmh:.0f} km/h</b>, "
+                            f"after <b>{c.speed_out_kmh:.0f} km/h</b>")
+        self._show_raw(index)
+
+    def _show_raw(self, index: int) -> None:
+        s = self.session
+        b = s.bounce_frames[index]
+        frames = [f for f in range(b - AROUND, b + AROUND + 1) if 0 <= f < s.n_frames]
+        centre = self._ball_px_near(b)
+        crops: list[list[np.ndarray | None]] = [[], []]
+        for f in frames:
+            imgs = s.images(f)
+            for cam in (0, 1):
+                crops[cam].append(_crop(imgs[cam], centre[cam]))
+        self.raw.show_frames(crops, frames, tuple(v.name for v in s.views), b)
+
+    def _ball_px_near(self, frame: int) -> list[np.ndarray | None]:
+        """Each view's reprojected ball at the track point nearest ``frame``."""
+        s = self.session
+        if not len(s.point_frames):
+            return [None, None]
+        k = int(np.argmin(np.abs(s.point_frames - frame)))
+        return [v.track_px[k] for v in s.views]
+
+
+def _crop(img: np.ndarray | None, centre: np.ndarray | None) -> np.ndarray | None:
+    if img is None:
+        return None
+    h, w = img.shape[:2]
+    if centre is None or not np.all(np.isfinite(centre)):
+        cu, cv = w // 2, h // 2
+    else:
+        cu, cv = round(centre[0]), round(centre[1])
+    half = CROP_PX // 2
+    x0 = int(np.clip(cu - half, 0, max(w - CROP_PX, 0)))
+    y0 = int(np.clip(cv - half, 0, max(h - CROP_PX, 0)))
+    return np.ascontiguousarray(img[y0:y0 + CROP_PX, x0:x0 + CROP_PX])

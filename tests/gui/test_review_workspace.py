@@ -1,0 +1,212 @@
+"""The Review workspace, as an official uses it: open a rally, step, click for an epipolar
+line, read the bounce. Every number shown must be core's."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PySide6.QtCore import QPoint, QSettings, Qt
+from PySide6.QtGui import QImage
+
+from app.main_window import MainWindow
+from app.review.workspace import ReviewWorkspace
+from core.io import save_rig
+from core.io.track_file import save_track
+from core.rig import Rig
+from core.synth.rally import RallyRenderer, courtside_rig
+from core.tracking.frames import FrameStream
+from core.tracking.physics import simulate_shot
+from core.tracking.pipeline import track_frames
+
+SHOTS = Path(__file__).resolve().parents[2] / "bench-out" / "screenshots" / "review"
+RIG = courtside_rig()
+
+
+def shoot(widget, name: str) -> QImage:
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    pix = widget.grab()
+    pix.save(str(SHOTS / f"{name}.png"))
+    img = pix.toImage()
+    colours = {img.pixel(x, y) for x in range(0, img.width(), 7) for y in range(0, img.height(), 7)}
+    assert len(colours) > 10, f"screenshot {name} is blank"
+    return img
+
+
+@pytest.fixture(scope="module")
+def rally(tmp_path_factory):
+    """A short rendered rally around one bounce: frame folders, rig and track files."""
+    root = tmp_path_factory.mktemp("rally")
+    shot = simulate_shot(np.array([-4.0, 1.0, 0.9]), np.array([-22.0, 0.6, -2.0]),
+                         np.array([0.0, -120.0, 0.0]), 0.42, n_bounces_max=1)
+    RallyRenderer(RIG, shot, fps=340, seed=7).write(root)
+    save_rig(root / "rig.json", RIG)
+    track = track_frames(RIG, iter(FrameStream(root / "left")),
+                         iter(FrameStream(root / "right")), 340.0)
+    assert track.bounces, "the test rally must hold a bounce"
+    save_track(root / "track.json", track)
+    return root, track
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = MainWindow(settings)
+    errors: list[tuple[str, str]] = []
+    w.show_error = lambda title, msg: errors.append((title, msg))
+    w.errors = errors
+    ws = ReviewWorkspace(w)
+    w.add_workspace("Review", ws)
+    w.ws = ws
+    qtbot.addWidget(w)
+    w.resize(1600, 900)
+    w.show()
+    yield w
+    ws.session.close()
+
+
+def open_rally(qtbot, window, root, track="track.json", rig="rig.json", fps=None):
+    window.ws.open(str(root / rig), str(root / "left"), str(root / "right"),
+                   str(root / track) if track else None, fps=fps)
+    qtbot.waitUntil(lambda: not window.busy, timeout=120_000)
+
+
+def test_the_bounce_list_matches_the_track_file(qtbot, window, rally):
+    root, _ = rally
+    open_rally(qtbot, window, root)
+    doc = json.loads((root / "track.json").read_text())
+    table = window.ws.bounces.list
+    assert table.rowCount() == len(doc["bounces"]) >= 1
+    for r, b in enumerate(doc["bounces"]):
+        assert table.item(r, 1).text() == b["call"]
+        assert table.item(r, 3).text() == f"{1000 * b['margin_m']:+.1f}"
+        assert table.item(r, 0).text() == f"{b['t']:.4f}"
+    # the session opens on the first bounce, its close-up shown
+    s = window.ws.session
+    assert s.bounce_index == 0 and s.frame == s.bounce_frames[0]
+    assert not window.errors
+
+
+def test_a_click_draws_the_epipolar_line_core_computes(qtbot, window, rally):
+    root, _ = rally
+    open_rally(qtbot, window, root)
+    player = window.ws.player
+    X = np.array([[-6.0, 2.0, 0.8]])
+    uv = [cam.camera.project(X, cam.R_cam_world, cam.t_cam_world)[0] for cam in RIG.cameras]
+    left = player.views[0]
+    left.fit()
+    pos = left.mapFromScene(float(uv[0][0]), float(uv[0][1]))
+    qtbot.mouseClick(left.viewport(), Qt.MouseButton.LeftButton, pos=QPoint(pos.x(), pos.y()))
+    items = player.views[1].layer_items("epipolar")
+    assert items, "no epipolar line drawn in the right view"
+    path = items[0].path()
+    pts = np.array([[path.elementAt(i).x, path.elementAt(i).y]
+                    for i in range(path.elementCount())])
+    # the click lands on a whole screen pixel: take the clicked scene point, as core would
+    clicked = left.mapToScene(pos)
+    from core.review.overlays import epipolar_curve
+
+    want = epipolar_curve(RIG, 0, np.array([clicked.x(), clicked.y()]))
+    d = np.min(np.linalg.norm(pts[:, None, :] - want[None, ::7, :], axis=2), axis=0)
+    assert np.max(d) < 0.5
+    # exactly at the projection of X, the line passes through X's pixel in the other view
+    left.pointClicked.emit(float(uv[0][0]), float(uv[0][1]))
+    path = player.views[1].layer_items("epipolar")[0].path()
+    pts = np.array([[path.elementAt(i).x, path.elementAt(i).y]
+                    for i in range(path.elementCount())])
+    seg_a, seg_b = pts[0::2], pts[1::2]
+    t = np.clip(np.einsum("ij,ij->i", uv[1] - seg_a, seg_b - seg_a)
+                / np.maximum(np.einsum("ij,ij->i", seg_b - seg_a, seg_b - seg_a), 1e-12), 0, 1)
+    miss = np.min(np.linalg.norm(seg_a + t[:, None] * (seg_b - seg_a) - uv[1], axis=1))
+    assert miss < 0.5
+    assert "epipolar line" in player.readout.text()
+    shoot(window, "epipolar_tool")
+
+
+def test_every_panel_renders(qtbot, window, rally):
+    root, _ = rally
+    open_rally(qtbot, window, root)
+    ws = window.ws
+    s = ws.session
+    assert s.candidates is not None and any(s.candidates.left.values())
+    s.set_frame(s.bounce_frames[0] - 2)
+    shoot(ws.player, "player")
+    shoot(ws.bounces, "bounce_review")
+    ws.tabs.setCurrentIndex(1)
+    for preset in ("broadcast", "top", "side", "line"):
+        ws.preset.setCurrentText(preset)
+        shoot(ws.scene3d, f"scene3d_{preset}")
+    ws.player.rectified.setChecked(True)
+    shoot(ws.player, "rectified")
+    ws.player.rectified.setChecked(False)
+    out = ws.export_png(str(SHOTS / "review_export.png"))
+    assert out is not None and QImage(str(out)).width() > 300
+
+
+def test_stepping_and_bounce_jumps(qtbot, window, rally):
+    root, _track = rally
+    open_rally(qtbot, window, root)
+    s = window.ws.session
+    b = s.bounce_frames[0]
+    s.step(-5)
+    assert s.frame == b - 5
+    s.jump_bounce(1)
+    assert s.frame == b
+    qtbot.keyClick(window.ws.player, Qt.Key.Key_Right)
+    assert s.frame == b + 1
+    window.ws.player.speed.setCurrentIndex(2)   # 1/16x
+    window.ws.player.toggle_play()
+    qtbot.wait(400)
+    window.ws.player.toggle_play()
+    assert s.frame > b + 1
+
+
+def test_tracking_runs_here_without_a_track_file(qtbot, window, rally):
+    root, track = rally
+    open_rally(qtbot, window, root, track=None)
+    # image folders carry no frame rate: tracking here needs it
+    assert window.errors and "frame rate" in window.ws.message.text()
+    window.errors.clear()
+    open_rally(qtbot, window, root, track=None, fps=340.0)
+    s = window.ws.session
+    assert not window.errors
+    assert len(s.inputs.track.points) == len(track.points)
+    assert len(s.inputs.track.bounces) == len(track.bounces)
+    assert np.allclose(s.inputs.track.bounces[0].xy, track.bounces[0].xy, atol=1e-9)
+
+
+@pytest.mark.parametrize("case", ["fps", "rig", "corrupt", "missing", "no_bounce"])
+def test_bad_input_gets_a_message_not_a_crash(qtbot, window, rally, case, tmp_path):
+    root, _track = rally
+    rig, left, right, tr = root / "rig.json", root / "left", root / "right", root / "track.json"
+    if case == "fps":
+        doc = json.loads(tr.read_text())
+        doc["fps"] = 120
+        for p in doc["points"]:
+            p["frame"] += 100000
+        tr = tmp_path / "t.json"
+        tr.write_text(json.dumps(doc))
+    elif case == "rig":
+        rig = tmp_path / "rig.json"
+        save_rig(rig, Rig(RIG.cameras, "left"))
+    elif case == "corrupt":
+        left = tmp_path / "left.mp4"
+        left.write_bytes(b"\x00\x00\x00\x18ftypmp42 not really a video")
+    elif case == "missing":
+        right = tmp_path / "nowhere"
+    else:
+        doc = json.loads(tr.read_text())
+        doc["bounces"] = []
+        tr = tmp_path / "t.json"
+        tr.write_text(json.dumps(doc))
+    window.ws.open(str(rig), str(left), str(right), str(tr))
+    qtbot.waitUntil(lambda: not window.busy, timeout=120_000)
+    text = window.ws.message.text()
+    if case == "no_bounce":
+        assert "no bounce" in text.lower() and not window.errors
+        assert window.ws.bounces.list.rowCount() == 0
+    else:
+        assert window.errors and text.startswith("could not open the review")
+        assert window.ws.session.inputs is None

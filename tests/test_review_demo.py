@@ -1,0 +1,42 @@
+"""The review demo: a rendered rally whose bounce is a close call, built once and cached."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+
+from core.review import open_review, review_demo
+
+
+def test_review_demo_builds_a_close_call_and_reuses_its_cache(tmp_path):
+    demo = review_demo(tmp_path)
+    assert demo.rig_path.parent == tmp_path / "review-demo-v1"
+    truth = json.loads(demo.truth_path.read_text())
+    assert truth["line"] == "near_baseline"
+    assert abs(demo.true_margin_mm) < 10.0
+
+    s = open_review(demo.rig_path, demo.left_dir, demo.right_dir, demo.track_path)
+    try:
+        assert len(s.track.bounces) >= 1
+        b = min(s.track.bounces, key=lambda x: abs(x.t - truth["bounce"]["t"]))
+        assert np.linalg.norm(b.xy - np.array(truth["bounce"]["xy"])) < 0.010
+        assert s.left.size == (1280, 720) and len(s.left) == s.track.frames
+    finally:
+        s.close()
+
+    t0 = time.perf_counter()
+    again = review_demo(tmp_path)
+    assert time.perf_counter() - t0 < 1.0
+    assert again == demo
+    assert [p.name for p in tmp_path.iterdir()] == ["review-demo-v1"]   # no temp left
+
+
+def test_an_incomplete_review_demo_is_not_reused(tmp_path):
+    from core.review.demo import _demo_from
+
+    folder = tmp_path / "review-demo-v1"
+    (folder / "left").mkdir(parents=True)
+    (folder / "truth.json").write_text('{"true_margin_m": -0.004}')
+    assert _demo_from(folder) is None
