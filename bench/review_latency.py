@@ -49,11 +49,15 @@ def main() -> int:
         ws.session.bounceSelected.connect(lambda _: shown.append(time.perf_counter()))
         t0 = time.perf_counter()
         ws.open(demo.rig_path, demo.left_dir, demo.right_dir, demo.track_path)
-        while w.busy or not shown:
+        while not shown:
             app.processEvents()
             time.sleep(0.001)
         ws.bounces.closeup.repaint()
         first_bounce_s = time.perf_counter() - t0
+        while w.busy:                       # the candidates of every frame, in the background
+            app.processEvents()
+            time.sleep(0.001)
+        candidates_s = time.perf_counter() - t0
         s, player = ws.session, ws.player
         for box in player.toggles.values():
             box.setChecked(True)
@@ -93,8 +97,9 @@ def main() -> int:
     print(f"  naive player               median {np.median(naive):6.1f} ms, 95th percentile "
           f"{np.percentile(naive, 95):6.1f} ms   ratio {np.median(naive) / np.median(ours):.1f}"
           " x")
-    print(f"  open the session -> first bounce shown: {first_bounce_s:.2f} s (demo data "
-          f"ready in {demo_s:.1f} s; candidates for every frame included)")
+    print(f"  open the session -> first bounce shown: {first_bounce_s:.2f} s; candidates of "
+          f"every frame in the background by {candidates_s:.1f} s (demo data ready in "
+          f"{demo_s:.1f} s)")
     return 0
 
 

@@ -162,14 +162,18 @@ class BouncePanel(QWidget):
             self.session.set_frame(self.session.bounce_frames[index])
 
     def _show_bounce(self, index: int) -> None:
+        from core.review.closeup import lines_in_window
+
         s = self.session
         c = s.closeups[index]
         self.list.select(index)
+        # the lines as far as the widget's wider-than-tall view reaches, not only the window
+        polygons, _ = lines_in_window(np.asarray(c.xy), 4.0 * c.window_m)
         self.closeup.set_closeup(
             xy=c.xy, line=c.line, call=c.call, margin_mm=c.margin_mm, sigma_mm=c.sigma_mm,
             confidence=c.confidence, too_close=c.too_close,
             footprint_radius_m=c.footprint_radius_m, ellipse_axes_m=c.ellipse_axes_m,
-            ellipse_angle_rad=c.ellipse_angle_rad, line_polygons=list(c.line_polygons),
+            ellipse_angle_rad=c.ellipse_angle_rad, line_polygons=list(polygons),
             window_m=c.window_m, speed_in_kmh=c.speed_in_kmh, speed_out_kmh=c.speed_out_kmh)
         self.speeds.setText(f"speed before the bounce <b>{c.speed_in_kmh:.0f} km/h</b>, "
                             f"after <b>{c.speed_out_kmh:.0f} km/h</b>")

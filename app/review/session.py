@@ -21,6 +21,7 @@ from core.review.overlays import court_polylines_px, point_speeds, track_px
 from core.review.session import ReviewInputs
 
 PREFETCH = 6   # frames read ahead of the one shown, in the direction of travel
+COURT_STEP_M = 0.25   # sampling of the court lines: lens curvature is smooth at this scale
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,8 @@ class ReviewSession(QObject):
         self._locks = (threading.Lock(), threading.Lock())
         self._cache: dict[tuple[int, int], np.ndarray | None] = {}
         self._cache_lock = threading.Lock()
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="courtside-prefetch")
+        # one reader thread per camera: decoding releases the GIL, so both decode at once
+        self._pool = ThreadPoolExecutor(2, thread_name_prefix="courtside-prefetch")
         self._direction = 1
 
     # ------------------------------------------------------------------ loading
@@ -82,7 +84,7 @@ class ReviewSession(QObject):
                 np.zeros(0)
         self._point_of = {int(f): k for k, f in enumerate(self.point_frames.tolist())}
         self.views = tuple(
-            CameraView(cam.name, tuple(court_polylines_px(cam)),
+            CameraView(cam.name, tuple(court_polylines_px(cam, step_m=COURT_STEP_M)),
                        track_px(self.xyz, cam) if len(self.xyz) else np.zeros((0, 2)))
             for cam in rig.cameras[:2])
         if track is not None:
@@ -157,10 +159,10 @@ class ReviewSession(QObject):
 
     def _prefetch(self, frame: int) -> None:
         ahead = [frame + self._direction * k for k in range(1, PREFETCH + 1)]
-        todo = [(c, f) for f in ahead if 0 <= f < self.n_frames for c in (0, 1)
-                if (c, f) not in self._cache]
-        if todo:
-            self._pool.submit(lambda: [self._read(c, f) for c, f in todo])
+        for c in (0, 1):
+            todo = [f for f in ahead if 0 <= f < self.n_frames and (c, f) not in self._cache]
+            if todo:
+                self._pool.submit(lambda c=c, todo=todo: [self._read(c, f) for f in todo])
 
     # ------------------------------------------------------------------ track
     def point_index(self, frame: int | None = None) -> int | None:

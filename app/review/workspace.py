@@ -37,33 +37,47 @@ from .session import ReviewSession
 
 def load_review(rig, left, right, track=None, *, offset: int = 0, fps: float | None = None,
                 progress=None, cancelled=None):
-    """Worker body: open the inputs, find every frame's candidates, track if needed.
+    """Worker body: open the inputs; without a track, also find every frame's candidates
+    and track the ball from them.
 
     Returns
     -------
-    (ReviewInputs, FrameCandidates)
+    (ReviewInputs, FrameCandidates or None)
+        The candidates are None when a track was given (:func:`find_candidates` fills them
+        in afterwards, while the official already reviews the first bounce).
     """
     from dataclasses import replace
 
-    from core.review.detections import detect_all, track_from_candidates
+    from core.review.detections import track_from_candidates
     from core.review.session import open_review
 
     inputs = open_review(rig, left, right, track, offset=offset,
                          progress=sub_progress(progress, 0.0, 0.1), cancelled=cancelled)
-    cands = detect_all(inputs.left, inputs.right, progress=sub_progress(progress, 0.1, 0.9),
-                       cancelled=cancelled)
-    if inputs.track is None:
-        fps = fps or inputs.left.fps or inputs.right.fps
-        if not fps:
-            from core.errors import CourtsideError
+    if inputs.track is not None:
+        return inputs, None
+    fps = fps or inputs.left.fps or inputs.right.fps
+    if not fps:
+        from core.errors import CourtsideError
 
-            raise CourtsideError("the frame rate is unknown (image folders carry none): "
-                                 "give it in the Open dialog, or open a track file")
-        track = track_from_candidates(inputs.rig, cands, float(fps),
-                                      progress=sub_progress(progress, 0.9, 1.0),
-                                      cancelled=cancelled)
-        inputs = replace(inputs, track=track)
-    return inputs, cands
+        raise CourtsideError("the frame rate is unknown (image folders carry none): "
+                             "give it in the Open dialog, or open a track file")
+    cands = find_candidates(inputs, progress=sub_progress(progress, 0.1, 0.9),
+                            cancelled=cancelled)
+    track = track_from_candidates(inputs.rig, cands, float(fps),
+                                  progress=sub_progress(progress, 0.9, 1.0),
+                                  cancelled=cancelled)
+    return replace(inputs, track=track), cands
+
+
+def find_candidates(inputs, *, progress=None, cancelled=None):
+    """Worker body: every frame's ball candidates, read with readers of its own (so that
+    the player's reads never make it seek)."""
+    from core.review.detections import detect_all
+    from core.review.frames import FrameReader
+
+    with FrameReader(inputs.left.path, offset=inputs.left.offset) as left, \
+            FrameReader(inputs.right.path, offset=inputs.right.offset) as right:
+        return detect_all(left, right, progress=progress, cancelled=cancelled)
 
 
 class ReviewWorkspace(QWidget):
@@ -146,6 +160,14 @@ class ReviewWorkspace(QWidget):
             note = "; ".join(inputs.warnings)
             self.message.setText(note or "ready")
             self.message.setStyleSheet("color: #b36b00;" if note else "")
+            if cands is None:
+                self.window.run_task("finding the ball candidates of every frame",
+                                     find_candidates, inputs,
+                                     on_done=lambda c, inp=inputs: (
+                                         self.session.inputs is inp
+                                         and self.session.set_candidates(c)),
+                                     on_failed=lambda m: self.message.setText(
+                                         f"candidates overlay unavailable: {m}"))
 
         def failed(msg: str) -> None:
             first = msg.splitlines()[0] if msg else "the review could not be opened"

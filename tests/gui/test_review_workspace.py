@@ -210,3 +210,25 @@ def test_bad_input_gets_a_message_not_a_crash(qtbot, window, rally, case, tmp_pa
     else:
         assert window.errors and text.startswith("could not open the review")
         assert window.ws.session.inputs is None
+
+
+def test_the_demo_opens_a_close_call(qtbot, window):
+    """The demo rally: a bounce a few mm from a line, shown as an official sees it."""
+    ws = window.ws
+    ws.open_demo()
+    qtbot.waitUntil(lambda: ws.session.inputs is not None and not window.busy,
+                    timeout=180_000)
+    s = ws.session
+    c = s.closeups[0]
+    assert abs(c.margin_mm) < 10.0 and c.line.endswith("baseline")
+    from core.review.demo import review_demo
+
+    truth = json.loads(review_demo().truth_path.read_text())["bounce"]
+    assert np.linalg.norm(np.asarray(c.xy) - np.asarray(truth["xy"])) < 0.005
+    s.set_frame(s.bounce_frames[0])
+    shoot(window, "demo_window")
+    shoot(ws.bounces.closeup, "demo_closeup")
+    shoot(ws.player, "demo_player")
+    ws.tabs.setCurrentIndex(1)
+    ws.preset.setCurrentText("line")
+    shoot(ws.scene3d, "demo_scene3d_line")
