@@ -232,3 +232,44 @@ def test_the_demo_opens_a_close_call(qtbot, window):
     ws.tabs.setCurrentIndex(1)
     ws.preset.setCurrentText("line")
     shoot(ws.scene3d, "demo_scene3d_line")
+
+
+def test_a_gap_is_never_shown_as_a_clean_track(qtbot, window, rally, tmp_path):
+    root, _ = rally
+    doc = json.loads((root / "track.json").read_text())
+    frames = [p["frame"] for p in doc["points"]]
+    lo, hi = frames[20], frames[30]
+    doc["points"] = [p for p in doc["points"] if not lo <= p["frame"] <= hi]
+    doc["gaps"] = [{"first_frame": lo, "last_frame": hi,
+                    "reason": "the ball was seen by the left camera only"}]
+    (tmp_path / "t.json").write_text(json.dumps(doc))
+    window.ws.open(str(root / "rig.json"), str(root / "left"), str(root / "right"),
+                   str(tmp_path / "t.json"))
+    qtbot.waitUntil(lambda: not window.busy, timeout=120_000)
+    s, player = window.ws.session, window.ws.player
+    s.set_frame(lo + 3)
+    assert player.banner.isVisible() and "left camera only" in player.banner.text()
+    assert player.views[0].layer_items("ball") == []     # no chosen ball drawn in the gap
+    s.set_frame(frames[5])
+    assert not player.banner.isVisible()
+    shoot(player, "gap_banner")
+
+
+def test_replay_clip_and_3d_scene_exports(qtbot, window, rally, tmp_path):
+    import cv2
+    import open3d as o3d
+
+    root, _ = rally
+    open_rally(qtbot, window, root)
+    ws = window.ws
+    ws.export_clip(str(tmp_path / "replay.mp4"))
+    qtbot.waitUntil(lambda: not window.busy, timeout=120_000)
+    cap = cv2.VideoCapture(str(tmp_path / "replay.mp4"))
+    assert cap.isOpened() and int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) > 20
+    cap.release()
+    for name in ("scene.ply", "scene.gltf"):
+        ws.export_scene(str(tmp_path / name))
+        qtbot.waitUntil(lambda: not window.busy, timeout=60_000)
+        mesh = o3d.io.read_triangle_mesh(str(tmp_path / name))
+        assert len(mesh.vertices) > 100
+    assert not window.errors
