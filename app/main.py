@@ -13,6 +13,7 @@ from .main_window import MainWindow, application
 def build_window(session: str | None = None, *, demo: bool = True) -> MainWindow:
     """The main window with its workspaces; opens ``session`` (a folder of calibration
     images) or, when none is given and ``demo`` is true, the built-in demo capture."""
+    from .beacons.workspace import BeaconWorkspace
     from .calibration.workspace import CalibrationWorkspace
     from .review.workspace import ReviewWorkspace
 
@@ -22,6 +23,7 @@ def build_window(session: str | None = None, *, demo: bool = True) -> MainWindow
     review = ReviewWorkspace(window)
     window.add_workspace("Review", review)
     window.review = review
+    window.add_workspace("Beacons", BeaconWorkspace(window))
     if session is None and demo:
         _open_review_demo_when_shown(window, review, window.stack.indexOf(review))
     window.openRequested.connect(lambda p: _open_folder(cal, p))

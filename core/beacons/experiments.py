@@ -12,7 +12,9 @@ reproduced alone with ``courtside beacons run --seed``. Trials run in batches:
   identical to the local ones for the same seeds.
 
 Each row reports mean, std, min and max over the trials of the average error (fraction
-of R, over trials that localized at least one node) and of the coverage.
+of R, over trials that localized at least one node) and of the coverage. ``on_trial``
+streams each :class:`TrialOutcome` to the caller as it arrives (a GUI plots them live),
+and :func:`summarize` gives the rows of any subset of trials (a cancelled sweep's).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import io
 import math
 import multiprocessing
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -186,15 +188,40 @@ def trial_specs(base: RunSpec, algorithms: Sequence[str], vary: str | None,
     return out
 
 
-def _summarize(base: RunSpec, vary: str, values: Sequence, algorithms: Sequence[str],
-               outcomes: list[TrialOutcome]) -> SweepResult:
+OnTrial = Callable[[TrialOutcome], None]
+
+
+def summarize(base: RunSpec, vary: str, values: Sequence, algorithms: Sequence[str],
+              outcomes: Sequence[TrialOutcome]) -> SweepResult:
+    """The rows of a sweep from the trials that have finished (all, or some of them).
+
+    Parameters
+    ----------
+    base : RunSpec
+    vary : str
+        The varied parameter (``""`` when none).
+    values : sequence of numbers
+        Its values (empty when none).
+    algorithms : sequence of str
+    outcomes : sequence of TrialOutcome
+        Any subset of the sweep's trials, in any order; an (algorithm, value) with no
+        trial yet gets a row with ``trials == 0`` and NaN statistics.
+
+    Returns
+    -------
+    SweepResult
+    """
+    algorithms = list(algorithms)
     outcomes = sorted(outcomes, key=lambda o: (algorithms.index(o.algorithm), o.value_index,
                                                o.trial))
     rows = []
     vals = list(values) if values else [None]
+    groups: dict[tuple[str, int], list[TrialOutcome]] = {}
+    for x in outcomes:  # one pass (a GUI summarizes a streaming sweep often)
+        groups.setdefault((x.algorithm, x.value_index), []).append(x)
     for alg in algorithms:
         for vi, v in enumerate(vals):
-            o = [x for x in outcomes if x.algorithm == alg and x.value_index == vi]
+            o = groups.get((alg, vi), [])
             err = np.array([x.mean_error_r for x in o])
             ok = err[np.isfinite(err)]
             cov = np.array([x.coverage for x in o])
@@ -206,7 +233,8 @@ def _summarize(base: RunSpec, vary: str, values: Sequence, algorithms: Sequence[
 
             rows.append(SweepRow(alg, vary, None if v is None else float(v), len(o),
                                  stats(ok), stats(cov),
-                                 float(np.mean([x.unlocalized for x in o])),
+                                 float(np.mean([x.unlocalized for x in o])) if o
+                                 else math.nan,
                                  int(err.size - ok.size), o[0].seed if o else base.seed))
     return SweepResult(base, vary, tuple(vals), tuple(rows), tuple(outcomes))
 
@@ -216,8 +244,15 @@ def _batches(specs: list, workers: int) -> list[list]:
     return [specs[i:i + size] for i in range(0, len(specs), size)]
 
 
+def _emit(on_trial: OnTrial | None, outcomes: Sequence[TrialOutcome]) -> None:
+    if on_trial is not None:
+        for o in outcomes:
+            on_trial(o)
+
+
 def _gather_local(batches: list, workers: int, progress: Progress | None,
-                  cancelled: Cancelled | None, total: int) -> list[TrialOutcome]:
+                  cancelled: Cancelled | None, total: int,
+                  on_trial: OnTrial | None = None) -> list[TrialOutcome]:
     ctx = multiprocessing.get_context("spawn")
     out: list[TrialOutcome] = []
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
@@ -226,7 +261,9 @@ def _gather_local(batches: list, workers: int, progress: Progress | None,
         while pending:
             done, pending = cf.wait(pending, timeout=0.25, return_when=cf.FIRST_COMPLETED)
             for f in done:
-                out.extend(f.result())
+                batch = f.result()
+                out.extend(batch)
+                _emit(on_trial, batch)
             check(cancelled)
             if done:
                 report(progress, len(out) / total, f"{len(out)}/{total} trials")
@@ -238,7 +275,8 @@ def _gather_local(batches: list, workers: int, progress: Progress | None,
 
 
 def _gather_dask(batches: list, address: str, progress: Progress | None,
-                 cancelled: Cancelled | None, total: int) -> list[TrialOutcome]:
+                 cancelled: Cancelled | None, total: int,
+                 on_trial: OnTrial | None = None) -> list[TrialOutcome]:
     import distributed
 
     try:
@@ -251,7 +289,9 @@ def _gather_dask(batches: list, address: str, progress: Progress | None,
     try:
         futures = client.map(run_batch, batches, pure=False)
         for f in distributed.as_completed(futures, loop=client.loop):
-            out.extend(f.result())
+            batch = f.result()
+            out.extend(batch)
+            _emit(on_trial, batch)
             if cancelled is not None and cancelled():
                 client.cancel(futures)
                 raise CancelledError("cancelled by the user; nothing was written")
@@ -265,7 +305,8 @@ def sweep(base: RunSpec, *, algorithms: Sequence[str] | None = None, vary: str |
           values: Sequence = (), trials: int = 10, executor: str = "local",
           workers: int | None = None, dask: str | None = None,
           progress: Progress | None = None,
-          cancelled: Cancelled | None = None) -> SweepResult:
+          cancelled: Cancelled | None = None,
+          on_trial: OnTrial | None = None) -> SweepResult:
     """Run ``trials`` seeded trials per algorithm and value.
 
     Parameters
@@ -288,6 +329,10 @@ def sweep(base: RunSpec, *, algorithms: Sequence[str] | None = None, vary: str |
     dask : str, optional
         A Dask scheduler address; the sweep runs there.
     progress, cancelled : callables, optional
+    on_trial : callable, optional
+        Called with each :class:`TrialOutcome` as soon as it is back, in the calling
+        thread, in completion order (batch by batch for the process pool and Dask). A
+        cancelled sweep has streamed every trial that finished before it stopped.
 
     Returns
     -------
@@ -305,17 +350,19 @@ def sweep(base: RunSpec, *, algorithms: Sequence[str] | None = None, vary: str |
     report(progress, 0.0, f"0/{total} trials")
     if dask:
         batches = _batches(specs, 8)
-        out = _gather_dask(batches, dask, progress, cancelled, total)
+        out = _gather_dask(batches, dask, progress, cancelled, total, on_trial)
     elif executor == "serial" or (workers or os.cpu_count() or 1) == 1 or total == 1:
         out = []
         for vi, t, spec in specs:
             check(cancelled)
-            out.extend(run_batch([(vi, t, spec)]))
+            batch = run_batch([(vi, t, spec)])
+            out.extend(batch)
+            _emit(on_trial, batch)
             report(progress, len(out) / total, f"{len(out)}/{total} trials")
     elif executor == "local":
         w = positive_int("workers", workers or os.cpu_count() or 1)
-        out = _gather_local(_batches(specs, w), w, progress, cancelled, total)
+        out = _gather_local(_batches(specs, w), w, progress, cancelled, total, on_trial)
     else:
         raise BeaconInputError(f"executor must be local or serial, got {executor!r}")
     report(progress, 1.0, f"{total}/{total} trials")
-    return _summarize(base, vary or "", values, algorithms, out)
+    return summarize(base, vary or "", values, algorithms, out)

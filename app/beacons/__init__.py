@@ -1,0 +1,1 @@
+"""The Beacon network workspace (analysts comparing positioning algorithms)."""
