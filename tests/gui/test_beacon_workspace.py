@@ -256,10 +256,11 @@ def test_a_disconnected_network_reports_its_unreachable_nodes(qtbot, window):
 
 def test_too_few_beacons_gets_a_message_not_a_crash(qtbot, window):
     ws = window.beacons
+    before = ws.session.bundle          # the default network, run when first shown
     set_fields(ws.panel, algorithms=["dv-hop"], nodes=50, beacons=2)
     ws.run_one()
     assert window.errors and "needs at least 3 static beacons" in window.errors[-1][1]
-    assert ws.session.bundle is None
+    assert ws.session.bundle is before  # a refused run keeps the previous result
     ws.panel.set_algorithms([])
     ws.start_sweep()
     assert "choose at least one algorithm" in window.errors[-1][1]
