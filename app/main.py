@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 
 from PySide6.QtCore import QTimer
 
@@ -11,26 +12,34 @@ from .main_window import MainWindow, application
 
 
 def build_window(session: str | None = None, *, demo: bool = True) -> MainWindow:
-    """The main window with its workspaces; opens ``session`` (a folder of calibration
-    images) or, when none is given and ``demo`` is true, the built-in demo capture."""
+    """The main window with its workspaces. ``session`` is a session file or a folder of
+    calibration images; without one, unsaved work from a crash is offered for recovery,
+    else (with ``demo``) the built-in demo opens."""
     from .beacons.workspace import BeaconWorkspace
     from .calibration.workspace import CalibrationWorkspace
     from .review.workspace import ReviewWorkspace
+    from .session_manager import SessionManager
 
     window = MainWindow()
     cal = CalibrationWorkspace(window)
     window.add_workspace("Calibration", cal)
+    window.calibration = cal
     review = ReviewWorkspace(window)
     window.add_workspace("Review", review)
     window.review = review
-    window.add_workspace("Beacons", BeaconWorkspace(window))
-    if session is None and demo:
-        _open_review_demo_when_shown(window, review, window.stack.indexOf(review))
+    window.beacons = BeaconWorkspace(window)
+    window.add_workspace("Beacons", window.beacons)
     window.openRequested.connect(lambda p: _open_folder(cal, p))
+    window.sessions = SessionManager(window)
     if session is not None:
         QTimer.singleShot(0, lambda: window.open_path(str(session)))
-    elif demo:
-        QTimer.singleShot(0, lambda: open_demo(window, cal))
+    else:
+        def start() -> None:
+            if not window.sessions.offer_recovery() and demo:
+                _open_review_demo_when_shown(window, review, window.stack.indexOf(review))
+                open_demo(window, cal)
+
+        QTimer.singleShot(0, start)
     return window
 
 
@@ -80,9 +89,34 @@ def open_demo(window: MainWindow, cal) -> None:
     window.run_task("preparing the demo capture", demo_data, scene, on_done=loaded)
 
 
+def setup_logging() -> Path:
+    """Log to ``courtside.log`` in the user's data folder (rotated at 1 MB, 3 kept)."""
+    import logging
+    from logging.handlers import RotatingFileHandler
+
+    from .session_manager import data_dir
+
+    folder = data_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "courtside.log"
+    root = logging.getLogger("courtside")
+    if not any(isinstance(h, RotatingFileHandler) for h in root.handlers):
+        handler = RotatingFileHandler(path, maxBytes=1_000_000, backupCount=3,
+                                      encoding="utf-8")
+        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: "
+                                               "%(message)s"))
+        root.addHandler(handler)
+        root.setLevel(logging.INFO)
+    return path
+
+
 def main(session: str | None = None) -> int:
     """Run the application; returns the exit code."""
     t0 = time.perf_counter()
+    try:
+        setup_logging()
+    except OSError:
+        pass  # no writable data folder: run without a log file
     app = application()
     window = build_window(session)
     window.show()

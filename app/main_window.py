@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 from PySide6.QtCore import QSettings, Signal
@@ -140,6 +141,7 @@ class MainWindow(QMainWindow):
 
     def show_error(self, title: str, message: str) -> None:
         """A user error in a dialog (tests can replace this method)."""
+        logging.getLogger("courtside").warning("%s: %s", title, message)
         box = QMessageBox(QMessageBox.Icon.Warning, title, message.splitlines()[0]
                           if message else title, parent=self)
         if "\n" in message:
@@ -155,8 +157,7 @@ class MainWindow(QMainWindow):
         self.open_action.triggered.connect(self._open_dialog)
         self.file_menu.addAction(self.open_action)
         self.recent_menu = self.file_menu.addMenu("Open &recent")
-        self.save_action = QAction("&Save calibration...", self)
-        self.save_action.setShortcut(QKeySequence.StandardKey.Save)
+        self.save_action = QAction("Save &calibration files...", self)
         self.file_menu.addAction(self.save_action)
         self.export_menu = self.file_menu.addMenu("&Export")
         self.file_menu.addSeparator()
@@ -182,7 +183,8 @@ class MainWindow(QMainWindow):
         help_menu.addAction(keys)
         self._refresh_recent()
 
-    openRequested = Signal(str)
+    openRequested = Signal(str)     # a folder of calibration images
+    sessionRequested = Signal(str)  # a session file
 
     def _open_dialog(self) -> None:
         folder = QFileDialog.getExistingDirectory(self, "Open a folder of calibration images")
@@ -190,8 +192,29 @@ class MainWindow(QMainWindow):
             self.open_path(folder)
 
     def open_path(self, path: str) -> None:
+        if Path(path).is_file() and Path(path).suffix.lower() == ".json":
+            self.sessionRequested.emit(path)
+            return
         self.add_recent(path)
         self.openRequested.emit(path)
+
+    def ask_recover(self, recovery) -> bool:
+        """Whether to recover an autosave found at start-up (tests replace this method)."""
+        from .session_manager import ask_recover
+
+        return ask_recover(self, recovery)
+
+    def locate_media(self, missing: Path) -> Path | None:
+        """Ask where a medium of a session went (tests replace this method)."""
+        answer = QMessageBox.question(
+            self, "Media moved", f"{missing} is not where the session says. Locate it?")
+        if answer != QMessageBox.StandardButton.Yes:
+            return None
+        if missing.suffix:
+            path, _ = QFileDialog.getOpenFileName(self, f"Where is {missing.name}?")
+        else:
+            path = QFileDialog.getExistingDirectory(self, f"Where is {missing.name}?")
+        return Path(path) if path else None
 
     def add_recent(self, path: str) -> None:
         items = [p for p in self.recent_files() if p != path]
@@ -229,7 +252,8 @@ class MainWindow(QMainWindow):
 
     def show_shortcuts(self) -> None:
         rows = [("Ctrl+O", "open a folder of calibration images"),
-                ("Ctrl+S", "save the calibration"), ("Ctrl+Q", "quit"), ("F1", "this list"),
+                ("Ctrl+Shift+O", "open a session"), ("Ctrl+S", "save the session"),
+                ("Ctrl+Shift+S", "save the session as"), ("Ctrl+Q", "quit"), ("F1", "this list"),
                 ("mouse wheel", "zoom an image"),
                 ("drag", "pan an image"), ("0", "fit the image to the view"),
                 ("Left / Right", "previous / next view in corner review")]
@@ -239,6 +263,9 @@ class MainWindow(QMainWindow):
 
     def closeEvent(self, event) -> None:
         self.settings.setValue("window/geometry", self.saveGeometry())
+        sessions = getattr(self, "sessions", None)
+        if sessions is not None:
+            sessions.close()
         if self._worker is not None:
             self._worker.cancel()
             self._worker.done.wait(5.0)

@@ -246,6 +246,43 @@ class ParameterPanel(QWidget):
             item.setCheckState(Qt.CheckState.Checked if item.data(256) in algorithms
                                else Qt.CheckState.Unchecked)
 
+    #: Every field of the panel, as a session stores it (:meth:`state`).
+    FIELDS = ("region", "side", "nodes", "beacons", "radius", "radio", "doi", "linearization",
+              "seed", "path", "path_spacing", "broadcast_spacing", "mobile_beacons", "vary",
+              "values", "trials", "executor", "dask")
+
+    def state(self) -> dict:
+        """The panel's fields as plain values (for a session file)."""
+        out: dict = {"dim": self.dimension, "algorithms": self.algorithms()}
+        for name in self.FIELDS:
+            w = getattr(self, name)
+            out[name] = (w.value() if hasattr(w, "value") else
+                         w.currentText() if hasattr(w, "currentText") else w.text())
+        return out
+
+    def set_state(self, state: dict) -> None:
+        """Set the fields from :meth:`state`'s output; unknown or invalid values are
+        ignored (each field keeps its own range)."""
+        if state.get("dim") in (2, 3):
+            self.dim.setCurrentIndex(0 if state["dim"] == 2 else 1)
+        if isinstance(state.get("algorithms"), list):
+            self.set_algorithms([str(a) for a in state["algorithms"]])
+        if isinstance(state.get("nodes"), int):
+            self.beacons.setMaximum(max(state["nodes"], 1))
+        for name in self.FIELDS:
+            if name not in state:
+                continue
+            w, v = getattr(self, name), state[name]
+            if hasattr(w, "setValue") and isinstance(v, int | float) and \
+                    not isinstance(v, bool):
+                w.setValue(v)
+            elif hasattr(w, "setCurrentText") and isinstance(v, str):
+                if w.findText(v) >= 0:
+                    w.setCurrentText(v)
+            elif hasattr(w, "setText") and isinstance(v, str):
+                w.setText(v)
+        self.changed.emit()
+
     def spec(self, algorithm: str) -> RunSpec:
         """The run of ``algorithm`` with these fields (``RunSpec`` checks the rest).
 

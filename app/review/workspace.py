@@ -91,6 +91,7 @@ class ReviewWorkspace(QWidget):
         self.bounces = BouncePanel(self.session)
         self.scene3d = Court3DView()
         self.demo_requested = False
+        self.source: tuple | None = None   # (rig path or None, left, right, offset) shown
         lay = QVBoxLayout(self)
         lay.setContentsMargins(6, 6, 6, 6)
         bar = QHBoxLayout()
@@ -150,13 +151,18 @@ class ReviewWorkspace(QWidget):
             self.open(*dlg.values())
 
     def open(self, rig, left, right, track=None, offset: int = 0,
-             fps: float | None = None) -> None:
-        """Load a review on the worker; the views update when it is ready."""
+             fps: float | None = None, then=None) -> None:
+        """Load a review on the worker; the views update when it is ready (and ``then()``
+        runs, if given)."""
         self.message.setText("opening the review …")
 
         def done(result) -> None:
             inputs, cands = result
+            self.source = (None if not isinstance(rig, str | Path) else str(rig), str(left),
+                           str(right), int(offset))
             self.session.set_inputs(inputs, cands)
+            if then is not None:
+                then()
             note = "; ".join(inputs.warnings)
             self.message.setText(note or "ready")
             self.message.setStyleSheet("color: #b36b00;" if note else "")
