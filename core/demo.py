@@ -1,19 +1,49 @@
-"""The built-in demo: the whole calibration pipeline on a rendered courtside rig, headless.
+"""The built-in demo: the whole pipeline on rendered data with known ground truth, headless.
 
-:func:`run_demo` renders (once, then from the cache) a stereo checkerboard capture of a rig
-like the seed paper's: two 640x480 cameras with f about 485 px and the paper's Table 2
-distortion, 13 cm apart (its Section 4.1), the right camera turned slightly inwards. In
-one pair the right camera was knocked, so the rig-consistency check has something to find.
-It then detects the board, calibrates the pair with the default and the refined method,
-checks the refined left camera by split halves, and writes an HTML report with figures,
-``summary.json`` (``courtside.demo-report/1``), the rig files and the camera files.
+:func:`run_demo` runs four sections and writes one report:
+
+1. Calibration (:mod:`core.demo_calibration`). It renders (once, then from the cache) a
+   stereo checkerboard capture of a rig like the seed paper's: two 640x480 cameras with f
+   about 485 px and the paper's Table 2 distortion, 13 cm apart (its Section 4.1), the right
+   camera turned slightly inwards. In one pair the right camera was knocked, so the
+   rig-consistency check has something to find. It detects the board, calibrates the pair
+   with the default and the refined method and checks the refined left camera by split
+   halves.
+2. Court registration (:mod:`core.demo_registration`): the rally's rig registered to the
+   court from noisy clicked keypoints, against the true rig.
+3. A rally (:mod:`core.demo_rally`): the review demo's bounce 4 mm outside the near
+   baseline (:func:`core.review.demo.review_demo`, cached), its call against the truth.
+4. Beacons (:mod:`core.demo_beacons`): DV-Hop, MB-DV-Hop and TMB-DV-Hop over R, and
+   3D-DV-Hop against the hierarchy, on the same seeded networks.
+
+It writes ``report.html`` with PNG figures, the rig files and the camera files of the
+calibration, and ``summary.json`` (``courtside.demo-report/1``) with the keys:
+
+- ``format``, ``courtside_version``;
+- ``data``, ``ground_truth``, ``methods`` (per method: ``left``, ``right``, ``stereo``),
+  ``rig_check``, ``split_halves``: the calibration section;
+- ``registration``: ``keypoints`` clicked, ``click_sigma_px``, ``prior_sigma`` (of the
+  relative pose), ``per_point_px[camera][keypoint]``, ``rms_px``, ``camera_error_mm``
+  (registered optical centre against the true one), ``camera_positions_m``,
+  ``true_positions_m``, ``relative_pose`` (refined jointly or held fixed),
+  ``relative_pose_moved_deg`` / ``_mm`` / ``_sigmas``, ``relative_error_vs_truth``
+  (``before_deg``, ``before_mm``, ``after_deg``, ``after_mm``), ``warnings``;
+- ``rally``: ``call``, ``true_call``, ``line``, ``margin_mm`` and ``sigma_mm`` (signed,
+  positive inside, 1 sigma), ``confidence``, ``too_close``, ``true_margin_mm``,
+  ``bounce_error_mm``, ``xy_m``, ``true_xy_m``, ``sigma_xy_mm``, ``footprint_radius_mm``,
+  ``t_s``, ``true_t_s``, ``speed_in_kmh``, ``speed_out_kmh``, ``points``, ``frames``,
+  ``from_cache``, ``folder``;
+- ``beacons``: ``trials``, ``first_seed``, ``setting_2d``, ``table[algorithm][R]`` (for
+  ``dv-hop``, ``mb-dv-hop``, ``tmb-dv-hop`` at R = ``"20"``, ``"25"``, ``"30"``: ``mean_error_r``,
+  ``std_error_r``, ``min_error_r``, ``max_error_r`` as fractions of R, ``coverage``),
+  ``setting_3d``, ``table_3d[algorithm]`` (``3d-dv-hop``, ``hierarchy``);
+- ``timings_s`` (seconds per stage), ``files`` (every file written, relative to the report).
 """
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
-import html
 import json
 import os
 import shutil
@@ -25,15 +55,11 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .board import detect_views
 from .board_spec import BoardSpec
 from .calibration.pipeline import METHODS
-from .calibration.result import CalibrationResult
-from .calibration.split_halves import SplitHalvesReport, split_halves
-from .calibration.stereo import StereoCalibration, stereo_calibrate
 from .camera import CameraModel
 from .errors import CourtsideError
-from .geometry import rotation_angle, rotation_from_rvec, rvec_from_rotation
+from .geometry import rotation_from_rvec
 from .progress import Cancelled, Progress, check, report, sub_progress
 
 DEMO_PAIRS = 16
@@ -232,330 +258,33 @@ def _load_capture(folder: Path) -> _Capture:
                     names["left"], names["right"], truth)
 
 
-# --- numbers for the report ------------------------------------------------------------------
-def _true_camera(truth: dict, side: str) -> CameraModel:
-    c = truth[side]
-    return CameraModel.from_matrix(np.array(c["camera_matrix"]), np.array(c["dist_coeffs"]),
-                                   tuple(c["image_size"]))
-
-
-def _intrinsics(cam: CameraModel) -> dict:
-    return {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "skew": cam.skew,
-            "alpha_c": cam.skew / cam.fx, "dist_coeffs": [float(d) for d in cam.dist]}
-
-
-def _camera_summary(res: CalibrationResult, true: CameraModel) -> dict:
-    est, s = _intrinsics(res.camera), res.sigma3
-    sigma = {**s.to_dict(), "alpha_c": s.skew / res.camera.fx}
-    gt = _intrinsics(true)
-    errors = {k: (np.subtract(est[k], gt[k]).tolist()) for k in est}
-    within = {k: bool(np.all(np.abs(np.subtract(est[k], gt[k])) <= np.asarray(sigma[k]) + 1e-12))
-              for k in est}
-    return {**est, "uncertainty_3sigma": sigma, "rms_px": res.rms_px,
-            "err_px": list(res.err_px), "views_used": sum(v.used for v in res.views),
-            "views": len(res.views), "estimated_terms": list(res.estimated),
-            "rejected_views": [{"image": v.image, "reason": v.rejected_because}
-                               for v in res.views if not v.used],
-            "notes": list(res.notes), "error_vs_truth": errors, "within_3sigma": within}
-
-
-def _stereo_summary(st: StereoCalibration, truth: dict) -> dict:
-    rep = st.rig.stereo
-    assert rep is not None
-    R_true = np.array(truth["R_right_left"])
-    t_true = np.array(truth["t_right_left"])
-    return {
-        "rvec_rad": rvec_from_rotation(st.R_right_left).tolist(),
-        "rvec_3sigma_rad": list(rep.rotation_3sigma_rad),
-        "t_m": st.t_right_left.tolist(), "t_3sigma_m": list(rep.translation_3sigma_m),
-        "baseline_m": rep.baseline_m, "baseline_3sigma_m": rep.baseline_3sigma_m,
-        "rms_px": rep.rms_px, "epipolar_px": rep.epipolar_px, "pairs_used": rep.pairs_used,
-        "rigid": rep.rigid,
-        "flagged_pairs": [{"pair": f.pair, "left": f.left, "right": f.right,
-                           "reason": f.reason} for f in rep.flagged_pairs],
-        "pairs": [{"pair": p.pair, "rotation_deg": p.rotation_deg,
-                   "translation_mm": 1000 * p.translation_m, "mahalanobis": p.mahalanobis,
-                   "flagged": p.flagged} for p in st.pairs],
-        "error_vs_truth": {
-            "rotation_deg": float(np.degrees(rotation_angle(st.R_right_left @ R_true.T))),
-            "translation_mm": float(1000 * np.linalg.norm(st.t_right_left - t_true)),
-            "baseline_mm": float(1000 * (rep.baseline_m - np.linalg.norm(t_true)))},
-    }
-
-
-def _rig_check(stereo: dict, bumped: list[int]) -> dict:
-    """Did the rig-consistency check find the bumped pairs, and only them?"""
-    flagged = sorted(f["pair"] for f in stereo["flagged_pairs"])
-    return {"flagged": flagged, "bumped_found": all(b in flagged for b in bumped),
-            "false_alarms": [p for p in flagged if p not in bumped]}
-
-
-def _summary(scene: DemoScene, folder: Path, cached: bool, cap: _Capture,
-             stereo: dict[str, StereoCalibration], halves: SplitHalvesReport,
-             timings: dict[str, float], files: list[str]) -> dict:
-    truth = cap.truth
-    t_true = np.array(truth["t_right_left"])
-    methods = {m: {side: _camera_summary(getattr(st, side), _true_camera(truth, side))
-                   for side in CAMERAS} | {"stereo": _stereo_summary(st, truth)}
-               for m, st in stereo.items()}
-    bumped = [int(b) for b in truth["bumped_pairs"]]
-    return {
-        "format": "courtside.demo-report/1", "courtside_version": __version__,
-        "data": {"folder": str(folder), "from_cache": cached, "pairs": scene.n_pairs,
-                 "seed": scene.seed, "board": scene.board.to_dict(),
-                 "bumped_pairs": bumped, "bump_rotation_deg": scene.bump_rotation_deg},
-        "ground_truth": {
-            "left": _intrinsics(_true_camera(truth, "left")),
-            "right": _intrinsics(_true_camera(truth, "right")),
-            "stereo": {"rvec_rad": rvec_from_rotation(np.array(truth["R_right_left"])).tolist(),
-                       "t_m": t_true.tolist(), "baseline_m": float(np.linalg.norm(t_true)),
-                       "bumped_pairs": bumped}},
-        "methods": methods,
-        "rig_check": {m: _rig_check(methods[m]["stereo"], bumped) for m in methods},
-        "split_halves": {"camera": "left", "method": "refined", "p90_px": halves.p90_px,
-                         "max_px": halves.max_px, "worst_region": halves.worst_region,
-                         "enough_views": halves.enough_views, "verdict": halves.verdict},
-        "timings_s": timings, "files": files,
-    }
-
-
-# --- the HTML report ---------------------------------------------------------------------------
-_CSS = """
-body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2em auto;
-       max-width: 1100px; padding: 0 1em; color: #222; line-height: 1.45; }
-h1 { font-size: 1.7em; margin-bottom: 0.2em; }
-h2 { margin-top: 1.8em; border-bottom: 1px solid #ddd; }
-table { border-collapse: collapse; margin: 0.6em 0 1em; font-size: 0.92em; }
-th, td { border: 1px solid #ccc; padding: 0.35em 0.6em; vertical-align: top; text-align: left; }
-th { background: #f0f3f7; }
-td.num { font-family: ui-monospace, Consolas, monospace; white-space: nowrap; }
-.err { font-size: 0.85em; color: #555; } .best { font-weight: bold; color: #1a6e1a; }
-.outside { color: #c00000; } .diff { background: #fff2a8; }
-.ok { color: #1a6e1a; font-weight: bold; } .bad { color: #c00000; font-weight: bold; }
-.box { background: #f6f8fa; border: 1px solid #dde3ea; padding: 0.6em 1em; border-radius: 6px; }
-figure { margin: 1.2em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
-figcaption { color: #555; font-size: 0.92em; } .small { color: #666; font-size: 0.88em; }
-"""
-
-_ROWS = (("fc", ("fx", "fy"), "{:.3f}"), ("cc", ("cx", "cy"), "{:.3f}"),
-         ("alpha_c", ("alpha_c",), "{:.5f}"), ("kc", ("dist_coeffs",), "{:.5f}"))
-
-
-def _vec(values, fmt: str, classes=None) -> str:
-    parts = []
-    for i, v in enumerate(values):
-        text = html.escape(fmt.format(float(v)))
-        cls = classes[i] if classes else ""
-        parts.append(f'<span class="{cls}">{text}</span>' if cls else text)
-    return parts[0] if len(parts) == 1 else "[" + ", ".join(parts) + "]"
-
-
-def _flat(d: dict, keys) -> np.ndarray:
-    return np.concatenate([np.atleast_1d(np.asarray(d[k], float)) for k in keys])
-
-
-def _camera_table(side: str, summary: dict) -> str:
-    ms = {m: summary["methods"][m][side] for m in METHODS}
-    gt = summary["ground_truth"][side]
-    head = ("<tr><th>parameter</th><th>default (the paper's Table 2)</th>"
-            "<th>refined (the paper's Table 3)</th><th>ground truth</th></tr>")
-    rows = [head]
-    for label, keys, fmt in _ROWS:
-        val = {m: _flat(ms[m], keys) for m in METHODS}
-        sig = {m: _flat(ms[m]["uncertainty_3sigma"], keys) for m in METHODS}
-        err = {m: _flat(ms[m]["error_vs_truth"], keys) for m in METHODS}
-        differ = np.abs(val["default"] - val["refined"]) > np.maximum(sig["default"],
-                                                                      sig["refined"]) + 1e-12
-        cells = []
-        for m, other in (("default", "refined"), ("refined", "default")):
-            best = np.abs(err[m]) < np.abs(err[other]) - 1e-12
-            outside = np.abs(err[m]) > sig[m] + 1e-12
-            vcls = ["diff" if d else "" for d in differ]
-            ecls = [" ".join(c for c, on in (("best", b), ("outside", o)) if on)
-                    for b, o in zip(best, outside, strict=True)]
-            cells.append(f'<td class="num">{_vec(val[m], fmt, vcls)} ± {_vec(sig[m], fmt)}'
-                         f'<div class="err">error {_vec(err[m], "{:+" + fmt[2:], ecls)}</div>'
-                         "</td>")
-        rows.append(f"<tr><th>{label}</th>{''.join(cells)}"
-                    f'<td class="num">{_vec(_flat(gt, keys), fmt)}</td></tr>')
-    errs = "".join(f'<td class="num">{_vec(ms[m]["err_px"], "{:.5f}")}</td>' for m in METHODS)
-    rows.append(f"<tr><th>err (px)</th>{errs}<td></td></tr>")
-    for label, fn in (("RMS (px)", lambda s: f'{s["rms_px"]:.4f}'),
-                      ("views used", lambda s: f'{s["views_used"]} of {s["views"]}'),
-                      ("distortion terms", lambda s: ", ".join(s["estimated_terms"]))):
-        cells = "".join(f'<td class="num">{html.escape(fn(ms[m]))}</td>' for m in METHODS)
-        rows.append(f"<tr><th>{label}</th>{cells}<td></td></tr>")
-    return f"<table>{''.join(rows)}</table>"
-
-
-def _stereo_table(summary: dict) -> str:
-    st = {m: summary["methods"][m]["stereo"] for m in METHODS}
-    gt = summary["ground_truth"]["stereo"]
-    mm = [1000.0] * 3
-
-    def cell(s: dict) -> list[str]:
-        e = s["error_vs_truth"]
-        verdict = ('<span class="ok">rigid during capture</span>' if s["rigid"] else
-                   f'<span class="bad">NOT rigid: {len(s["flagged_pairs"])} pair(s) flagged '
-                   "and left out</span>")
-        return [f'{_vec(s["rvec_rad"], "{:.5f}")} ± {_vec(s["rvec_3sigma_rad"], "{:.5f}")}'
-                f'<div class="err">error {e["rotation_deg"]:.4f}°</div>',
-                f'{_vec(np.multiply(s["t_m"], mm), "{:.3f}")} ± '
-                f'{_vec(np.multiply(s["t_3sigma_m"], mm), "{:.3f}")}'
-                f'<div class="err">error {e["translation_mm"]:.3f} mm</div>',
-                f'{1000 * s["baseline_m"]:.3f} ± {1000 * s["baseline_3sigma_m"]:.3f}'
-                f'<div class="err">error {e["baseline_mm"]:+.3f} mm</div>',
-                f'{s["rms_px"]:.4f}', f'{s["epipolar_px"]:.4f}', str(s["pairs_used"]), verdict]
-
-    truth = [_vec(gt["rvec_rad"], "{:.5f}"), _vec(np.multiply(gt["t_m"], mm), "{:.3f}"),
-             f'{1000 * gt["baseline_m"]:.3f}', "", "", "",
-             f'pair(s) {", ".join(map(str, gt["bumped_pairs"]))} bumped']
-    labels = ["om: R as Rodrigues vector (rad)", "T (mm)", "baseline (mm)", "RMS (px)",
-              "epipolar error (px)", "pairs used", "rig"]
-    cols = [cell(st[m]) for m in METHODS] + [truth]
-    rows = ["<tr><th>right from left</th><th>default</th><th>refined</th>"
-            "<th>ground truth</th></tr>"]
-    for i, label in enumerate(labels):
-        rows.append(f"<tr><th>{html.escape(label)}</th>"
-                    + "".join(f'<td class="num">{c[i]}</td>' for c in cols) + "</tr>")
-    return f"<table>{''.join(rows)}</table>"
-
-
-def _flagged_list(summary: dict) -> str:
-    items = []
-    for m in METHODS:
-        flagged = summary["methods"][m]["stereo"]["flagged_pairs"]
-        if not flagged:
-            items.append(f"<li><b>{m}</b>: no pair flagged</li>")
-        for f in flagged:
-            items.append(f"<li><b>{m}</b>: pair {f['pair']} ({html.escape(f['left'])} / "
-                         f"{html.escape(f['right'])}): {html.escape(f['reason'])}</li>")
-    return f"<ul>{''.join(items)}</ul>"
-
-
-def _notes(summary: dict) -> str:
-    out = []
-    for m in METHODS:
-        for side in CAMERAS:
-            s = summary["methods"][m][side]
-            notes = list(s["notes"]) + [f"skipped {v['image']}: {v['reason']}"
-                                        for v in s["rejected_views"]]
-            if not notes:
-                notes = ["no notes: this method estimates all five distortion terms on the "
-                         "detected corners as they are"]
-            items = "".join(f"<li>{html.escape(n)}</li>" for n in notes)
-            out.append(f"<h3>{m}, {side} camera</h3><ul>{items}</ul>")
-    return "".join(out)
-
-
-def _rig_finding(method: str, check: dict, bumped: list[int]) -> str:
-    b = ", ".join(map(str, bumped))
-    found = (f"The {method} method flagged the bumped pair {b}" if check["bumped_found"] else
-             f"The {method} method missed the bumped pair {b}")
-    alarms = check["false_alarms"]
-    if not alarms:
-        return found + (" and nothing else." if check["bumped_found"] else ".")
-    return (found + f", and also pair{'s' if len(alarms) > 1 else ''} "
-            f"{', '.join(map(str, alarms))}, which {'were' if len(alarms) > 1 else 'was'} not "
-            "bumped (a false alarm).")
-
-
-def _html(summary: dict, figures: dict[str, str]) -> str:
-    d = summary["data"]
-    bumped = d["bumped_pairs"]
-    b0 = bumped[0]
-    checks = summary["rig_check"]
-    fx = {m: summary["methods"][m]["left"]["error_vs_truth"]["fx"] for m in METHODS}
-    fx_true = summary["ground_truth"]["left"]["fx"]
-    sh = summary["split_halves"]
-    finding = " ".join(_rig_finding(m, checks[m], bumped) for m in METHODS)
-    cache = "loaded from the cache" if d["from_cache"] else "rendered and cached"
-    captions = {
-        "residuals": "Reprojection error of the left camera, detected minus projected corner "
-                     "position, one colour per view, same axes for both methods (the paper's "
-                     "Figs. 4 and 5). The refined method fits the control points it "
-                     "re-localized itself, so its residuals are smaller partly by "
-                     "construction: the errors against the ground truth in the tables are "
-                     "the fair comparison.",
-        "view_rms": "RMS reprojection error of every view, both cameras and both methods.",
-        "split_halves": "Split halves: the refined left calibration repeated on two halves "
-                        "of the views; where they disagree, more views are needed.",
-        "pairs": "Rig consistency: the relative pose each pair gives on its own, against "
-                 "the rig's. Red pairs were flagged and left out of the stereo solve; the "
-                 "shaded pair is the one bumped in the rendering.",
-    }
-    figs = "".join(f'<figure><img src="{html.escape(src)}" alt="{html.escape(captions[k])}">'
-                   f"<figcaption>{html.escape(captions[k])}</figcaption></figure>"
-                   for k, src in figures.items())
-    t = summary["timings_s"]
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8">
-<title>courtside demo: stereo calibration of a courtside rig</title>
-<style>{_CSS}</style></head><body>
-<h1>courtside demo: stereo calibration of a courtside rig</h1>
-<p class="small">courtside {html.escape(summary["courtside_version"])}, all data rendered with
-known ground truth; every number below can be checked against it.</p>
-<div class="box"><p><b>What the demo did.</b> It rendered {d["pairs"]} synchronized stereo
-pairs of a {d["board"]["cols"]}x{d["board"]["rows"]} inner-corner checkerboard with
-{1000 * d["board"]["square_m"]:.0f} mm squares (colour-asymmetric, so corner 0 is the same in
-every view) seen by two 640x480 cameras like the paper's (f about 485 px, its Table 2
-distortion on the left, a slightly different one on the right), 13 cm apart as in its
-Section 4.1, the right camera turned {TOE_IN_DEG:g}° inwards. In pair {b0} (0-based: images
-left{b0 + 1:02d}.png / right{b0 + 1:02d}.png) the right camera was knocked by
-{d["bump_rotation_deg"]:g}° between shots, so the rig-consistency check has something to find.
-The images were {cache} ({html.escape(d["folder"])}). It then detected the board in every
-image, calibrated both cameras and the pair with the <b>default</b> method (Zhang + LM with the
-full 5-term distortion, what OpenCV gives) and the <b>refined</b> one (outlier rejection,
-control points refined in fronto-parallel views, distortion terms chosen by cross-validation),
-and checked the refined left camera by split halves.</p>
-<p><b>Findings.</b> {html.escape(finding)} Left camera fx: default
-{fx_true + fx["default"]:.3f} px, refined {fx_true + fx["refined"]:.3f} px against the true
-{fx_true:.3f} px (errors {fx["default"]:+.3f} and {fx["refined"]:+.3f} px). Split halves:
-{html.escape(sh["verdict"])}.</p></div>
-
-<h2>Intrinsics, the paper's Tables 2 and 3 side by side</h2>
-<p class="small">Each value ± 3 sigma, and under it the error against the ground truth.
-<span class="diff">Highlighted</span> values differ between the methods by more than their
-3 sigma; the <span class="best">green</span> error is the smaller of the two;
-a <span class="outside">red</span> error lies outside the method's own 3 sigma. Fixed
-parameters have 3 sigma 0.</p>
-<h3>Left camera</h3>{_camera_table("left", summary)}
-<h3>Right camera</h3>{_camera_table("right", summary)}
-
-<h2>Stereo pair</h2>
-{_stereo_table(summary)}
-<p><b>Flagged pairs</b></p>{_flagged_list(summary)}
-
-<h2>Figures</h2>{figs}
-
-<h2>Method notes</h2>{_notes(summary)}
-
-<h2>Files</h2><ul>{"".join(f'<li><a href="{html.escape(f)}">{html.escape(f)}</a></li>'
-                          for f in summary["files"])}</ul>
-<p class="small">Timings: {html.escape(", ".join(f"{k} {v:.1f} s" for k, v in t.items()))}.</p>
-</body></html>
-"""
 
 
 # --- the demo ------------------------------------------------------------------------------------
 def run_demo(out_dir: Path, *, n_pairs: int = DEMO_PAIRS, cache_dir: Path | None = None,
+             review_cache_dir: Path | None = None, beacon_trials: int | None = None,
              progress: Progress | None = None, cancelled: Cancelled | None = None) -> Path:
-    """Run the whole calibration pipeline on the built-in demo data and write a report.
+    """Run the whole pipeline on the built-in demo data and write a report.
 
     Parameters
     ----------
     out_dir : Path
         Where the report goes (created if missing): ``report.html``, its PNG figures,
-        ``summary.json`` (``courtside.demo-report/1``), ``rig-default.json``,
-        ``rig-refined.json`` and ``camera-<left|right>-<method>.json``.
+        ``summary.json`` (``courtside.demo-report/1``, its keys in the module docstring),
+        ``rig-default.json``, ``rig-refined.json`` and ``camera-<left|right>-<method>.json``.
     n_pairs : int
         Stereo pairs to render (fewer make a faster, less accurate demo).
     cache_dir : Path, optional
         The cache root for the rendered images (default :func:`default_cache_dir`).
+    review_cache_dir : Path, optional
+        The cache root for the review demo's rally (default: ``cache_dir``). Its first
+        build renders and tracks the rally, about 25 s.
+    beacon_trials : int, optional
+        Networks per beacon setting (default :data:`core.demo_beacons.TRIALS`).
     progress : callable, optional
         ``progress(fraction, message)``.
     cancelled : callable, optional
-        ``cancelled() -> bool``, checked between the stages.
+        ``cancelled() -> bool``, checked between the stages and the sections.
 
     Returns
     -------
@@ -569,7 +298,10 @@ def run_demo(out_dir: Path, *, n_pairs: int = DEMO_PAIRS, cache_dir: Path | None
     CourtsideError
         When the cache or ``out_dir`` cannot be written.
     """
-    from . import report_figures as rf
+    from . import demo_beacons as db
+    from . import demo_calibration as dc
+    from . import demo_rally as dr
+    from . import demo_registration as dg
 
     out_dir = Path(out_dir)
     timings: dict[str, float] = {}
@@ -583,7 +315,7 @@ def run_demo(out_dir: Path, *, n_pairs: int = DEMO_PAIRS, cache_dir: Path | None
 
     scene = demo_scene(n_pairs)
     report(progress, 0.0, "preparing the demo data")
-    data_progress = sub_progress(progress, 0.0, 0.12)
+    data_progress = sub_progress(progress, 0.0, 0.08)
     folder, cached = demo_data(scene, cache_dir, progress=data_progress, cancelled=cancelled)
     try:
         cap = _load_capture(folder)
@@ -592,64 +324,68 @@ def run_demo(out_dir: Path, *, n_pairs: int = DEMO_PAIRS, cache_dir: Path | None
                                    cancelled=cancelled)
         cap = _load_capture(folder)
     lap("data (cached)" if cached else "data (rendered)")
-    board = scene.board
-    size = (cap.left_images[0].shape[1], cap.left_images[0].shape[0])
+    cal = dc.run_calibration(scene, folder, cached, cap, lap=lap,
+                             progress=sub_progress(progress, 0.08, 0.55), cancelled=cancelled)
     check(cancelled)
-    ld = detect_views(cap.left_images, board, cap.left_names,
-                      progress=sub_progress(progress, 0.12, 0.19), cancelled=cancelled)
-    rd = detect_views(cap.right_images, board, cap.right_names,
-                      progress=sub_progress(progress, 0.19, 0.26), cancelled=cancelled)
-    lap("detection")
-    stereo: dict[str, StereoCalibration] = {}
-    for method, (a, b) in zip(METHODS, ((0.26, 0.32), (0.32, 0.66)), strict=True):
-        check(cancelled)
-        stereo[method] = stereo_calibrate(
-            ld, rd, board, size, size, method=method, left_images=cap.left_images,
-            right_images=cap.right_images, progress=sub_progress(progress, a, b),
-            cancelled=cancelled)
-        lap(f"stereo {method}")
+    reg = dg.run_registration(progress=sub_progress(progress, 0.55, 0.58), cancelled=cancelled)
+    lap("court registration")
     check(cancelled)
-    halves = split_halves(ld, board, size, method="refined", images=cap.left_images,
-                          progress=sub_progress(progress, 0.66, 0.92), cancelled=cancelled)
-    lap("split halves")
+    rally, loaded = dr.run_rally(review_cache_dir if review_cache_dir is not None else cache_dir,
+                                 progress=sub_progress(progress, 0.58, 0.82),
+                                 cancelled=cancelled)
+    lap("rally (cached)" if rally.from_cache else "rally (rendered and tracked)")
     check(cancelled)
-    report(progress, 0.92, "drawing the figures")
-    figures = {
-        "residuals": ("residuals-left.png", rf.residual_scatter_png(
-            stereo["default"].left, stereo["refined"].left, camera="left")),
-        "view_rms": ("view-rms.png", rf.view_rms_png(
-            {side: {m: getattr(stereo[m], side) for m in METHODS} for side in CAMERAS})),
-        "split_halves": ("split-halves-left.png", rf.split_halves_png(halves, size)),
-        "pairs": ("rig-consistency.png", rf.pair_consistency_png(
-            stereo, bumped_pairs=scene.bumped_pairs)),
-    }
+    beacons = db.run_beacons(trials=beacon_trials or db.TRIALS,
+                             progress=sub_progress(progress, 0.82, 0.93), cancelled=cancelled)
+    lap("beacons")
+    check(cancelled)
+    report(progress, 0.93, "drawing the figures")
+    rally_figs = dr.rally_figures(rally, loaded)
+    beacon_figs = db.beacons_figures(beacons)
     lap("figures")
+    from .demo_report import publish, report_page
     from .io import save_camera, save_rig, write_bytes_atomic, write_text_atomic
     from .io.camera_file import camera_from_dict, camera_to_dict
     from .io.json_files import dumps_json
     from .io.rig_file import rig_from_dict, rig_to_dict
 
+    stereo = cal.stereo
     rigs = {f"rig-{m}.json": stereo[m].rig for m in METHODS}
     cameras = {f"camera-{side}-{m}.json": getattr(stereo[m], side)
                for m in METHODS for side in CAMERAS}
-    files = ["summary.json", *rigs, *cameras, *(name for name, _ in figures.values())]
-    summary = _summary(scene, folder, cached, cap, stereo, halves, timings, files)
+    figures = [*cal.figures.values(), *rally_figs.values(), *beacon_figs.values()]
+    files = ["summary.json", *rigs, *cameras, *(name for name, _ in figures)]
+    summary = {"format": "courtside.demo-report/1", "courtside_version": __version__,
+               **dc.calibration_summary(cal), "registration": reg.as_dict(),
+               "rally": rally.as_dict(), "beacons": beacons.as_dict(),
+               "timings_s": timings, "files": files}
     summary_text = dumps_json(summary)
-    page = _html(summary, {k: name for k, (name, _) in figures.items()})
+
+    def names(figs: dict[str, tuple[str, bytes]]) -> dict[str, str]:
+        return {k: name for k, (name, _) in figs.items()}
+
+    page = report_page(summary, [dc.calibration_html(summary, names(cal.figures)),
+                           dg.registration_html(reg, {}), dr.rally_html(rally, names(rally_figs)),
+                           db.beacons_html(beacons, names(beacon_figs))])
     for name, rig in rigs.items():  # what save_rig and save_camera would refuse, refuse now
         rig_from_dict(rig_to_dict(rig), out_dir / name)
     for name, res in cameras.items():
         camera_from_dict(camera_to_dict(res), out_dir / name)
     check(cancelled)  # the last chance: nothing has been written yet
     report(progress, 0.97, "writing the report")
-    for name, data in figures.values():
-        write_bytes_atomic(out_dir / name, data)
-    write_text_atomic(out_dir / "summary.json", summary_text)
-    for name, rig in rigs.items():
-        save_rig(out_dir / name, rig)
-    for name, res in cameras.items():
-        save_camera(out_dir / name, res)
-    path = write_text_atomic(out_dir / "report.html", page)  # last: its presence means done
+
+    def write(folder: Path) -> list[str]:
+        for name, data in figures:
+            write_bytes_atomic(folder / name, data)
+        write_text_atomic(folder / "summary.json", summary_text)
+        for name, rig in rigs.items():
+            save_rig(folder / name, rig)
+        for name, res in cameras.items():
+            save_camera(folder / name, res)
+        write_text_atomic(folder / "report.html", page)
+        return [*files, "report.html"]  # report.html last: its presence means done
+
+    path = publish(out_dir, write)
     report(progress, 1.0, f"demo report written to {path}")
     return path
 

@@ -56,6 +56,16 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
+def agg_figure(width_in: float, height_in: float):
+    """A new matplotlib figure on the Agg canvas, for the demo's other figures."""
+    return _figure(width_in, height_in)
+
+
+def png_bytes(fig) -> bytes:
+    """The PNG bytes of a figure made by :func:`agg_figure`."""
+    return _png(fig)
+
+
 def _view_colours(names: Sequence[str]) -> dict[str, tuple]:
     """One colour per view, the same in every panel (tab20, then cycling)."""
     from matplotlib import colormaps
@@ -311,4 +321,5 @@ def pair_consistency_png(stereo: Mapping[str, StereoCalibration], *,
     return _png(fig)
 
 
-__all__ = ["pair_consistency_png", "residual_scatter_png", "split_halves_png", "view_rms_png"]
+__all__ = ["agg_figure", "pair_consistency_png", "png_bytes", "residual_scatter_png",
+           "split_halves_png", "view_rms_png"]

@@ -22,7 +22,11 @@ from core.errors import CancelledError, CourtsideError
 from core.io import load_camera, load_rig
 
 PAIRS = 8  # the CLI's demo renders 16; 8 keep the test quick and still find the bump
-FIGURES = ("residuals-left.png", "view-rms.png", "split-halves-left.png", "rig-consistency.png")
+FIGURES = ("residuals-left.png", "view-rms.png", "split-halves-left.png", "rig-consistency.png",
+           "rally-closeup.png", "rally-path.png", "beacons-error-vs-r.png")
+# The review rally (render + track, ~25 s) is shared with the review tests through the
+# user's cache: built once, then loaded.
+REVIEW_CACHE = demo.default_cache_dir()
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +43,7 @@ def first_run(tmp_path_factory, cache_dir) -> SimpleNamespace:
     out = tmp_path_factory.mktemp("demo") / "report"  # not there yet: run_demo creates it
     fractions: list[float] = []
     start = time.perf_counter()
-    path = demo.run_demo(out, n_pairs=PAIRS, cache_dir=cache_dir,
+    path = demo.run_demo(out, n_pairs=PAIRS, cache_dir=cache_dir, review_cache_dir=REVIEW_CACHE,
                          progress=lambda f, _msg: fractions.append(f))
     seconds = time.perf_counter() - start
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
@@ -122,7 +126,8 @@ def cli_run(first_run, cache_dir, tmp_path_factory) -> SimpleNamespace:
     with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(stdout):
         # The command's own defaults (16 pairs, the user's cache) swapped for the test's.
         mp.setattr(demo, "run_demo",
-                   functools.partial(demo.run_demo, n_pairs=PAIRS, cache_dir=cache_dir))
+                   functools.partial(demo.run_demo, n_pairs=PAIRS, cache_dir=cache_dir,
+                                     review_cache_dir=REVIEW_CACHE))
         code = main(["demo", "--out", str(out)])
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     return SimpleNamespace(out=out, code=code, stdout=stdout.getvalue(), summary=summary,
@@ -149,8 +154,82 @@ def test_a_second_run_loads_the_cache(first_run, cli_run):
 def test_a_cancelled_demo_writes_nothing(first_run, cache_dir, tmp_path):
     out = tmp_path / "cancelled"
     with pytest.raises(CancelledError):
-        demo.run_demo(out, n_pairs=PAIRS, cache_dir=cache_dir, cancelled=lambda: True)
+        demo.run_demo(out, n_pairs=PAIRS, cache_dir=cache_dir, review_cache_dir=REVIEW_CACHE,
+                      cancelled=lambda: True)
     assert not out.exists()
+
+
+def test_a_demo_cancelled_in_the_beacon_section_writes_nothing(first_run, cache_dir, tmp_path):
+    out = tmp_path / "cancelled"
+    messages: list[str] = []
+
+    def cancelled() -> bool:  # the Cancel button, pressed once the beacon section has begun
+        return any("beacon" in m for m in messages)
+
+    with pytest.raises(CancelledError):
+        demo.run_demo(out, n_pairs=PAIRS, cache_dir=cache_dir, review_cache_dir=REVIEW_CACHE,
+                      beacon_trials=2, progress=lambda _f, m: messages.append(m),
+                      cancelled=cancelled)
+    assert any("registered" in m for m in messages)   # the earlier sections had run
+    assert not out.exists()
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_a_failed_write_leaves_the_output_folder_as_it_was(first_run, cache_dir, tmp_path,
+                                                          monkeypatch):
+    out = tmp_path / "existing"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    import core.io
+
+    def failing_save(path, rig):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(core.io, "save_rig", failing_save)
+    with pytest.raises(CourtsideError, match="No space left"):
+        demo.run_demo(out, n_pairs=PAIRS, cache_dir=cache_dir, review_cache_dir=REVIEW_CACHE,
+                      beacon_trials=2)
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_the_report_has_a_section_per_stage(first_run):
+    page = first_run.path.read_text(encoding="utf-8")
+    for anchor in ("calibration", "registration", "rally", "beacons"):
+        assert f'<h2 id="{anchor}">' in page
+    assert "too close to call" in page and "TMB-DV-Hop" in page
+
+
+def test_the_rig_is_registered_to_the_court(first_run):
+    reg = first_run.summary["registration"]
+    assert reg["rms_px"] < 2.0
+    assert len(reg["keypoints"]) >= 6
+    assert set(reg["camera_error_mm"]) == {"left", "right"}
+    assert max(reg["camera_error_mm"].values()) < 100.0   # 0.1 m
+    assert reg["relative_pose"] == "refined jointly" and not reg["warnings"]
+
+
+def test_the_disputed_bounce_is_called_as_it_was(first_run):
+    rally = first_run.summary["rally"]
+    assert rally["call"] == rally["true_call"] == "OUT"
+    assert rally["line"] == "near_baseline"
+    assert rally["bounce_error_mm"] < 10.0
+    assert rally["true_margin_mm"] == pytest.approx(-4.0, abs=0.1)
+    assert abs(rally["margin_mm"] - rally["true_margin_mm"]) < 3 * rally["sigma_mm"]
+    assert 0.5 <= rally["confidence"] <= 1.0
+    assert rally["too_close"] == (abs(rally["margin_mm"]) < 2 * rally["sigma_mm"])
+
+
+def test_the_beacon_table_compares_the_three_algorithms(first_run):
+    b = first_run.summary["beacons"]
+    assert set(b["table"]) == {"dv-hop", "mb-dv-hop", "tmb-dv-hop"}
+    for algorithm, by_r in b["table"].items():
+        assert set(by_r) == {"20", "25", "30"}, algorithm
+        for row in by_r.values():
+            assert np.isfinite(row["mean_error_r"]) and 0 < row["mean_error_r"] < 1
+            assert row["trials"] == b["trials"]
+    assert set(b["table_3d"]) == {"3d-dv-hop", "hierarchy"}
+    assert all(np.isfinite(r["mean_error_r"]) for r in b["table_3d"].values())
 
 
 def test_a_failed_render_leaves_no_half_cache(tmp_path, monkeypatch):
