@@ -12,7 +12,7 @@ DEBIAN_PACKAGES := libusb-1.0-0 libgl1 libegl1 libglib2.0-0 libfontconfig1 libdb
 	libxcb-keysyms1 libxcb-randr0 libxcb-render-util0 libxcb-shape0 libxcb-xinerama0 \
 	libxcb-xkb1 libx11-xcb1 libgl1-mesa-dri xvfb xauth
 
-.PHONY: demo test lint bench setup system-deps clean
+.PHONY: demo test fuzz lint bench setup system-deps clean
 
 setup: $(STAMP)
 
@@ -45,6 +45,11 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
 	QT_QPA_PLATFORM=offscreen $(PY) -m pytest -q
+
+# A longer fuzz campaign of every file loader than the one `make test` runs.
+fuzz: $(STAMP)
+	COURTSIDE_FUZZ_EXAMPLES=3000 QT_QPA_PLATFORM=offscreen $(PY) -m pytest -q \
+	  --hypothesis-show-statistics tests/test_fuzz_loaders.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)

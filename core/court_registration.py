@@ -380,7 +380,13 @@ def load_points(path: str | os.PathLike) -> dict[str, dict[str, tuple[float, flo
         raise FormatError(f"{p} is not valid JSON ({exc.msg} at line {exc.lineno}, column "
                           f"{exc.colno}); {hint}") from exc
     except ValueError as exc:
-        raise FormatError(f"{p} contains a {exc}; pixel coordinates must be finite") from exc
+        if "non-finite" in str(exc):
+            raise FormatError(f"{p} contains a {exc}; pixel coordinates must be "
+                              "finite") from exc
+        raise FormatError(f"{p} holds a number too long to read ({exc}); pixel "
+                          f"coordinates are short numbers: {hint}") from exc
+    except RecursionError as exc:
+        raise FormatError(f"{p} nests lists or objects too deeply; {hint}") from exc
     if not isinstance(doc, dict):
         raise FormatError(f"{p}: expected a JSON object, got a JSON {type(doc).__name__}; "
                           f"{hint}")
@@ -401,8 +407,11 @@ def load_points(path: str | os.PathLike) -> dict[str, dict[str, tuple[float, flo
                     or not all(isinstance(v, int | float) and not isinstance(v, bool)
                                for v in uv)):
                 raise FormatError(f"{p}: \"{cam}\" / \"{name}\" must be [u, v], two numbers "
-                                  f"(pixels), got {json.dumps(uv)}")
-            u, v = float(uv[0]), float(uv[1])
+                                  f"(pixels), got {json.dumps(uv)[:60]}")
+            try:
+                u, v = float(uv[0]), float(uv[1])
+            except OverflowError:  # an integer beyond the float range
+                u = v = math.inf
             if not (math.isfinite(u) and math.isfinite(v)):
                 raise FormatError(f"{p}: \"{cam}\" / \"{name}\" is not finite")
             cam_pts[name] = (u, v)

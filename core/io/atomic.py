@@ -5,14 +5,21 @@ never crosses a file system), is flushed and ``fsync``-ed, and is then renamed o
 target with :func:`os.replace`, which is atomic on POSIX and Windows. The folder is
 ``fsync``-ed afterwards so the rename itself survives a power cut. If anything fails on
 the way, the temporary file is removed and the previous file is left as it was.
+
+A process killed mid-write (``kill -9``, a power cut) cannot remove its temporary file:
+it stays beside the target as ``.<name>.<random>.tmp<ext>``, hidden, never read. The next
+successful write of the same target removes those older than ``STALE_TEMP_S``;
+:func:`remove_stale_temps` cleans a whole folder (on opening a session, say).
 """
 
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import stat
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -138,6 +145,43 @@ def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
         yield tmp
 
 
+STALE_TEMP_S = 60.0   # a temporary file older than this belongs to no live writer
+
+
+def remove_stale_temps(folder: str | os.PathLike, prefix: str | None = None, *,
+                       older_than_s: float = STALE_TEMP_S) -> list[Path]:
+    """Remove the temporary files that interrupted atomic writes left in ``folder``.
+
+    Parameters
+    ----------
+    folder : str or path-like
+    prefix : str, optional
+        The name of one target (``"session.json"``): only its temporary files
+        (``.session.json.XXXXXXXX.tmp*``) are removed. All of the folder's when omitted.
+    older_than_s : float
+        Only files last modified this many seconds ago or earlier are removed, so that a
+        write in progress in another thread or process keeps its file. 0 removes all.
+
+    Returns
+    -------
+    list of Path
+        The files removed. Files that cannot be removed are left, silently.
+    """
+    # _create_temp's names: "." + target name + "." + mkstemp's 8 random characters + ".tmp"
+    pattern = f".{glob.escape(prefix) if prefix else '*'}.{'?' * 8}.tmp*"
+    now = time.time()
+    removed = []
+    for path in Path(folder).glob(pattern):
+        try:
+            if not path.is_file() or now - path.stat().st_mtime < older_than_s:
+                continue
+            path.unlink()
+        except OSError:
+            continue
+        removed.append(path)
+    return removed
+
+
 @contextlib.contextmanager
 def _atomic(target: Path, *, fsync: bool) -> Iterator[Path]:
     tmp = _create_temp(target)
@@ -148,6 +192,7 @@ def _atomic(target: Path, *, fsync: bool) -> Iterator[Path]:
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
+    remove_stale_temps(target.parent, target.name)
 
 
 def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:

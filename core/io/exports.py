@@ -112,6 +112,12 @@ def _load_yaml(path: str | os.PathLike, expected: str, hint: str) -> Any:
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         raise FormatError(f"{path} is not valid YAML ({problem}{where}); {hint}") from exc
+    except (ValueError, TypeError, OverflowError, AttributeError, KeyError,
+            IndexError) as exc:  # a tagged value PyYAML's constructors cannot build
+        raise FormatError(f"{path}: a value cannot be read ({exc}); {hint}") from exc
+    except RecursionError as exc:
+        raise FormatError(f"{path} nests lists or mappings too deeply to be {expected}; "
+                          f"{hint}") from exc
 
 
 def _camera(f: Fields, key: str, K: np.ndarray, dist: np.ndarray,
@@ -196,7 +202,37 @@ def _cv_reason(exc: BaseException) -> str:
     return text.split("error: ", 1)[-1]
 
 
-def _node_value(node: cv2.FileNode) -> Any:
+class _BadMatrix(ValueError):
+    pass
+
+
+_MATRIX_KEYS = ("rows", "cols", "dt", "data")
+
+
+def _matrix_value(node: cv2.FileNode, name: str) -> np.ndarray:
+    """An ``!!opencv-matrix`` node, built here and not by ``FileNode.mat()``: OpenCV 5.1
+    corrupts its heap (and the process aborts) on a matrix whose ``data`` does not hold
+    ``rows x cols`` values, so the shape is checked before anything is allocated."""
+    rows, cols, dt, data = (node.getNode(k) for k in _MATRIX_KEYS)
+    if not (rows.isInt() and cols.isInt() and dt.isString() and data.isSeq()):
+        raise _BadMatrix(f"the matrix '{name}' must have whole-number rows and cols, a dt "
+                         "and a data list")
+    m = re.fullmatch(r"([1-4]?)([ucwsifdh])", dt.string())
+    if m is None:
+        raise _BadMatrix(f"the matrix '{name}' has the unknown element type dt: "
+                         f"{dt.string()[:20]!r}")
+    r, c, ch = int(rows.real()), int(cols.real()), int(m.group(1) or 1)
+    if r < 0 or c < 0 or r * c * ch != data.size():
+        raise _BadMatrix(f"the matrix '{name}' says it is {r}x{c}"
+                         f"{f'x{ch}' if ch > 1 else ''} but holds {data.size()} values")
+    items = [data.at(i) for i in range(data.size())]
+    if not all(v.isInt() or v.isReal() for v in items):
+        raise _BadMatrix(f"the matrix '{name}' holds values that are not numbers")
+    values = np.array([v.real() for v in items], dtype=float)
+    return values.reshape((r, c, ch) if ch > 1 else (r, c))
+
+
+def _node_value(node: cv2.FileNode, name: str) -> Any:
     if node.isNone():
         return None
     if node.isInt() or node.isReal():
@@ -204,11 +240,11 @@ def _node_value(node: cv2.FileNode) -> Any:
     if node.isString():
         return node.string()
     if node.isSeq():
-        return [_node_value(node.at(i)) for i in range(node.size())]
-    try:
-        return node.mat()  # an !!opencv-matrix
-    except cv2.error:
-        return {k: _node_value(node.getNode(k)) for k in node.keys()}
+        return [_node_value(node.at(i), f"{name}[{i}]") for i in range(node.size())]
+    keys = node.keys()
+    if sorted(keys) == sorted(_MATRIX_KEYS):  # an !!opencv-matrix
+        return _matrix_value(node, name)
+    return {k: _node_value(node.getNode(k), f"{name}.{k}") for k in keys}
 
 
 def import_opencv_yaml(path: str | os.PathLike) -> CameraModel | Rig:
@@ -237,16 +273,21 @@ def import_opencv_yaml(path: str | os.PathLike) -> CameraModel | Rig:
     hint = "check that it is an OpenCV calibration file (cv2.FileStorage)"
     if p.stat().st_size == 0:
         raise FormatError(f"{p} is empty; {hint}")
+    read_text(p, "an OpenCV FileStorage calibration file")  # refuses what is not UTF-8 text
     try:
         fs = cv2.FileStorage(str(p), cv2.FILE_STORAGE_READ)
         try:
             root = fs.root()
-            data = ({k: _node_value(root.getNode(k)) for k in root.keys()}
+            data = ({k: _node_value(root.getNode(k), k) for k in root.keys()}
                     if fs.isOpened() and root.isMap() else None)
         finally:
             fs.release()
-    except (cv2.error, SystemError) as exc:
+    except _BadMatrix as exc:
+        raise FormatError(f"{p}: {exc}; {hint}") from exc
+    except (cv2.error, SystemError, UnicodeDecodeError) as exc:
         raise FormatError(f"{p}: OpenCV cannot parse it ({_cv_reason(exc)}); {hint}") from exc
+    except RecursionError as exc:
+        raise FormatError(f"{p} nests its nodes too deeply to be a calibration; {hint}") from exc
     if data is None:
         raise FormatError(f"{p}: OpenCV finds no mapping of named nodes in it; {hint}")
     for key in ("distortion_coefficients", "D1", "D2", "T"):  # stored as N x 1 or 1 x N

@@ -24,7 +24,7 @@ from .atomic import write_text_atomic
 
 FORMAT_VERSION = 1
 _KIND = re.compile(r"[a-z][a-z0-9_-]*")
-_FORMAT = re.compile(r"courtside\.([a-z][a-z0-9_-]*)/(\d+)")
+_FORMAT = re.compile(r"courtside\.([a-z][a-z0-9_-]*)/(\d{1,9})")
 
 
 def format_tag(kind: str) -> str:
@@ -157,6 +157,12 @@ def read_json(path: str | os.PathLike, kind: str) -> dict:
     except json.JSONDecodeError as exc:
         raise FormatError(f"{p} is not valid JSON ({exc.msg} at line {exc.lineno}, column "
                           f"{exc.colno}); fix the file or write it again") from exc
+    except ValueError as exc:  # an integer of more digits than Python converts (4300)
+        raise FormatError(f"{p} holds a number too long to read ({exc}); courtside never "
+                          "writes one: fix the value or write the file again") from exc
+    except RecursionError as exc:
+        raise FormatError(f"{p} nests lists or objects too deeply to be a {expected} "
+                          "file; fix the file or write it again") from exc
     if not isinstance(data, dict):
         raise FormatError(f"{p}: expected a JSON object with \"format\": \"{expected}\", "
                           f"got a JSON {type(data).__name__}")
@@ -263,15 +269,36 @@ def write_json(path: str | os.PathLike, obj: Mapping) -> Path:
 
 # --- checked fields ---------------------------------------------------------------------
 
+def _list_shape(value: Any, budget: list[int], depth: int = 0) -> tuple[int, ...] | None:
+    """The shape of regular nested lists, ``()`` for a scalar, ``None`` when ragged.
+
+    A YAML file can make a list that holds itself, or that repeats one alias so often
+    that it expands to billions of items: the walk gives up past a few levels and a few
+    thousand items (``budget``) and calls the list ragged.
+    """
+    if not isinstance(value, list | tuple | np.ndarray):
+        return ()
+    budget[0] -= len(value)
+    if depth >= 8 or budget[0] < 0:
+        return None
+    shapes = {_list_shape(v, budget, depth + 1) for v in value}
+    if len(shapes) > 1 or None in shapes:
+        return None
+    return (len(value), *(shapes.pop() if shapes else ()))
+
+
 def _describe(value: Any) -> str:
     if value is None:
         return "null"
     if isinstance(value, list | tuple | np.ndarray):
-        try:
-            shape = np.shape(np.asarray(value, dtype=object))
-        except ValueError:
+        shape = _list_shape(value, [10_000])
+        if shape is None:
             return "a ragged list"
         return f"a list of shape {shape}" if len(shape) > 1 else f"a list of {len(value)}"
+    if isinstance(value, Mapping):
+        return f"a mapping of {len(value)} fields"
+    if isinstance(value, int) and abs(value) >= 10 ** 30:
+        return "a number too large for a float"
     text = repr(value)
     return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
 
@@ -370,7 +397,10 @@ class Fields:
         if isinstance(value, bool):
             return None
         if isinstance(value, int | float | np.integer | np.floating):
-            return float(value)
+            try:
+                return float(value)
+            except OverflowError:  # an integer beyond the float range: not finite
+                return math.inf if value > 0 else -math.inf
         if self.numeric_strings and isinstance(value, str):
             try:
                 return float(value)

@@ -25,9 +25,9 @@ import cv2
 import numpy as np
 
 from ..errors import ImageError, InputFileError
-from ..io.images import IMAGE_SUFFIXES
+from ..io.images import IMAGE_SUFFIXES, decode_image
 from ..progress import Cancelled, Progress, check, report
-from ..tracking.frames import file_numbers
+from ..tracking.frames import check_video_length, file_numbers
 
 _FORWARD_GRAB_MAX = 24   # a jump ahead of at most this many frames grabs instead of seeking
 
@@ -101,9 +101,7 @@ class FrameReader:
         if not files:
             raise ImageError(f"{self.path}: the offset {self.offset} skips every frame; give "
                              "a smaller offset")
-        first = cv2.imread(str(files[0]), cv2.IMREAD_COLOR)
-        if first is None:
-            raise ImageError(f"{files[0]} is not a readable image; replace or remove it")
+        first = decode_image(files[0], cv2.IMREAD_COLOR)
         self._files = files
         self.size = (int(first.shape[1]), int(first.shape[0]))
         self.fps = None
@@ -147,11 +145,11 @@ class FrameReader:
         except BaseException:
             cap.release()
             raise
+        cap.release()
         if not slots:
-            cap.release()
             raise ImageError(f"{self.path}: no frame could be decoded; the video is corrupt "
                              "or empty")
-        cap.release()
+        check_video_length(self.path, len(slots) + self.offset, n_est)
         self.slots = np.array(slots, dtype=np.int64)
         self._cap = self._new_capture()
         first = self._decode_next()
@@ -207,9 +205,7 @@ class FrameReader:
 
     def _read_file(self, index: int) -> np.ndarray:
         p = self._files[index]
-        img = cv2.imread(str(p), cv2.IMREAD_COLOR)
-        if img is None:
-            raise ImageError(f"{p} is not a readable image; replace or remove it")
+        img = decode_image(p, cv2.IMREAD_COLOR)
         if (img.shape[1], img.shape[0]) != self.size:
             raise ImageError(f"{p} is {img.shape[1]}x{img.shape[0]}, the other frames "
                              f"{self.size[0]}x{self.size[1]}; every frame of a camera must "

@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from ..errors import ImageError
-from ..io.images import IMAGE_SUFFIXES
+from ..io.images import IMAGE_SUFFIXES, decode_image
 
 _NUMBER = re.compile(r"(\d+)(?!.*\d)")  # the last run of digits in a name
 
@@ -37,6 +37,36 @@ def file_numbers(files: list[Path]) -> list[int] | None:
     if any(b <= a for a, b in itertools.pairwise(nums)):
         return None
     return nums
+
+
+def video_length_problem(path: Path, read: int, stated: int | None) -> str | None:
+    """What is wrong with a video that ends well before the frame count its header
+    states, or None.
+
+    A truncated copy or an interrupted recording keeps the header of the whole video, so
+    its decoder simply stops early. Containers whose count is an estimate (from the
+    duration and the frame rate) may be off by a frame or two, or half a percent: a
+    shortfall within that is accepted.
+    """
+    if stated is None or stated <= 0 or stated - read <= max(2, stated // 200):
+        return None
+    return (f"{path} ends after {read} frames, but its header states {stated}; the video "
+            "is truncated (an interrupted copy or recording): copy it again, or cut it to "
+            "its readable part (ffmpeg -i IN -c copy OUT)")
+
+
+def check_video_length(path: Path, read: int, stated: int | None) -> None:
+    """Refuse a video that ends well before the frame count its header states
+    (:func:`video_length_problem`).
+
+    Raises
+    ------
+    ImageError
+        Fewer than ``stated`` frames, beyond that tolerance, could be decoded.
+    """
+    problem = video_length_problem(path, read, stated)
+    if problem is not None:
+        raise ImageError(problem)
 
 
 class FrameStream:
@@ -69,9 +99,7 @@ class FrameStream:
                                 if p.suffix.lower() in IMAGE_SUFFIXES)
             if not self.files:
                 raise ImageError(f"folder {self.path} holds no images")
-            first = cv2.imread(str(self.files[0]), cv2.IMREAD_COLOR)
-            if first is None:
-                raise ImageError(f"{self.files[0]} is not a readable image")
+            first = decode_image(self.files[0], cv2.IMREAD_COLOR)
             self.size = (first.shape[1], first.shape[0])
             self.count = max(len(self.files) - self.offset, 0)
             self.fps = None
@@ -96,6 +124,9 @@ class FrameStream:
         else:
             raise ImageError(f"{self.path} does not exist; give a video file or a folder")
 
+    #: After iterating a video that ended early: what is wrong with it (else None).
+    truncation: str | None = None
+
     def __len__(self) -> int:
         return int(self.count or 0)
 
@@ -103,9 +134,7 @@ class FrameStream:
         if self.files is not None:
             nums = self.numbers[self.offset:] if self.numbers is not None else None
             for k, p in enumerate(self.files[self.offset:]):
-                img = cv2.imread(str(p), cv2.IMREAD_COLOR)
-                if img is None:
-                    raise ImageError(f"{p} is not a readable image")
+                img = decode_image(p, cv2.IMREAD_COLOR)
                 if (img.shape[1], img.shape[0]) != self.size:
                     raise ImageError(f"{p} is {img.shape[1]}x{img.shape[0]}, the others "
                                      f"{self.size[0]}x{self.size[1]}")
@@ -118,10 +147,16 @@ class FrameStream:
                     return
             t0: float | None = None
             last = -1
+            read = 0
             while True:
                 ok, img = cap.read()
                 if not ok or img is None:
-                    return  # a video that ends early just ends
+                    # a long rally tracked so far is kept: the shortfall is a warning
+                    self.truncation = video_length_problem(
+                        self.path, read + self.offset,
+                        None if self.count is None else self.count + self.offset)
+                    return
+                read += 1
                 slot = last + 1
                 if self.fps:
                     t_ms = float(cap.get(cv2.CAP_PROP_POS_MSEC))

@@ -41,6 +41,8 @@ def _detect_worker(source: FrameSource, offset: int, image_size, config, out) ->
                 out.put(("frames", batch))
                 batch = []
         out.put(("frames", batch))
+        if getattr(frames, "truncation", None):
+            out.put(("warning", frames.truncation))
         out.put(("end", None))
     except CourtsideError as exc:
         out.put(("error", str(exc)))
@@ -48,7 +50,7 @@ def _detect_worker(source: FrameSource, offset: int, image_size, config, out) ->
         out.put(("error", f"internal error in the detector process: {exc!r}"))
 
 
-def _frames_of(q, proc):
+def _frames_of(q, proc, notes: list[str]):
     while True:
         try:
             kind, payload = q.get(timeout=5.0)
@@ -58,6 +60,9 @@ def _frames_of(q, proc):
             continue
         if kind == "error":
             raise CourtsideError(payload)
+        if kind == "warning":
+            notes.append(str(payload))
+            continue
         if kind == "end":
             return
         yield from payload
@@ -88,7 +93,8 @@ def track_videos(rig: Rig, left: FrameSource, right: FrameSource, fps: float, *,
         procs.append(p)
 
     sync = SyncReport()
-    pairs = pair_by_slot(_frames_of(qs[0], procs[0]), _frames_of(qs[1], procs[1]), sync)
+    pairs = pair_by_slot(_frames_of(qs[0], procs[0], sync.notes),
+                         _frames_of(qs[1], procs[1], sync.notes), sync)
     try:
         return track_detections(rig, pairs, fps, n_frames=n_frames, line_set=line_set,
                                 serve_box=serve_box, sync=sync, progress=progress,

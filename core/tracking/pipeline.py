@@ -154,8 +154,9 @@ def track_detections(rig: Rig, detected: Iterable[tuple[int, Any, Any]], fps: fl
                    f"tracking frame {frames} of {n_frames}")
     warnings = sync.warnings() if sync is not None else []
     if not points:
+        also = "".join(f"; {w}" for w in warnings)
         raise CourtsideError("no ball was found in any frame pair: check the videos, the "
-                             "rig and the frame offset")
+                             f"rig and the frame offset{also}")
     if gap_start is not None and gap_start > points[-1].frame:
         gaps.append(Gap(gap_start, last_frame,
                         "; ".join(gap_reasons) + " (to the end of the video)"))

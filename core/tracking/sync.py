@@ -23,13 +23,16 @@ class SyncReport:
         Frame slots each camera is missing while the other has them.
     ended_first : str or None
         The camera whose stream ended while the other still had frames.
+    notes : list of str
+        Other warnings from the streams (a video that ended before its stated length).
     """
 
     dropped: dict[str, list[int]] = field(default_factory=lambda: {"left": [], "right": []})
     ended_first: str | None = None
+    notes: list[str] = field(default_factory=list)
 
     def warnings(self) -> list[str]:
-        out = []
+        out = list(self.notes)
         for side, slots in self.dropped.items():
             if slots:
                 shown = ", ".join(str(s) for s in slots[:5]) + (", ..." if len(slots) > 5
