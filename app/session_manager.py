@@ -127,7 +127,8 @@ class SessionManager(QObject):
             if state:
                 try:
                     notes += put(ws, state, session.folder, self.window.locate_media)
-                except (CourtsideError, KeyError, TypeError, ValueError) as exc:
+                except (CourtsideError, KeyError, TypeError, ValueError, AttributeError,
+                        OverflowError, IndexError) as exc:
                     notes.append(f"the {name} part of the session could not be restored "
                                  f"({exc}); the rest was")
                     log.warning("restore %s: %s", name, exc)

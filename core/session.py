@@ -17,6 +17,7 @@ by paths *relative to the session file*, and every computed result, encoded by
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections.abc import Callable
@@ -112,8 +113,11 @@ def session_from_dict(doc: dict, path: Path | None = None) -> Session:
     if not isinstance(spaces, dict) or not all(isinstance(v, dict) for v in spaces.values()):
         raise FormatError(f"{where}: 'workspaces' must map each workspace to an object")
     saved = doc.get("saved_at", 0.0)
-    return Session(dict(spaces), path,
-                   float(saved) if isinstance(saved, int | float) else 0.0)
+    try:
+        saved_at = float(saved) if isinstance(saved, int | float) else 0.0
+    except OverflowError:
+        saved_at = 0.0
+    return Session(dict(spaces), path, saved_at if math.isfinite(saved_at) else 0.0)
 
 
 # --- media paths ------------------------------------------------------------------------

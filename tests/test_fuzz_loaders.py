@@ -173,7 +173,36 @@ def _points_doc() -> dict:
             "right": {n: [110.0 + 10 * i, 190.5 + 2 * i] for i, n in enumerate(names)}}
 
 
+def _session_doc() -> dict:
+    from core.io.codec import to_jsonable
+    from core.session import Session, session_to_dict
+
+    return session_to_dict(Session({
+        "review": {"rig": to_jsonable(make_rig(frame="court", stereo=False)),
+                   "track": to_jsonable(make_track(n=6)), "left": "media/left",
+                   "right": "media/right", "offset": 0, "frame": 3, "bounce": -1},
+        "beacons": {"panel": {"dim": 2, "nodes": 120, "algorithms": ["dv-hop"]}}}))
+
+
+def _load_session_whole(path):
+    """A session and every result it stores, decoded as the application decodes them."""
+    from core.io.codec import from_jsonable
+    from core.session import load_session
+
+    s = load_session(path)
+    for name, state in s.workspaces.items():
+        from_jsonable(state, where=f"{path}: {name}")
+    return s
+
+
+def _valid_session(s) -> bool:
+    from core.session import Session
+
+    return isinstance(s, Session) and all(isinstance(v, dict) for v in s.workspaces.values())
+
+
 JSON_DOCS: dict[str, list[dict]] = {
+    "session": [_session_doc()],
     "camera": [camera_to_dict(make_result())],
     "rig": [rig_to_dict(make_rig()), rig_to_dict(make_rig(frame="court", stereo=False))],
     "track": [track_to_dict(make_track(n=12, gaps=(Gap(4, 5, "occluded"),)))],
@@ -199,6 +228,7 @@ LOADERS: dict[str, tuple[Callable, str, Callable[[object], bool]]] = {
     "camera": (load_camera, "camera.json", _valid_result),
     "rig": (load_rig, "rig.json", _valid_rig),
     "track": (load_track, "track.json", _valid_track),
+    "session": (_load_session_whole, "session.json", _valid_session),
     "points": (load_points, "points.json", _valid_points),
     "beacons": (read_run_summary, "run.json", _valid_summary),
     "opencv": (import_opencv_yaml, "camera.yaml", _valid_camera_or_rig),

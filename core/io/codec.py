@@ -127,12 +127,15 @@ def from_jsonable(doc: Any, *, where: str = "result") -> Any:
 
 def _array(doc: dict, where: str) -> np.ndarray:
     dtype, shape, flat = doc.get("dtype"), doc.get("shape"), doc[_ARRAY]
-    if dtype not in _ALLOWED_DTYPES or not isinstance(shape, list) or not isinstance(flat, list):
+    if not isinstance(dtype, str) or dtype not in _ALLOWED_DTYPES or \
+            not isinstance(shape, list) or not isinstance(flat, list):
         raise FormatError(f"{where}: a stored array needs a known dtype, a shape and values")
     if not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in shape):
         raise FormatError(f"{where}: an array shape must be non-negative integers")
-    if math.prod(shape) != len(flat):
-        raise FormatError(f"{where}: an array of shape {shape} cannot hold {len(flat)} values")
+    if len(shape) > 32 or math.prod(shape) != len(flat):
+        raise FormatError(f"{where}: an array of {len(shape)} dimensions and "
+                          f"{math.prod(shape) if len(shape) <= 32 else 'too many'} elements "
+                          f"cannot hold {len(flat)} values")
     values = [from_jsonable(v, where=where) for v in flat]
     if not all(isinstance(v, int | float) for v in values):
         raise FormatError(f"{where}: array values must be numbers")
