@@ -10,7 +10,10 @@ nodes are marked with a cross. Hovering or clicking a node emits its index.
 It is built to redraw a 10,000-node network quickly: every kind of mark is one
 ``ScatterPlotItem`` or one line item drawn with ``connect="pairs"`` (error segments are
 grouped into a few colour bins, one item per bin), and links beyond
-:data:`LINK_BUDGET` are decimated, with a note saying so.
+:data:`LINK_BUDGET` are decimated, with a note saying so. A larger network (100,000 nodes)
+is drawn decimated as well: at most :data:`NODE_BUDGET` unknown nodes and error segments,
+an even sample (localized and unlocalized in proportion), with a note saying so; the static
+beacons are always all drawn, and hovering or clicking picks among all the nodes.
 
 A 2D network is a pyqtgraph plot. A 3D network uses ``pyqtgraph.opengl`` where OpenGL
 works (:func:`widgets.board_3d_view.opengl_available`); elsewhere the x-y projection is
@@ -32,6 +35,7 @@ from .board_3d_view import opengl_available
 from .residual_plot import LABEL_FONT_PT, TICK_FONT_PT, TITLE_FONT_PT, style_plot_item
 
 LINK_BUDGET = 30_000
+NODE_BUDGET = 20_000    # unknown nodes (and their error segments) drawn at most
 ERROR_BINS = 12
 ERROR_COLORMAP = "CET-L8"          # blue - magenta - yellow, dark enough on white
 NODE_COLOUR = "#5a5a5a"
@@ -100,6 +104,13 @@ def decimate_links(links: np.ndarray, budget: int) -> np.ndarray:
     return links[idx]
 
 
+def decimate_nodes(index: np.ndarray, budget: int) -> np.ndarray:
+    """At most ``budget`` of the node indices ``index``, an even stride (deterministic)."""
+    if len(index) <= budget:
+        return index
+    return index[np.linspace(0, len(index) - 1, budget).astype(np.int64)]
+
+
 def _pairs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Segments a[i] -> b[i] interleaved, shape (2M, dim), for ``connect="pairs"``."""
     out = np.empty((2 * len(a), a.shape[1]))
@@ -138,6 +149,7 @@ class NetworkView(QWidget):
         self._press: QPointF | None = None
         self._gl_mode = False
         self._links_drawn = 0
+        self._nodes_drawn = 0
         self._levels = 1.0
         self.colormap = pg.colormap.get(ERROR_COLORMAP)
         self.title_label = QLabel("Network", self)
@@ -253,6 +265,21 @@ class NetworkView(QWidget):
         """How many links are drawn now (after decimation; 0 when links are hidden)."""
         return self._links_drawn
 
+    @property
+    def nodes_shown(self) -> int:
+        """How many unknown nodes are drawn now (after decimation)."""
+        return self._nodes_drawn
+
+    @property
+    def decimated(self) -> bool:
+        """True when some nodes or links are not drawn (the note says so)."""
+        pic = self._picture
+        return pic is not None and (self._unknown_count() > NODE_BUDGET or (
+            pic.links is not None and self._show_links and len(pic.links) > LINK_BUDGET))
+
+    def _unknown_count(self) -> int:
+        return 0 if self._picture is None else int(np.sum(~self._picture.is_beacon))
+
     def set_picture(self, picture: NetworkPicture) -> None:
         """Draw a network.
 
@@ -322,11 +349,26 @@ class NetworkView(QWidget):
         self._update_legend()
         self._update_note()
 
-    def _error_bins(self) -> list[np.ndarray]:
-        """Indices of the nodes with an error, one array per colour bin."""
+    def _shown_unknown(self) -> tuple[np.ndarray, np.ndarray]:
+        """Indices of the unknown nodes drawn: (localized, unlocalized), together at most
+        :data:`NODE_BUDGET` (an even sample of each, in proportion)."""
+        pic = self._picture
+        assert pic is not None
+        located = np.all(np.isfinite(pic.estimates), axis=1)
+        plain = np.flatnonzero(~pic.is_beacon & located)
+        unloc = np.flatnonzero(~pic.is_beacon & ~located)
+        total = len(plain) + len(unloc)
+        if total > NODE_BUDGET:
+            keep = max(1, round(NODE_BUDGET * len(unloc) / total)) if len(unloc) else 0
+            plain = decimate_nodes(plain, NODE_BUDGET - keep)
+            unloc = decimate_nodes(unloc, keep)
+        self._nodes_drawn = len(plain) + len(unloc)
+        return plain, unloc
+
+    def _error_bins(self, shown: np.ndarray) -> list[np.ndarray]:
+        """Indices of the nodes among ``shown`` with an error, one array per colour bin."""
         e = self._picture.errors_r  # type: ignore[union-attr]
-        ok = np.flatnonzero(np.isfinite(e)
-                            & np.all(np.isfinite(self._picture.estimates), axis=1))  # type: ignore[union-attr]
+        ok = shown[np.isfinite(e[shown])]
         b = np.clip((e[ok] / self._levels * ERROR_BINS).astype(int), 0, ERROR_BINS - 1)
         return [ok[b == k] for k in range(ERROR_BINS)]
 
@@ -338,8 +380,7 @@ class NetworkView(QWidget):
         assert pic is not None
         xy = pic.positions[:, :2]
         est = pic.estimates[:, :2]
-        unloc = ~pic.is_beacon & ~np.all(np.isfinite(pic.estimates), axis=1)
-        plain = ~pic.is_beacon & ~unloc
+        plain, unloc = self._shown_unknown()
         size = 5 if len(xy) <= 1500 else 3 if len(xy) <= 5000 else 2.5
         self._nodes_item.setData(pos=xy[plain], size=size)
         self._beacons_item.setData(pos=xy[pic.is_beacon])
@@ -358,7 +399,8 @@ class NetworkView(QWidget):
             self.plot_item.addItem(item)
             item.setZValue(-5)
             self._path_items.append(item)
-        for k, (item, idx) in enumerate(zip(self._error_items, self._error_bins(), strict=True)):
+        for k, (item, idx) in enumerate(zip(self._error_items, self._error_bins(plain),
+                                                  strict=True)):
             seg = _pairs(xy[idx], est[idx])
             item.setData(seg[:, 0], seg[:, 1], connect="pairs")
             item.setPen(pg.mkPen(self._bin_colour(k), width=1.6))
@@ -405,8 +447,7 @@ class NetworkView(QWidget):
         c = self._centre()
         pos = pic.positions - c
         est = pic.estimates - c
-        unloc = ~pic.is_beacon & ~np.all(np.isfinite(pic.estimates), axis=1)
-        plain = ~pic.is_beacon & ~unloc
+        plain, unloc = self._shown_unknown()
         span = float(np.max(pic.positions.max(axis=0) - pic.positions.min(axis=0)))
         grid = gl.GLGridItem(glOptions="translucent")
         step = 10.0 ** np.floor(np.log10(max(span, 1e-6) / 5))
@@ -424,7 +465,7 @@ class NetworkView(QWidget):
                                            color=pg.mkColor(PATH_COLOURS[k % len(PATH_COLOURS)]),
                                            width=1.5, antialias=True, glOptions="translucent"))
         segs, cols = [], []
-        for k, idx in enumerate(self._error_bins()):
+        for k, idx in enumerate(self._error_bins(plain)):
             if len(idx):
                 segs.append(_pairs(pos[idx], est[idx]))
                 cols.append(np.tile(self._bin_colour(k).getRgbF(), (2 * len(idx), 1)))
@@ -542,6 +583,10 @@ class NetworkView(QWidget):
         pic = self._picture
         if pic is not None and pic.positions.shape[1] == 3 and not self._gl_mode:
             notes.append(FALLBACK_NOTE)
+        if pic is not None and self._unknown_count() > NODE_BUDGET:
+            notes.append(f"nodes decimated for speed: showing {self._nodes_drawn:,} of "
+                         f"{self._unknown_count():,} unknown nodes and their error segments "
+                         "(an even sample; hover or click any node to inspect it)")
         if pic is not None and pic.links is not None and self._show_links \
                 and len(pic.links) > LINK_BUDGET:
             notes.append(f"links decimated for speed: showing {LINK_BUDGET:,} of "
@@ -552,5 +597,5 @@ class NetworkView(QWidget):
         self.note_label.setVisible(bool(notes))
 
 
-__all__ = ["FALLBACK_NOTE", "LINK_BUDGET", "NetworkPicture", "NetworkView", "decimate_links",
-           "error_levels"]
+__all__ = ["FALLBACK_NOTE", "LINK_BUDGET", "NODE_BUDGET", "NetworkPicture", "NetworkView",
+           "decimate_links", "decimate_nodes", "error_levels"]

@@ -17,6 +17,8 @@ from PySide6.QtWidgets import (
 )
 
 from core.board import detect_corners
+from core.errors import CourtsideError
+from core.io.images import read_gray
 from widgets.image_view import ImageView
 from widgets.thumbnail_strip import ThumbnailStrip
 
@@ -103,7 +105,17 @@ class ReviewPage(QWidget):
             self.status.setText("")
 
     def _thumbnail(self, i: int) -> np.ndarray:
-        img = self.cam().image_safe(i)
+        """The pixels of thumbnail ``i`` (on the strip's worker thread). A view not yet in
+        memory is read for its thumbnail and not kept, so that scrolling through hundreds
+        of views does not pin every full image in memory."""
+        cam = self.cam()
+        img = cam.images[i] if i < len(cam.images) else None
+        path = cam.paths[i] if i < len(cam.paths) else None
+        if img is None and path is not None:
+            try:
+                img = read_gray(path)
+            except CourtsideError:
+                img = None
         if img is None:  # unreadable: a dark tile (the status badge says why)
             return np.full((48, 64), 40, np.uint8)
         return img

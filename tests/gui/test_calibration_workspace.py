@@ -172,7 +172,7 @@ def test_a_folder_with_non_images_and_corrupt_files_gets_a_message(qtbot, window
     cal.capture_page.add_folder_path(str(tmp_path))
     wait_idle(qtbot, window)
     det = cal.session.camera("left").detections[0]
-    assert not det.found and "not a readable image" in det.reason
+    assert not det.found and "broken.png" in det.reason and "PNG" in det.reason
 
 
 def test_no_camera_device_is_said_plainly(qtbot, window):

@@ -167,7 +167,7 @@ def test_work_is_recovered_after_kill_9(qtbot, env):
     """The app is killed (SIGKILL) after its autosave; the next start recovers the work.
     Repeated to count the losses (target 0)."""
     side = env / "data" / "autosave" / "untitled.autosave.json"
-    runs, lost = 3, 0
+    runs, lost = int(os.environ.get("COURTSIDE_RECOVERY_RUNS", "3")), 0
     for k in range(runs):
         nodes = 200 + k
         side.unlink(missing_ok=True)
