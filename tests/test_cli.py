@@ -90,7 +90,7 @@ def test_corrupt_and_mixed_images_are_refused(tmp_path, capsys):
     bad.write_bytes(b"\xff\xd8\xff\xe0 not really a jpeg")
     code, _, err = _run(capsys, "calibrate", bad, "--board", "9x6", "--square", "0.03",
                         "--out", tmp_path / "c.json")
-    assert code == 2 and "not a readable image" in err
+    assert code == 2 and "bad.jpg" in err and "JPEG" in err
     small = tmp_path / "small.png"
     cv2.imwrite(str(small), np.zeros((100, 120), np.uint8))
     src = sorted(real_set("opencv-left").glob("*.jpg"))[:3]
