@@ -38,6 +38,7 @@ def build_window(session: str | None = None, *, demo: bool = True) -> MainWindow
             if not window.sessions.offer_recovery() and demo:
                 _open_review_demo_when_shown(window, review, window.stack.indexOf(review))
                 open_demo(window, cal)
+                window.sessions.mark_clean_when_idle()   # the demo itself is not unsaved work
 
         QTimer.singleShot(0, start)
     return window

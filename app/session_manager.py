@@ -160,6 +160,11 @@ class SessionManager(QObject):
         log.info("opened session %s", path)
         return True
 
+    def mark_clean_when_idle(self) -> None:
+        """Count what is loaded once the window is idle as nothing to save (the built-in
+        demo: it can always be made again)."""
+        self._mark_clean_when_idle()
+
     def _mark_clean_when_idle(self) -> None:
         """Take the reopened state as the saved one once the restore's background work
         (a review reopening on the worker) is done."""
@@ -205,14 +210,14 @@ class SessionManager(QObject):
         return path
 
     # ------------------------------------------------------------------ autosave
-    def autosave(self) -> Path | None:
+    def autosave(self, *, at_exit: bool = False) -> Path | None:
         """Write the sidecar when the work changed since the last save or autosave."""
         text = self._state_text()
-        if not text or text in (self._saved, self._autosaved):
+        if not text or text == self._saved or (text == self._autosaved and not at_exit):
             return None
         try:
             snap = Session(json.loads(text), self.session.path)
-            target = write_autosave(snap, self.data_dir)
+            target = write_autosave(snap, self.data_dir, at_exit=at_exit)
         except CourtsideError as exc:
             log.warning("autosave failed: %s", exc)
             return None
@@ -238,7 +243,7 @@ class SessionManager(QObject):
         """On a clean exit: keep an autosave of unsaved work, else remove it."""
         self.timer.stop()
         if self.modified:
-            self.autosave()
+            self.autosave(at_exit=True)
         else:
             clear_autosave(self.session.path, self.data_dir)
 
@@ -248,8 +253,10 @@ def ask_recover(parent, rec) -> bool:
     import time
 
     when = time.strftime("%H:%M on %d %b", time.localtime(rec.saved_at))
-    what = f"the session {rec.session_path.name}" if rec.session_path else "an unsaved session"
+    what = f"the session {rec.session_path.name}" if rec.session_path else "a session"
+    how = ("courtside was closed without saving" if rec.at_exit
+           else "courtside stopped unexpectedly without saving")
     answer = QMessageBox.question(
         parent, "Recover unsaved work",
-        f"courtside stopped without saving {what}. Recover the work autosaved at {when}?")
+        f"{how} {what}. Recover the work kept at {when}?")
     return answer == QMessageBox.StandardButton.Yes

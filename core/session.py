@@ -155,12 +155,14 @@ def autosave_path(session_path: Path | None, data_dir: Path) -> Path:
     return session_path.with_name(session_path.name.removesuffix(".json") + AUTOSAVE_SUFFIX)
 
 
-def write_autosave(session: Session, data_dir: Path) -> Path:
+def write_autosave(session: Session, data_dir: Path, *, at_exit: bool = False) -> Path:
     """Write the sidecar atomically (the session file itself is not touched). The sidecar
-    remembers which session it belongs to."""
+    remembers which session it belongs to, and whether it was written as the program
+    closed with unsaved work (rather than by the timer before a crash)."""
     target = autosave_path(session.path, data_dir)
     doc = session_to_dict(session)
     doc["autosave_of"] = str(session.path) if session.path is not None else None
+    doc["at_exit"] = bool(at_exit)
     write_json(target, doc)
     return target
 
@@ -180,6 +182,7 @@ class Recovery:
     autosave: Path
     session_path: Path | None   # the session it belongs to (None: never saved)
     saved_at: float
+    at_exit: bool = False       # written as the program closed, not before a crash
 
 
 def find_recovery(session_path: Path | None, data_dir: Path) -> Recovery | None:
@@ -197,7 +200,8 @@ def find_recovery(session_path: Path | None, data_dir: Path) -> Recovery | None:
             session_path.stat().st_mtime >= t_side:
         return None
     of = doc.get("autosave_of")
-    return Recovery(side, Path(of) if isinstance(of, str) else None, t_side)
+    return Recovery(side, Path(of) if isinstance(of, str) else None, t_side,
+                    doc.get("at_exit") is True)
 
 
 def load_recovery(rec: Recovery) -> Session:

@@ -123,3 +123,12 @@ def _same(a, b) -> bool:
 def test_the_codec_refuses_what_it_would_not_write(doc):
     with pytest.raises(FormatError):
         from_jsonable(doc)
+
+
+def test_an_autosave_written_at_exit_says_so(tmp_path):
+    data = tmp_path / "data"
+    cs.write_autosave(cs.Session({"beacons": {}}), data, at_exit=True)
+    rec = cs.find_recovery(None, data)
+    assert rec is not None and rec.at_exit
+    cs.write_autosave(cs.Session({"beacons": {}}), data)
+    assert not cs.find_recovery(None, data).at_exit

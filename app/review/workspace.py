@@ -193,7 +193,9 @@ class ReviewWorkspace(QWidget):
         self.message.setText("preparing the demo rally …")
 
         def ready(demo) -> None:
-            self.open(demo.rig_path, demo.left_dir, demo.right_dir, demo.track_path)
+            sessions = getattr(self.window, "sessions", None)
+            self.open(demo.rig_path, demo.left_dir, demo.right_dir, demo.track_path,
+                      then=sessions.mark_clean_when_idle if sessions is not None else None)
 
         self.window.run_task("preparing the demo rally", review_demo, on_done=ready)
 
