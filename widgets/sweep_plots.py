@@ -176,17 +176,14 @@ class _ExportablePlot(QWidget):
         painter.end()
 
     def export_csv(self, path: str | os.PathLike) -> Path:
-        """The plotted data as CSV (see :meth:`csv_text`)."""
-        text = self.csv_text()
+        """The plotted data as CSV (each plot's own ``csv_text()``)."""
+        text = self.csv_text()  # type: ignore[attr-defined]
 
         def write(p: str) -> None:
             with open(p, "w", encoding="utf-8", newline="") as f:
                 f.write(text)
 
         return write_atomic(path, write)
-
-    def csv_text(self) -> str:  # pragma: no cover - overridden
-        raise NotImplementedError
 
 
 class StatsVsParameterPlot(_ExportablePlot):
