@@ -73,8 +73,8 @@ def main() -> int:
             out = []
             for _ in range(a.steps):
                 if naive:
-                    with s._cache_lock:
-                        s._cache.clear()             # nothing read ahead
+                    for reader in (s.inputs.left, s.inputs.right):
+                        reader.clear_cache()         # nothing read ahead
                 t = time.perf_counter()
                 if naive:
                     player._on_loaded()              # every overlay rebuilt

@@ -1,13 +1,12 @@
 """The review workspace's view-model: the loaded rig, videos and track, the current frame,
 and everything derived from them once (by ``core``) for the views to draw.
 
-Frames are read through one lock per camera, because the player (GUI thread), the
-prefetcher and the detection pass (worker threads) share the readers.
+Frames come from the inputs' :class:`~core.review.frames.FrameReader` s, which cache recent
+frames and are safe to share between the player (GUI thread) and the read-ahead threads.
 """
 
 from __future__ import annotations
 
-import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -57,9 +56,6 @@ class ReviewSession(QObject):
         self.xyz = np.zeros((0, 3))
         self.speeds = np.zeros(0)
         self._point_of: dict[int, int] = {}
-        self._locks = (threading.Lock(), threading.Lock())
-        self._cache: dict[tuple[int, int], np.ndarray | None] = {}
-        self._cache_lock = threading.Lock()
         # one reader thread per camera: decoding releases the GIL, so both decode at once
         self._pool = ThreadPoolExecutor(2, thread_name_prefix="courtside-prefetch")
         self._direction = 1
@@ -70,8 +66,6 @@ class ReviewSession(QObject):
         """Adopt a review's inputs and derive what the views draw."""
         self.inputs = inputs
         self.candidates = candidates
-        with self._cache_lock:
-            self._cache.clear()
         rig, track = inputs.rig, inputs.track
         last = max(int(inputs.left.last_slot), int(inputs.right.last_slot))
         self.n_frames = last + 1
@@ -138,31 +132,19 @@ class ReviewSession(QObject):
         return self._read(0, f), self._read(1, f)
 
     def _read(self, cam: int, frame: int) -> np.ndarray | None:
-        key = (cam, frame)
-        with self._cache_lock:
-            if key in self._cache:
-                return self._cache[key]
-        inputs = self.inputs
-        if inputs is None:
+        if self.inputs is None:
             return None
-        reader = (inputs.left, inputs.right)[cam]
-        with self._locks[cam]:
-            with self._cache_lock:
-                if key in self._cache:
-                    return self._cache[key]
-            img = reader.read(frame)
-        with self._cache_lock:
-            self._cache[key] = img
-            while len(self._cache) > 4 * PREFETCH + 8:
-                self._cache.pop(next(iter(self._cache)))
-        return img
+        return (self.inputs.left, self.inputs.right)[cam].read(frame)
 
     def _prefetch(self, frame: int) -> None:
+        """Read the next frames in the direction of travel into the readers' caches."""
+        if self.inputs is None:
+            return
         ahead = [frame + self._direction * k for k in range(1, PREFETCH + 1)]
-        for c in (0, 1):
-            todo = [f for f in ahead if 0 <= f < self.n_frames and (c, f) not in self._cache]
+        for reader in (self.inputs.left, self.inputs.right):
+            todo = [f for f in ahead if 0 <= f < self.n_frames and not reader.is_cached(f)]
             if todo:
-                self._pool.submit(lambda c=c, todo=todo: [self._read(c, f) for f in todo])
+                self._pool.submit(lambda r=reader, todo=todo: [r.read(f) for f in todo])
 
     # ------------------------------------------------------------------ track
     def point_index(self, frame: int | None = None) -> int | None:

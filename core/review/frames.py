@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import ImageError, InputFileError
 from ..io.images import IMAGE_SUFFIXES, decode_image
 from ..progress import Cancelled, Progress, check, report
-from ..tracking.frames import check_video_length, file_numbers
+from ..tracking.frames import SlotClock, check_video_length, file_numbers
 
 _FORWARD_GRAB_MAX = 24   # a jump ahead of at most this many frames grabs instead of seeking
 
@@ -77,7 +77,8 @@ class FrameReader:
             raise ImageError(f"the frame offset must be 0 or more, got {offset}")
         self.cache_frames = max(int(cache_frames), 1)
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()      # the cache (held for microseconds)
+        self._io_lock = threading.Lock()   # the video capture (held while decoding)
         self._cap: cv2.VideoCapture | None = None
         self._files: list[Path] | None = None
         self._next_index = 0      # decode position of the open capture (kept frames)
@@ -129,17 +130,9 @@ class FrameReader:
                     raise ImageError(f"{self.path}: the offset {self.offset} skips every "
                                      "frame; give a smaller offset")
             slots: list[int] = []
-            t0: float | None = None
-            last = -1
+            clock = SlotClock(self.fps)
             while cap.grab():
-                slot = last + 1
-                if self.fps:
-                    t_ms = float(cap.get(cv2.CAP_PROP_POS_MSEC))
-                    t0 = t_ms if t0 is None else t0
-                    # a backend without timestamps reports 0: frames are then counted
-                    slot = max(round((t_ms - t0) * self.fps / 1000.0), last + 1)
-                slots.append(slot)
-                last = slot
+                slots.append(clock.next(cap))
                 if len(slots) % 200 == 0:
                     check(cancelled)
                     if n_est > 0:
@@ -181,6 +174,17 @@ class FrameReader:
     def has(self, slot: int) -> bool:
         """Whether a frame is present at ``slot``."""
         return int(slot) in self._slot_index
+
+    def is_cached(self, slot: int) -> bool:
+        """Whether ``read(slot)`` would come from the cache (a missing slot counts as
+        cached: reading it costs nothing)."""
+        index = self._slot_index.get(int(slot))
+        return index is None or index in self._cache
+
+    def clear_cache(self) -> None:
+        """Forget the cached frames (the next reads decode again)."""
+        with self._lock:
+            self._cache.clear()
 
     def _put(self, index: int, img: np.ndarray) -> None:
         self._cache[index] = img
@@ -236,27 +240,39 @@ class FrameReader:
         index = self._slot_index.get(int(slot))
         if index is None:
             return None
+        cached = self._cached_copy(index)
+        if cached is not None:
+            return cached
+        if self._files is not None:
+            img = self._read_file(index)   # files decode in parallel, no lock needed
+        else:
+            # a reader of a cached frame never waits for another frame's decoding
+            with self._io_lock:
+                cached = self._cached_copy(index)
+                if cached is not None:
+                    return cached
+                img = self._read_video(index)
+            if img is None:
+                raise ImageError(f"{self.path}: frame {slot} cannot be decoded; the "
+                                 "video is damaged there")
+            if (img.shape[1], img.shape[0]) != self.size:
+                raise ImageError(f"{self.path}: frame {slot} is {img.shape[1]}x"
+                                 f"{img.shape[0]}, not {self.size[0]}x{self.size[1]}")
+        with self._lock:
+            self._put(index, img)
+        return img.copy()
+
+    def _cached_copy(self, index: int) -> np.ndarray | None:
         with self._lock:
             img = self._cache.get(index)
-            if img is not None:
-                self._cache.move_to_end(index)
-                return img.copy()
-            if self._files is not None:
-                img = self._read_file(index)
-            else:
-                img = self._read_video(index)
-                if img is None:
-                    raise ImageError(f"{self.path}: frame {slot} cannot be decoded; the "
-                                     "video is damaged there")
-                if (img.shape[1], img.shape[0]) != self.size:
-                    raise ImageError(f"{self.path}: frame {slot} is {img.shape[1]}x"
-                                     f"{img.shape[0]}, not {self.size[0]}x{self.size[1]}")
-            self._put(index, img)
-            return img.copy()
+            if img is None:
+                return None
+            self._cache.move_to_end(index)
+        return img.copy()
 
     def close(self) -> None:
         """Release the video and drop the cached frames."""
-        with self._lock:
+        with self._io_lock, self._lock:
             if self._cap is not None:
                 self._cap.release()
                 self._cap = None

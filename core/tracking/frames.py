@@ -69,6 +69,30 @@ def check_video_length(path: Path, read: int, stated: int | None) -> None:
         raise ImageError(problem)
 
 
+class SlotClock:
+    """Frame slots of a video from its timestamps (``CAP_PROP_POS_MSEC``) and frame rate,
+    relative to the first frame read; without a frame rate, or with a backend that
+    reports no timestamps (0), frames are counted. Timestamp jitter never reorders them.
+
+    Call :meth:`next` once after each frame is read or grabbed.
+    """
+
+    def __init__(self, fps: float | None) -> None:
+        self.fps = fps
+        self.last = -1
+        self._t0: float | None = None
+
+    def next(self, cap: cv2.VideoCapture) -> int:
+        slot = self.last + 1
+        if self.fps:
+            t_ms = float(cap.get(cv2.CAP_PROP_POS_MSEC))
+            if self._t0 is None:
+                self._t0 = t_ms
+            slot = max(round((t_ms - self._t0) * self.fps / 1000.0), self.last + 1)
+        self.last = slot
+        return slot
+
+
 class FrameStream:
     """Frames of one camera: ``len()`` when known, iteration yields ``(slot, bgr)``.
 
@@ -145,8 +169,7 @@ class FrameStream:
             for _ in range(self.offset):
                 if not cap.grab():
                     return
-            t0: float | None = None
-            last = -1
+            clock = SlotClock(self.fps)
             read = 0
             while True:
                 ok, img = cap.read()
@@ -157,13 +180,6 @@ class FrameStream:
                         None if self.count is None else self.count + self.offset)
                     return
                 read += 1
-                slot = last + 1
-                if self.fps:
-                    t_ms = float(cap.get(cv2.CAP_PROP_POS_MSEC))
-                    t0 = t_ms if t0 is None else t0
-                    # a backend without timestamps reports 0: frames are then counted
-                    slot = max(round((t_ms - t0) * self.fps / 1000.0), last + 1)
-                yield slot, img
-                last = slot
+                yield clock.next(cap), img
         finally:
             cap.release()
