@@ -14,7 +14,6 @@ tells which one is shown.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import cache
 
 import numpy as np
 import pyqtgraph as pg
@@ -22,14 +21,11 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import (
     QColor,
     QFont,
-    QGuiApplication,
     QImage,
-    QOffscreenSurface,
-    QOpenGLContext,
-    QPainter,
 )
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
+from .gl_fallback import FALLBACK_NOTE, opengl_available, render_with_gl, style_projection_plot
 from .residual_plot import (
     LABEL_FONT_PT,
     TICK_FONT_PT,
@@ -39,48 +35,8 @@ from .residual_plot import (
     view_colour,
 )
 
-FALLBACK_NOTE = "3D view unavailable (no OpenGL): showing top and side views"
 CAMERA_COLOUR = "#303030"
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # camera x, y, z
-NO_GL_PLATFORMS = frozenset({"offscreen", "minimal"})
-
-
-@cache
-def _gl_context_works() -> bool:
-    try:
-        import pyqtgraph.opengl  # noqa: F401  (PyOpenGL present and importable)
-    except Exception:
-        return False
-    context = QOpenGLContext()
-    if not context.create() or not context.isValid():
-        return False
-    surface = QOffscreenSurface()
-    surface.setFormat(context.format())
-    surface.create()
-    current = surface.isValid() and context.makeCurrent(surface)
-    if current:
-        context.doneCurrent()
-    surface.destroy()
-    return bool(current) and context.format().majorVersion() >= 2
-
-
-def opengl_available() -> bool:
-    """Whether this process can draw with OpenGL (and so show the 3D view).
-
-    False on the offscreen and minimal platforms without trying; elsewhere, True when an
-    OpenGL 2+ context can be created and made current.
-
-    Returns
-    -------
-    bool
-    """
-    if QGuiApplication.instance() is None:
-        return False
-    if QGuiApplication.platformName() in NO_GL_PLATFORMS:
-        return False
-    return _gl_context_works()
-
-
 def camera_to_display(points: np.ndarray) -> np.ndarray:
     """Camera frame (x right, y down, z forward) to the z-up display frame ``(x, z, -y)``.
 
@@ -228,10 +184,7 @@ class Board3DView(QWidget):
                             y_label="y, down (m)")
             self.side_plot.invertY(True)
             for plot in (self.top_plot, self.side_plot):
-                plot.setAspectLocked(True, ratio=1.0)
-                plot.setMenuEnabled(False)
-                plot.hideButtons()
-                plot.showGrid(x=True, y=True, alpha=0.15)
+                style_projection_plot(plot)
             layout.addWidget(self.graphics, 1)
         self._boards: list[np.ndarray] = []
         self._names: list[str] = []
@@ -297,14 +250,7 @@ class Board3DView(QWidget):
         QImage
             (``QWidget.grab`` alone may leave the OpenGL area black.)
         """
-        image = self.grab().toImage()
-        if self.gl_view is not None:
-            scene = self.gl_view.grabFramebuffer()
-            painter = QPainter(image)
-            target = self.gl_view.geometry()
-            painter.drawImage(target, scene)
-            painter.end()
-        return image
+        return render_with_gl(self, self.gl_view)
 
     def reset_camera(self) -> None:
         """Look at all the boards and the camera from behind and above the camera."""

@@ -28,7 +28,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from .board_3d_view import FALLBACK_NOTE, opengl_available
+from .gl_fallback import FALLBACK_NOTE, opengl_available, render_with_gl, style_projection_plot
 from .residual_plot import TICK_FONT_PT, style_plot_item
 
 PRESETS: tuple[str, ...] = ("broadcast", "top", "side", "line")
@@ -241,10 +241,7 @@ class Court3DView(QWidget):
             self.graphics.ci.layout.setRowStretchFactor(0, 3)
             self.graphics.ci.layout.setRowStretchFactor(1, 2)
             for plot in (self.top_plot, self.side_plot):
-                plot.setAspectLocked(True, ratio=1.0)
-                plot.setMenuEnabled(False)
-                plot.hideButtons()
-                plot.showGrid(x=True, y=True, alpha=0.12)
+                style_projection_plot(plot, grid_alpha=0.12)
             # One x axis for both: a point along the court sits above itself.
             self.side_plot.setXLink(self.top_plot)
             layout.addWidget(self.graphics, 1)
@@ -388,13 +385,7 @@ class Court3DView(QWidget):
         QImage
             (``QWidget.grab`` alone may leave the OpenGL area black.)
         """
-        image = self.grab().toImage()
-        if self.gl_view is not None:
-            scene = self.gl_view.grabFramebuffer()
-            painter = QPainter(image)
-            painter.drawImage(self.gl_view.geometry(), scene)
-            painter.end()
-        return image
+        return render_with_gl(self, self.gl_view)
 
     # -------------------------------------------------------------- geometry
     def _court_box(self) -> tuple[np.ndarray, np.ndarray]:

@@ -16,7 +16,7 @@ an even sample (localized and unlocalized in proportion), with a note saying so;
 beacons are always all drawn, and hovering or clicking picks among all the nodes.
 
 A 2D network is a pyqtgraph plot. A 3D network uses ``pyqtgraph.opengl`` where OpenGL
-works (:func:`widgets.board_3d_view.opengl_available`); elsewhere the x-y projection is
+works (:func:`widgets.gl_fallback.opengl_available`); elsewhere the x-y projection is
 drawn instead and a note says so (:attr:`NetworkView.is_3d` tells which).
 """
 
@@ -28,10 +28,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QEvent, QObject, QPointF, Qt, Signal
-from PySide6.QtGui import QColor, QFont, QImage, QPainter
+from PySide6.QtGui import QColor, QFont, QImage
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
-from .board_3d_view import opengl_available
+from .gl_fallback import opengl_available, render_with_gl, style_projection_plot
 from .residual_plot import LABEL_FONT_PT, TICK_FONT_PT, TITLE_FONT_PT, style_plot_item
 
 LINK_BUDGET = 30_000
@@ -202,10 +202,7 @@ class NetworkView(QWidget):
         self.graphics = pg.GraphicsLayoutWidget(self.body)
         self.graphics.setBackground("w")
         self.plot_item: pg.PlotItem = self.graphics.addPlot(row=0, col=0)
-        self.plot_item.setAspectLocked(True, ratio=1.0)
-        self.plot_item.setMenuEnabled(False)
-        self.plot_item.hideButtons()
-        self.plot_item.showGrid(x=True, y=True, alpha=0.12)
+        style_projection_plot(self.plot_item, grid_alpha=0.12)
         style_plot_item(self.plot_item, x_label="x (m)", y_label="y (m)")
         p = self.plot_item
         self._links_item = pg.PlotDataItem(connect="pairs", pen=pg.mkPen(LINK_COLOUR, width=1))
@@ -318,14 +315,7 @@ class NetworkView(QWidget):
 
     def render_image(self) -> QImage:
         """The widget as an image, with the OpenGL scene read from its framebuffer."""
-        image = self.grab().toImage()
-        if self._gl_mode:
-            scene = self.gl_view.grabFramebuffer()
-            painter = QPainter(image)
-            target = self.gl_view.geometry().translated(self.body.pos())
-            painter.drawImage(target, scene)
-            painter.end()
-        return image
+        return render_with_gl(self, self.gl_view if self._gl_mode else None)
 
     # -------------------------------------------------------------- drawing
     def _use_gl(self) -> bool:
