@@ -8,11 +8,6 @@ board view's test does); the offscreen fallback is tested in this process.
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import subprocess
-import sys
 import textwrap
 import time
 from pathlib import Path
@@ -28,6 +23,7 @@ from app.beacons.workspace import BeaconWorkspace
 from app.main_window import MainWindow
 from core.beacons import RunSpec, run
 from core.beacons.experiments import sweep
+from tests.gui.helpers import run_gl_child
 from widgets.network_view import FALLBACK_NOTE, LINK_BUDGET, NetworkPicture, NetworkView
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -166,19 +162,9 @@ GL_CHILD = textwrap.dedent("""
 
 
 def test_3d_network_renders_with_opengl_under_xvfb(xvfb, tmp_path):
-    if shutil.which("Xvfb") is None:
-        pytest.skip("Xvfb is not installed: cannot test the 3D view")
-    if xvfb is None or xvfb.display is None:
-        pytest.skip("pytest-xvfb did not start Xvfb: cannot test the 3D view")
     SHOTS.mkdir(parents=True, exist_ok=True)
     out = SHOTS / "network_3d_gl.png"
-    env = {**os.environ, "QT_QPA_PLATFORM": "xcb", "DISPLAY": f":{xvfb.display}",
-           "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    res = subprocess.run([sys.executable, "-c", GL_CHILD, str(out)], cwd=ROOT, env=env,
-                         capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0, res.stderr[-3000:]
-    report = json.loads(res.stdout.strip().splitlines()[-1])
-    assert report == {"platform": "xcb", "is_3d": True, "saved": True}, res.stderr[-3000:]
+    run_gl_child(xvfb, GL_CHILD, out)
     assert distinct_colours(QImage(str(out))) > 50
 
 

@@ -17,19 +17,14 @@ from app.main_window import MainWindow
 from core.io import load_rig
 from core.synth import render_stereo_capture, write_stereo_capture
 from tests.conftest import real_set
+from tests.gui import helpers
 from tests.test_stereo import BOARD, LEFT, R_RL, RIGHT, T_RL
 
 SHOTS = Path(__file__).resolve().parents[2] / "bench-out" / "screenshots" / "calibration"
 
 
 def shoot(widget, name: str) -> QImage:
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    pix = widget.grab()
-    pix.save(str(SHOTS / f"{name}.png"))
-    img = pix.toImage()
-    colours = {img.pixel(x, y) for x in range(0, img.width(), 7) for y in range(0, img.height(), 7)}
-    assert len(colours) > 10, f"screenshot {name} is blank"
-    return img
+    return helpers.shoot(widget, SHOTS, name)
 
 
 @pytest.fixture

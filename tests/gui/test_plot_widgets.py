@@ -8,11 +8,6 @@ started, with Qt's xcb platform and Mesa's software OpenGL.
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import subprocess
-import sys
 import textwrap
 from pathlib import Path
 
@@ -23,6 +18,7 @@ from PySide6.QtGui import QCursor, QGuiApplication, QImage, QMouseEvent
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QWidget
 
+from tests.gui.helpers import run_gl_child
 from widgets.board_3d_view import FALLBACK_NOTE, Board3DView, board_outline, camera_to_display
 from widgets.heatmap import HeatmapView
 from widgets.residual_plot import ResidualScatter, short_view_labels
@@ -325,22 +321,11 @@ GL_CHILD = textwrap.dedent("""
 
 
 def test_board_view_renders_in_3d_under_xvfb(xvfb, tmp_path):
-    if shutil.which("Xvfb") is None:
-        pytest.skip("Xvfb is not installed (apt-get install xvfb): cannot test the 3D view")
-    if xvfb is None or xvfb.display is None:
-        pytest.skip("pytest-xvfb did not start Xvfb (--no-xvfb given?): cannot test the 3D view")
     boards = tmp_path / "boards.npz"
     np.savez(boards, **{f"b{k}": b for k, b in enumerate(posed_boards())})
     SHOTS.mkdir(parents=True, exist_ok=True)
     scene_png, widget_png = tmp_path / "scene.png", SHOTS / "board_3d_view_gl.png"
-    env = {**os.environ, "QT_QPA_PLATFORM": "xcb", "DISPLAY": f":{xvfb.display}",
-           "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    run = subprocess.run([sys.executable, "-c", GL_CHILD, str(boards), str(scene_png),
-                          str(widget_png)], cwd=ROOT, env=env, capture_output=True, text=True,
-                         timeout=120)
-    assert run.returncode == 0, run.stderr[-3000:]
-    report = json.loads(run.stdout.strip().splitlines()[-1])
-    assert report == {"platform": "xcb", "is_3d": True, "saved": True}, run.stderr[-3000:]
+    run_gl_child(xvfb, GL_CHILD, boards, scene_png, widget_png)
     scene = QImage(str(scene_png))
     assert not scene.isNull() and scene.width() > 100
     # White background, dark frustum, coloured boards and a grid: many colours, not blank.

@@ -10,11 +10,6 @@ test does.
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import subprocess
-import sys
 import textwrap
 import time
 from pathlib import Path
@@ -27,6 +22,7 @@ from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QWidget
 
 from core.court import KEYPOINTS, court_lines
+from tests.gui.helpers import run_gl_child
 from widgets.bounce_closeup import TOO_CLOSE_TEXT, BounceCloseupView
 from widgets.court_3d_view import FALLBACK_NOTE, PRESETS, Court3DView
 from widgets.health_strip import LEGEND, HealthStrip
@@ -217,10 +213,6 @@ GL_CHILD = textwrap.dedent("""
 
 
 def test_court_view_renders_in_3d_under_xvfb(xvfb, tmp_path):
-    if shutil.which("Xvfb") is None:
-        pytest.skip("Xvfb is not installed (apt-get install xvfb): cannot test the 3D view")
-    if xvfb is None or xvfb.display is None:
-        pytest.skip("pytest-xvfb did not start Xvfb (--no-xvfb given?): cannot test the 3D view")
     s = scene()
     data = tmp_path / "scene.npz"
     np.savez(data, **{f"line{k:02d}": a for k, a in enumerate(s["lines"])}, net=s["net"],
@@ -229,14 +221,7 @@ def test_court_view_renders_in_3d_under_xvfb(xvfb, tmp_path):
              cam_R=np.array([R for _, R in s["cameras"]]))
     SHOTS.mkdir(parents=True, exist_ok=True)
     scene_png, widget_png = tmp_path / "scene.png", SHOTS / "court3d_gl.png"
-    env = {**os.environ, "QT_QPA_PLATFORM": "xcb", "DISPLAY": f":{xvfb.display}",
-           "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    run = subprocess.run([sys.executable, "-c", GL_CHILD, str(data), str(scene_png),
-                          str(widget_png)], cwd=ROOT, env=env, capture_output=True, text=True,
-                         timeout=120)
-    assert run.returncode == 0, run.stderr[-3000:]
-    report = json.loads(run.stdout.strip().splitlines()[-1])
-    assert report == {"platform": "xcb", "is_3d": True, "saved": True}, run.stderr[-3000:]
+    run_gl_child(xvfb, GL_CHILD, data, scene_png, widget_png)
     pixels = rgb_array(QImage(str(scene_png)))
     assert pixels.std() > 10.0
     assert count_near(pixels, "#3b6aa0", tol=6) > 20000     # the blue court

@@ -20,19 +20,14 @@ from core.synth.rally import RallyRenderer, courtside_rig
 from core.tracking.frames import FrameStream
 from core.tracking.physics import simulate_shot
 from core.tracking.pipeline import track_frames
+from tests.gui import helpers
 
 SHOTS = Path(__file__).resolve().parents[2] / "bench-out" / "screenshots" / "review"
 RIG = courtside_rig()
 
 
 def shoot(widget, name: str) -> QImage:
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    pix = widget.grab()
-    pix.save(str(SHOTS / f"{name}.png"))
-    img = pix.toImage()
-    colours = {img.pixel(x, y) for x in range(0, img.width(), 7) for y in range(0, img.height(), 7)}
-    assert len(colours) > 10, f"screenshot {name} is blank"
-    return img
+    return helpers.shoot(widget, SHOTS, name)
 
 
 @pytest.fixture(scope="module")
