@@ -29,7 +29,7 @@ $(SYSSTAMP):
 	fi
 	@mkdir -p $(VENV) && touch $@
 
-$(STAMP): pyproject.toml | $(SYSSTAMP)
+$(STAMP): pyproject.toml setup.py | $(SYSSTAMP)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[dev]'
@@ -44,6 +44,7 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
+	$(VENV)/bin/lint-imports
 	QT_QPA_PLATFORM=offscreen $(PY) -m pytest -q
 
 # A longer fuzz campaign of every file loader than the one `make test` runs.
@@ -53,6 +54,7 @@ fuzz: $(STAMP)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
+	$(VENV)/bin/lint-imports
 
 bench: $(STAMP)
 	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -49,7 +49,7 @@ def _open_review_demo_when_shown(window: MainWindow, review, index: int) -> None
     (once the window is free of other work)."""
 
     def shown(row: int) -> None:
-        if row != index or review.demo_requested or review.session.inputs is not None:
+        if row != index or review.demo_requested or review.model.inputs is not None:
             return
         if window.busy:
             def later(busy: bool) -> None:
@@ -70,14 +70,15 @@ def _open_folder(cal, path: str) -> None:
 
 def open_demo(window: MainWindow, cal) -> None:
     """Render (once, then from the cache) the demo's stereo capture and open it."""
-    from core.demo import demo_data, demo_scene
+    from courtside.core.demo.cache import demo_data
+    from courtside.core.demo.scene import demo_scene
 
     scene = demo_scene()
 
     def loaded(result) -> None:
         folder, _cached = result
         cal.capture_page.pair.setChecked(True)
-        cal.session.set_board(scene.board)
+        cal.model.set_board(scene.board)
         cal.board_page.cols.setValue(scene.board.cols)
         cal.board_page.rows.setValue(scene.board.rows)
         cal.board_page.square.setValue(scene.board.square_m * 1000)

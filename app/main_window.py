@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-import core
+from courtside.core import __version__
 
 from .worker import Worker, start
 
@@ -246,7 +246,7 @@ class MainWindow(QMainWindow):
         from PySide6.QtCore import qVersion
 
         QMessageBox.about(self, "About courtside", (
-            f"<b>courtside {core.__version__}</b><br>Electronic line calling on binocular "
+            f"<b>courtside {__version__}</b><br>Electronic line calling on binocular "
             f"stereo vision.<br><br>Qt {qVersion()} (PySide6 {pyside_version}), OpenCV "
             f"{cv2.__version__}, numpy {numpy.__version__}"))
 

@@ -1,5 +1,5 @@
 """Sessions in the application: File > Open, Save, Save As and Recent, an autosave every
-30 s to a sidecar, and the offer to recover after a crash (:mod:`core.session`)."""
+30 s to a sidecar, and the offer to recover after a crash (:mod:`courtside.core.session_file`)."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ from PySide6.QtCore import QObject, QTimer
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QFileDialog, QMessageBox
 
-from core.errors import CourtsideError
-from core.session import (
-    Session,
+from courtside.core.errors import CourtsideError
+from courtside.core.session_file import (
+    SessionFile,
     clear_autosave,
     find_recovery,
     load_recovery,
@@ -24,7 +24,7 @@ from core.session import (
     write_autosave,
 )
 
-from .session_state import (
+from .saved_state import (
     beacons_state,
     calibration_state,
     restore_beacons,
@@ -60,7 +60,7 @@ class SessionManager(QObject):
     def __init__(self, window) -> None:
         super().__init__(window)
         self.window = window
-        self.session = Session()
+        self.file = SessionFile()
         self.data_dir = data_dir()
         self._saved = self._autosaved = ""
         self.parts: dict[str, tuple[object, Callable, Callable]] = {}
@@ -100,7 +100,7 @@ class SessionManager(QObject):
 
     # ------------------------------------------------------------------ state
     def collect(self) -> dict[str, dict]:
-        folder = self.session.folder
+        folder = self.file.folder
         out = {}
         for name, (ws, get, _put) in self.parts.items():
             state = get(ws, folder)
@@ -118,10 +118,10 @@ class SessionManager(QObject):
     def modified(self) -> bool:
         return self._state_text() != self._saved
 
-    def restore(self, session: Session) -> list[str]:
+    def restore(self, session: SessionFile) -> list[str]:
         """Put every stored workspace state back; returns notes (media not found ...)."""
         notes: list[str] = []
-        self.session = Session(dict(session.workspaces), session.path, session.saved_at)
+        self.file = SessionFile(dict(session.workspaces), session.path, session.saved_at)
         for name, (ws, _get, put) in self.parts.items():
             state = session.workspaces.get(name)
             if state:
@@ -177,9 +177,9 @@ class SessionManager(QObject):
         QTimer.singleShot(0, check)
 
     def save(self) -> Path | None:
-        if self.session.path is None:
+        if self.file.path is None:
             return self.save_as()
-        return self._write(self.session.path)
+        return self._write(self.file.path)
 
     def save_as(self, path: str | None = None) -> Path | None:
         if path is None:
@@ -190,19 +190,19 @@ class SessionManager(QObject):
         return self._write(Path(path))
 
     def _write(self, path: Path) -> Path | None:
-        old = self.session.path
-        self.session.path = path   # media paths become relative to the new folder
+        old = self.file.path
+        self.file.path = path   # media paths become relative to the new folder
         try:
-            self.session.workspaces = self.collect()
-            save_session(path, self.session)
+            self.file.workspaces = self.collect()
+            save_session(path, self.file)
         except CourtsideError as exc:
-            self.session.path = old
+            self.file.path = old
             self.window.show_error("Save session", str(exc))
             return None
         clear_autosave(path, self.data_dir)
         if old != path:
             clear_autosave(old, self.data_dir)
-        self._saved = self._autosaved = json.dumps(self.session.workspaces, sort_keys=True)
+        self._saved = self._autosaved = json.dumps(self.file.workspaces, sort_keys=True)
         self.window.add_recent(str(path))
         self.window.setWindowTitle(f"courtside — {path.name}")
         self.window.statusBar().showMessage(f"saved {path}", 5000)
@@ -216,7 +216,7 @@ class SessionManager(QObject):
         if not text or text == self._saved or (text == self._autosaved and not at_exit):
             return None
         try:
-            snap = Session(json.loads(text), self.session.path)
+            snap = SessionFile(json.loads(text), self.file.path)
             target = write_autosave(snap, self.data_dir, at_exit=at_exit)
         except CourtsideError as exc:
             log.warning("autosave failed: %s", exc)
@@ -245,7 +245,7 @@ class SessionManager(QObject):
         if self.modified:
             self.autosave(at_exit=True)
         else:
-            clear_autosave(self.session.path, self.data_dir)
+            clear_autosave(self.file.path, self.data_dir)
 
 
 def ask_recover(parent, rec) -> bool:

@@ -15,7 +15,7 @@ from typing import Any
 
 from PySide6.QtCore import QObject, QRunnable, QThreadPool, Signal
 
-from core.errors import CancelledError, CourtsideError
+from courtside.core.errors import CancelledError, CourtsideError
 
 
 class WorkerSignals(QObject):

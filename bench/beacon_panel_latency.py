@@ -2,7 +2,7 @@
 event-loop stall during a 1,000-trial sweep (target 100 ms).
 
 - Redraw: a 10,000-node DV-Hop run (1 km square, R = 25 m, about 96,000 links) drawn by
-  :class:`widgets.network_view.NetworkView` (one item per kind of mark, links decimated
+  :class:`courtside.widgets.network_view.NetworkView` (one item per kind of mark, links decimated
   to its budget), until the widget is painted; beside it the naive drawing, one
   pyqtgraph item per node and per error segment (links left out: they would make it
   slower still), painted the same way.
@@ -36,11 +36,11 @@ def main() -> int:
     from PySide6.QtCore import QSettings, QTimer
     from PySide6.QtWidgets import QApplication
 
-    from app.beacons.session import run_networks, run_sweep
-    from app.beacons.workspace import BeaconWorkspace
-    from app.main_window import MainWindow
-    from core.beacons import RunSpec
-    from widgets.network_view import NetworkPicture, NetworkView
+    from courtside.app.beacons.view_model import run_networks, run_sweep
+    from courtside.app.beacons.workspace import BeaconWorkspace
+    from courtside.app.main_window import MainWindow
+    from courtside.core.beacons import RunSpec
+    from courtside.widgets.network_view import NetworkPicture, NetworkView
 
     app = QApplication.instance() or QApplication([])
     spec = RunSpec("dv-hop", 10_000, 100, 25, side=1000, seed=1)
@@ -108,7 +108,7 @@ def main() -> int:
         worker_s = time.perf_counter() - t0
         timer.stop()
         gaps = np.diff(ticks)
-        n_trials = len(ws.session.outcomes)
+        n_trials = len(ws.model.outcomes)
         request = p.sweep_request()
         t0 = time.perf_counter()
         run_sweep(request)                       # on the GUI thread: the naive way

@@ -22,8 +22,8 @@ import time
 
 import numpy as np
 
-from core.beacons import RunSpec
-from core.beacons.experiments import sweep
+from courtside.core.beacons import RunSpec
+from courtside.core.beacons.experiments import sweep
 
 LITERATURE = {20: 0.46, 25: 0.36, 30: 0.31}
 

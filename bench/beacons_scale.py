@@ -25,8 +25,8 @@ import time
 
 import numpy as np
 
-from core.beacons import RunSpec, build_network, localize, run
-from core.beacons.experiments import sweep
+from courtside.core.beacons import RunSpec, build_network, localize, run
+from courtside.core.beacons.experiments import sweep
 
 
 def _large(_: int = 0) -> tuple[float, float, float, float]:

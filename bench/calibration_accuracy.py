@@ -23,9 +23,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import match_to_truth, opencv_calibrate, opencv_detect, rms
 
-from core.board import detect_views
-from core.calibration.pipeline import calibrate
-from core.synth import (
+from courtside.core.board.detection import detect_views
+from courtside.core.calibration.pipeline import calibrate
+from courtside.core.synth import (
     default_paper_camera,
     default_wide_camera,
     paper_board,
@@ -71,7 +71,7 @@ def run_set(args: tuple[str, int, int]) -> dict:
         t0 = time.perf_counter()
         K, D, Rs, ts = opencv_calibrate(obj, corners, cam.image_size)
         dt = time.perf_counter() - t0
-        from core.camera import CameraModel
+        from courtside.core.geometry.camera import CameraModel
 
         est = CameraModel.from_matrix(K, D, cam.image_size)
         errs = [est.project(obj, R, t) - g for R, t, g in zip(Rs, ts, gts, strict=True)]

@@ -27,14 +27,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import opencv_detect, rms
 
-from core.board import detect_views
-from core.board_spec import BoardSpec
-from core.calibration.control_points import symmetric_corners
-from core.calibration.pipeline import calibrate
-from core.calibration.refine import refine
-from core.calibration.stereo import stereo_calibrate
-from core.camera import CameraModel
-from core.io.images import read_images
+from courtside.core.board.detection import detect_views
+from courtside.core.board.spec import BoardSpec
+from courtside.core.calibration.bundle_adjust import bundle_adjust
+from courtside.core.calibration.control_points import symmetric_corners
+from courtside.core.calibration.pipeline import calibrate
+from courtside.core.calibration.stereo import stereo_calibrate
+from courtside.core.files.images import read_images
+from courtside.core.geometry.camera import CameraModel
 
 REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
 SETS = {  # name: (board, square, cameras)
@@ -49,7 +49,7 @@ def _predict(camera: CameraModel, board: BoardSpec, corners: np.ndarray) -> np.n
     """Residuals of held-out corners with the intrinsics frozen (pose from PnP, then LM)."""
     obj = board.object_points()
     _ok, rv, tv = cv2.solvePnP(obj, corners.astype(np.float64), camera.K, camera.dist)
-    fit = refine(camera, [cv2.Rodrigues(rv)[0]], [tv.reshape(3)], [obj], [corners], free=())
+    fit = bundle_adjust(camera, [cv2.Rodrigues(rv)[0]], [tv.reshape(3)], [obj], [corners], free=())
     return fit.all_residuals
 
 

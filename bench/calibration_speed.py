@@ -18,11 +18,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from core.board import detect_views
-from core.board_spec import BoardSpec
-from core.calibration.pipeline import calibrate
-from core.io.images import read_images
-from core.synth import default_paper_camera, default_wide_camera, render_capture
+from courtside.core.board.detection import detect_views
+from courtside.core.board.spec import BoardSpec
+from courtside.core.calibration.pipeline import calibrate
+from courtside.core.files.images import read_images
+from courtside.core.synth import default_paper_camera, default_wide_camera, render_capture
 
 BOARD = BoardSpec(9, 6, 0.03)
 REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real" / "opencv-left"

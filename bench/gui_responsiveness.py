@@ -22,11 +22,11 @@ def main() -> int:
     from PySide6.QtCore import QSettings, QTimer
     from PySide6.QtWidgets import QApplication
 
-    from app.calibration.session import run_calibration
-    from app.calibration.workspace import CalibrationWorkspace
-    from app.main_window import MainWindow
-    from core.board_spec import BoardSpec
-    from core.synth import default_paper_camera, render_capture, write_capture
+    from courtside.app.calibration.view_model import run_calibration
+    from courtside.app.calibration.workspace import CalibrationWorkspace
+    from courtside.app.main_window import MainWindow
+    from courtside.core.board.spec import BoardSpec
+    from courtside.core.synth import default_paper_camera, render_capture, write_capture
 
     app = QApplication.instance() or QApplication([])
     board = BoardSpec(9, 6, 0.03)
@@ -40,7 +40,7 @@ def main() -> int:
         cal.capture_page.add_folder_path(tmp)
         while w.busy:
             app.processEvents()
-        for c in cal.session.cameras:
+        for c in cal.model.cameras:
             for i in range(len(c)):
                 c.image(i)  # load the images now; the stall measured is the calibration's
         ticks: list[float] = []
@@ -57,7 +57,7 @@ def main() -> int:
         timer.stop()
         gaps = np.diff(ticks)
         t0 = time.perf_counter()
-        run_calibration(cal.session.board, cal.session.cameras)  # on the GUI thread
+        run_calibration(cal.model.board, cal.model.cameras)  # on the GUI thread
         naive = time.perf_counter() - t0
     print("event-loop stall while 25 views calibrate (default + refined + split halves)")
     print(f"  on the worker: longest stall {1000 * gaps.max():6.1f} ms, 99th percentile "

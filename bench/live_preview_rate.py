@@ -28,13 +28,13 @@ def main() -> int:
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 
-    from app.calibration.workspace import CalibrationWorkspace
-    from app.main_window import MainWindow
-    from core.board import detect_corners
-    from core.board_spec import BoardSpec
-    from core.capture.sources import VideoFileSource
-    from core.geometry import rotation_from_rvec
-    from core.synth import default_paper_camera, render_checkerboard
+    from courtside.app.calibration.workspace import CalibrationWorkspace
+    from courtside.app.main_window import MainWindow
+    from courtside.core.board.detection import detect_corners
+    from courtside.core.board.spec import BoardSpec
+    from courtside.core.capture.sources import VideoFileSource
+    from courtside.core.geometry.rotations import rotation_from_rvec
+    from courtside.core.synth import default_paper_camera, render_checkerboard
 
     board = BoardSpec(9, 6, 0.03)
     cam = default_paper_camera()

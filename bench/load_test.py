@@ -95,7 +95,7 @@ def pump(app, seconds: float = 0.0, until=None, timeout: float = 600.0) -> None:
 
 
 def new_window():
-    from app.main import build_window
+    from courtside.app.main import build_window
 
     w = build_window(demo=False)
     w.show_error = lambda title, msg: print(f"  ! {title}: {msg.splitlines()[0]}")
@@ -117,20 +117,20 @@ def dispose(app, w) -> None:
 def make_calibration_session(tmp: Path, app, n: int, src: list[Path], dets) -> Path:
     """A session of ``n`` calibration images (copies of the rendered ``src`` views) with
     their detections, saved by the application itself."""
-    from core.board_spec import BoardSpec
+    from courtside.core.board.spec import BoardSpec
 
     folder = tmp / f"images{n}"
     folder.mkdir()
     w = new_window()
     cal = w.calibration
-    cal.session.set_board(BoardSpec(9, 6, 0.03))
-    cam = cal.session.camera("left")
+    cal.model.set_board(BoardSpec(9, 6, 0.03))
+    cam = cal.model.camera("left")
     for k in range(n):
         p = folder / f"view{k:03d}.png"
         shutil.copyfile(src[k % len(src)], p)
         i = cam.add(p.name, None, p)
         cam.detections[i] = replace(dets[k % len(src)], image=p.name)
-    cal.session.viewsChanged.emit()
+    cal.model.viewsChanged.emit()
     cal.go(2)                                   # reopen at the corner review
     path = w.sessions.save_as(str(tmp / f"session{n}.json"))
     dispose(app, w)
@@ -163,10 +163,10 @@ def part_a(app) -> None:
     from PySide6.QtGui import QImage
     from PySide6.QtTest import QTest
 
-    from core.board import detect_corners
-    from core.board_spec import BoardSpec
-    from core.io.images import read_gray
-    from core.synth import default_paper_camera, render_capture, write_capture
+    from courtside.core.board.detection import detect_corners
+    from courtside.core.board.spec import BoardSpec
+    from courtside.core.files.images import read_gray
+    from courtside.core.synth import default_paper_camera, render_capture, write_capture
 
     board = BoardSpec(9, 6, 0.03)
     with tempfile.TemporaryDirectory() as t:
@@ -180,7 +180,7 @@ def part_a(app) -> None:
         opened = {}
         for n, path in sessions.items():
             t_open, t_thumbs, w = open_session(app, path)
-            cam = w.calibration.session.camera("left")
+            cam = w.calibration.model.camera("left")
             decoded = sum(im is not None for im in cam.images)
             opened[n] = (t_open, t_thumbs, decoded, len(cam))
             if n != N_IMAGES:
@@ -201,7 +201,7 @@ def part_a(app) -> None:
                  timeout=30)
             settle_s = time.perf_counter() - t0 - fling_s
         rss1 = rss_mb()
-        cam = w.calibration.session.camera("left")
+        cam = w.calibration.model.camera("left")
         held = sum(im is not None for im in cam.images)
         # the corner review, stepping through 100 views with the arrow key
         page.setFocus()
@@ -253,9 +253,9 @@ def track_child(count: int) -> None:
     """In a fresh process: track ``count`` looped frame pairs, print the memory as JSON."""
     import cv2
 
-    from core.io.rig_file import load_rig
-    from core.review.demo import review_demo
-    from core.tracking.pipeline import track_frames
+    from courtside.core.demo.review import review_demo
+    from courtside.core.io.rig_file import load_rig
+    from courtside.core.tracking.pipeline import track_frames
 
     cv2.setNumThreads(1)
     demo = review_demo()
@@ -285,7 +285,7 @@ def write_videos(tmp: Path) -> dict[str, dict[int, Path]]:
     thread per camera; encoding releases the GIL)."""
     import cv2
 
-    from core.review.demo import review_demo
+    from courtside.core.demo.review import review_demo
 
     demo = review_demo()
     out: dict[str, dict[int, Path]] = {}
@@ -319,7 +319,7 @@ def review_steps(app, ws, start: int, n: int = 40):
     """Step ``n`` frames forward from ``start`` (painted at once, 60 Hz key repeat)."""
     import numpy as np
 
-    s, player = ws.session, ws.player
+    s, player = ws.model, ws.player
     s.set_frame(start)
     pump(app, 0.3)
     out = []
@@ -337,8 +337,8 @@ def review_steps(app, ws, start: int, n: int = 40):
 def part_b(app) -> None:
     import numpy as np
 
-    from core.review.demo import review_demo
-    from core.review.frames import FrameReader
+    from courtside.core.demo.review import review_demo
+    from courtside.core.review.frames import FrameReader
 
     review_demo()   # rendered once (cached) before the children need it
     runs = []
@@ -373,14 +373,14 @@ def part_b(app) -> None:
             with StallMeter() as meter:
                 ws.open(str(demo.rig_path), str(videos["left"][n]), str(videos["right"][n]),
                         str(demo.track_path))
-                pump(app, until=lambda ws=ws: ws.session.inputs is not None, timeout=600)
+                pump(app, until=lambda ws=ws: ws.model.inputs is not None, timeout=600)
             opened[n] = (time.perf_counter() - t0, meter.longest_ms())
             # step near the end of the video, while every frame's candidates are found in
             # the background (as an official would, straight after opening)
-            steps[n] = review_steps(app, ws, ws.session.n_frames - 200)
+            steps[n] = review_steps(app, ws, ws.model.n_frames - 200)
             w.cancel_work()
             pump(app, until=lambda w=w: not w.busy, timeout=120)
-            ws.session.inputs.close()
+            ws.model.inputs.close()
             dispose(app, w)
         # FrameReader's memory over a long stream
         rss0 = rss_mb()
@@ -423,12 +423,12 @@ def part_b(app) -> None:
 
 # ------------------------------------------------------------------------------- (c)
 def part_c(app) -> None:
-    import widgets.network_view as nv
+    import courtside.widgets.network_view as nv
 
     w = new_window()
     ws = w.beacons
     w.sidebar.setCurrentRow(w.stack.indexOf(ws))
-    pump(app, until=lambda: ws.session.bundle is not None and not w.busy, timeout=60)
+    pump(app, until=lambda: ws.model.bundle is not None and not w.busy, timeout=60)
     p = ws.panel
     p.set_algorithms(["dv-hop"])
     p.side.setValue(3162)

@@ -29,9 +29,9 @@ def main() -> int:
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 
-    from app.main_window import MainWindow
-    from app.review.workspace import ReviewWorkspace
-    from core.review.demo import review_demo
+    from courtside.app.main_window import MainWindow
+    from courtside.app.review.workspace import ReviewWorkspace
+    from courtside.core.demo.review import review_demo
 
     app = QApplication.instance() or QApplication([])
     t0 = time.perf_counter()
@@ -46,7 +46,7 @@ def main() -> int:
         w.show()
         app.processEvents()
         shown: list[float] = []
-        ws.session.bounceSelected.connect(lambda _: shown.append(time.perf_counter()))
+        ws.model.bounceSelected.connect(lambda _: shown.append(time.perf_counter()))
         t0 = time.perf_counter()
         ws.open(demo.rig_path, demo.left_dir, demo.right_dir, demo.track_path)
         while not shown:
@@ -58,7 +58,7 @@ def main() -> int:
             app.processEvents()
             time.sleep(0.001)
         candidates_s = time.perf_counter() - t0
-        s, player = ws.session, ws.player
+        s, player = ws.model, ws.player
         for box in player.toggles.values():
             box.setChecked(True)
         player.click(0, 640.0, 360.0)   # the epipolar overlay on as well

@@ -19,12 +19,17 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from core.court import HALF_LENGTH_M, HALF_SINGLES_M, SERVICE_LINE_FROM_NET_M, signed_margin
-from core.synth.aiming import aim
-from core.synth.rally import RallyRenderer, courtside_rig
-from core.tracking.detection import BallDetector
-from core.tracking.line_call import contact_radius
-from core.tracking.pipeline import track_frames
+from courtside.core.court.model import (
+    HALF_LENGTH_M,
+    HALF_SINGLES_M,
+    SERVICE_LINE_FROM_NET_M,
+    signed_margin,
+)
+from courtside.core.synth.aiming import aim
+from courtside.core.synth.rally import RallyRenderer, courtside_rig
+from courtside.core.tracking.detection import BallDetector
+from courtside.core.tracking.line_call import contact_radius
+from courtside.core.tracking.pipeline import track_frames
 
 
 def make_rally(k: int):
@@ -60,7 +65,7 @@ def run(k: int) -> dict:
     rig = courtside_rig()
     b = shot.bounces[0]
     # end the rally a quarter second after the bounce
-    from core.tracking.physics import simulate_shot as sim
+    from courtside.core.tracking.physics import simulate_shot as sim
 
     shot = sim(shot.positions(np.array([shot.t_start]))[0], shot.velocities(
         np.array([shot.t_start]))[0], shot.spins[0], b.t + 0.25, n_bounces_max=1)

@@ -26,11 +26,11 @@ import time
 import cv2
 import numpy as np
 
-from core.synth.rally import RallyRenderer, courtside_rig
-from core.tracking.association import StereoAssociator
-from core.tracking.detection import BallDetector
-from core.tracking.physics import simulate_shot
-from core.tracking.pipeline import BATCH_FRAMES, track_frames
+from courtside.core.synth.rally import RallyRenderer, courtside_rig
+from courtside.core.tracking.association import StereoAssociator
+from courtside.core.tracking.detection import BallDetector
+from courtside.core.tracking.physics import simulate_shot
+from courtside.core.tracking.pipeline import BATCH_FRAMES, track_frames
 
 
 class LoopedFrames:
@@ -156,7 +156,7 @@ def realtime(rig, paths: dict[str, str], seconds: float = 10.0) -> None:
     """The whole pipeline as ``courtside track`` runs it -- one detector process per camera,
     association, triangulation and the line call in the main process -- on frames already
     in memory (a live capture: no video decoding), against the same in one process."""
-    from core.tracking.parallel import track_videos
+    from courtside.core.tracking.parallel import track_videos
 
     count = int(340 * seconds)
     meter = RateMeter(count)
@@ -181,9 +181,9 @@ def realtime(rig, paths: dict[str, str], seconds: float = 10.0) -> None:
 
 def end_to_end(rig, pairs) -> None:
     """``courtside track``'s path: two MJPG videos, decoding included, with one process per
-    camera (:mod:`core.tracking.parallel`) against everything in one process."""
-    from core.tracking.frames import FrameStream
-    from core.tracking.parallel import track_videos
+    camera (:mod:`courtside.core.tracking.parallel`) against everything in one process."""
+    from courtside.core.tracking.frames import FrameStream
+    from courtside.core.tracking.parallel import track_videos
 
     with tempfile.TemporaryDirectory() as tmp:
         paths = {s: os.path.join(tmp, f"{s}.avi") for s in ("left", "right")}

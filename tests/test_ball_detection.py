@@ -7,9 +7,9 @@ import cv2
 import numpy as np
 import pytest
 
-from core.errors import CourtsideError
-from core.synth.ball_frames import iter_ball_frames
-from core.tracking.detection import BallDetector, Candidate, DetectorConfig
+from courtside.core.errors import CourtsideError
+from courtside.core.synth.ball_frames import iter_ball_frames
+from courtside.core.tracking.detection import BallDetector, Candidate, DetectorConfig
 
 SIZE = (1280, 720)
 N = 240

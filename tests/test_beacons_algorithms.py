@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from core.beacons import RunSpec, make_network, run
-from core.beacons.baselines import centroid, kleinrock_silvester_hop_size
-from core.beacons.coplanarity import select_anchor_sets
-from core.beacons.paths import broadcasts, routes
-from core.beacons.region import Region
+from courtside.core.beacons import RunSpec, make_network, run
+from courtside.core.beacons.baselines import centroid, kleinrock_silvester_hop_size
+from courtside.core.beacons.coplanarity import select_anchor_sets
+from courtside.core.beacons.paths import broadcasts, routes
+from courtside.core.beacons.region import Region
 
 
 @pytest.mark.parametrize("kind", ["scan", "waypoint", "spiral"])

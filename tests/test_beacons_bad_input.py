@@ -4,11 +4,17 @@ import math
 
 import pytest
 
-from core.beacons import BeaconInputError, NetworkTooLargeError, RunSpec, make_network, run
-from core.beacons.experiments import sweep
-from core.beacons.multilateration import Solver
-from core.beacons.radio import Radio
-from core.errors import CourtsideError
+from courtside.core.beacons import (
+    BeaconInputError,
+    NetworkTooLargeError,
+    RunSpec,
+    make_network,
+    run,
+)
+from courtside.core.beacons.experiments import sweep
+from courtside.core.beacons.multilateration import Solver
+from courtside.core.beacons.radio import Radio
+from courtside.core.errors import CourtsideError
 
 
 @pytest.mark.parametrize("kwargs, words", [

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from core.cli import main
+from courtside.core.cli.main import main
 
 
 def _run(capsys, *args):
@@ -80,7 +80,7 @@ def test_sweep_with_values_but_nothing_to_vary_exits_2(tmp_path, capsys):
 
 
 def test_an_unreachable_dask_scheduler_is_a_one_line_error(tmp_path, capsys, monkeypatch):
-    from core.beacons import experiments
+    from courtside.core.beacons import experiments
 
     monkeypatch.setattr(experiments, "DASK_CONNECT_TIMEOUT", "1s")
     code, _, err = _run(capsys, "beacons", "sweep", "--algorithm", "dv-hop", "--nodes", 60,

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy import sparse
 
-from core.beacons import RunSpec, make_network, run
-from core.beacons.dvhop import dv_hop, hop_sizes, localize_from_anchors, node_hop_sizes
-from core.beacons.graph import UNREACHABLE
-from core.beacons.multilateration import (
+from courtside.core.beacons import RunSpec, make_network, run
+from courtside.core.beacons.dvhop import dv_hop, hop_sizes, localize_from_anchors, node_hop_sizes
+from courtside.core.beacons.graph import UNREACHABLE
+from courtside.core.beacons.multilateration import (
     Solver,
     coplanarity_degree,
     multilaterate_sets,

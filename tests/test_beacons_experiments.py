@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from core.beacons import RunSpec, run
-from core.beacons.experiments import CSV_COLUMNS, sweep
-from core.errors import CancelledError
+from courtside.core.beacons import RunSpec, run
+from courtside.core.beacons.experiments import CSV_COLUMNS, sweep
+from courtside.core.errors import CancelledError
 
 BASE = RunSpec("dv-hop", 60, 12, 30, seed=11)
 

@@ -5,10 +5,16 @@ import numpy as np
 import pytest
 from scipy import sparse
 
-from core.beacons import make_network
-from core.beacons.graph import UNREACHABLE, hop_counts, hops_to_points, links_to_points, with_points
-from core.beacons.radio import Radio
-from core.beacons.region import Region
+from courtside.core.beacons import make_network
+from courtside.core.beacons.graph import (
+    UNREACHABLE,
+    hop_counts,
+    hops_to_points,
+    links_to_points,
+    with_points,
+)
+from courtside.core.beacons.radio import Radio
+from courtside.core.beacons.region import Region
 
 
 def _nx_graph(adj) -> nx.Graph:

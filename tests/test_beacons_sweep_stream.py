@@ -4,9 +4,9 @@ import math
 
 import pytest
 
-from core.beacons import RunSpec
-from core.beacons.experiments import summarize, sweep
-from core.errors import CancelledError
+from courtside.core.beacons import RunSpec
+from courtside.core.beacons.experiments import summarize, sweep
+from courtside.core.errors import CancelledError
 
 BASE = RunSpec("dv-hop", 40, 8, 35, seed=3)
 

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from core.board import detect_corners, detect_views
-from core.board_spec import BoardSpec
-from core.calibration.rectify import rectify
-from core.calibration.split_halves import projection_difference, split_halves
-from core.errors import CalibrationError, CourtsideError
-from core.geometry import rotation_from_rvec
-from core.synth import default_paper_camera, render_capture, render_checkerboard
-from tests.test_stereo import BOARD, _calibrate
+from courtside.core.board.detection import detect_corners, detect_views
+from courtside.core.board.spec import BoardSpec
+from courtside.core.calibration.rectify import rectify
+from courtside.core.calibration.split_halves import projection_difference, split_halves
+from courtside.core.errors import CalibrationError, CourtsideError
+from courtside.core.geometry.rotations import rotation_from_rvec
+from courtside.core.synth import default_paper_camera, render_capture, render_checkerboard
+from tests.test_stereo import BOARD, calibrate_pair
 
 
 @pytest.mark.parametrize("turn_deg", [0, 90, 180, 270])
@@ -49,7 +49,7 @@ def test_board_spec_refuses_nonsense():
 
 @pytest.fixture(scope="module")
 def rigid():
-    return _calibrate()
+    return calibrate_pair()
 
 
 def test_rectified_corners_share_their_rows(rigid):
@@ -66,8 +66,8 @@ def test_rectified_corners_share_their_rows(rigid):
 def test_rectification_needs_one_image_size(rigid):
     from dataclasses import replace
 
-    from core.camera import CameraModel
-    from core.rig import Rig
+    from courtside.core.geometry.camera import CameraModel
+    from courtside.core.geometry.rig import Rig
 
     right = rigid.rig.cameras[1]
     other = CameraModel(right.camera.fx, right.camera.fy, 400, 300, 0, right.camera.dist,

@@ -4,11 +4,11 @@ import cv2
 import numpy as np
 import pytest
 
-from core.board import detect_views
-from core.board_spec import BoardSpec
-from core.calibration.pipeline import calibrate
-from core.errors import CalibrationError
-from core.io.images import read_images
+from courtside.core.board.detection import detect_views
+from courtside.core.board.spec import BoardSpec
+from courtside.core.calibration.pipeline import calibrate
+from courtside.core.errors import CalibrationError
+from courtside.core.files.images import read_images
 
 BOARD = BoardSpec(9, 6, 0.03)
 

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from core.board import Detection, detect_corners, detect_views
-from core.board_spec import BoardSpec
-from core.calibration.pipeline import calibrate
-from core.calibration.refine import refine
-from core.calibration.zhang import zhang_calibrate
-from core.camera import CameraModel
-from core.errors import CalibrationError
-from core.geometry import rotation_from_rvec
-from core.synth import (
+from courtside.core.board.detection import Detection, detect_corners, detect_views
+from courtside.core.board.spec import BoardSpec
+from courtside.core.calibration.bundle_adjust import bundle_adjust
+from courtside.core.calibration.pipeline import calibrate
+from courtside.core.calibration.zhang import zhang_calibrate
+from courtside.core.errors import CalibrationError
+from courtside.core.geometry.camera import CameraModel
+from courtside.core.geometry.rotations import rotation_from_rvec
+from courtside.core.synth import (
     default_paper_camera,
     paper_board,
     random_board_poses,
@@ -52,7 +52,7 @@ def test_lm_recovers_distortion_from_noise_free_corners():
     start = CameraModel(cam.fx * 1.02, cam.fy * 0.98, cam.cx + 5, cam.cy - 4, 0, np.zeros(5),
                         cam.image_size)
     Rs = [R @ rotation_from_rvec([0.01, -0.01, 0.005]) for R, _ in poses]
-    fit = refine(start, Rs, [t * 1.01 for _, t in poses], [BOARD.object_points()] * 10, uv)
+    fit = bundle_adjust(start, Rs, [t * 1.01 for _, t in poses], [BOARD.object_points()] * 10, uv)
     got = np.array([fit.camera.fx, fit.camera.fy, fit.camera.cx, fit.camera.cy, *fit.camera.dist])
     want = np.array([cam.fx, cam.fy, cam.cx, cam.cy, *cam.dist])
     assert np.max(np.abs(got - want)) < 1e-6

@@ -4,9 +4,9 @@ import cv2
 import numpy as np
 import pytest
 
-from core.camera import CameraModel, distort_jacobians
-from core.errors import FormatError
-from core.geometry import rotation_from_rvec
+from courtside.core.errors import FormatError
+from courtside.core.geometry.camera import CameraModel, distort_jacobians
+from courtside.core.geometry.rotations import rotation_from_rvec
 
 LENSES = {
     "paper": [-0.02218, 0.02358, 0.00461, -0.00204, 0.0],

@@ -9,10 +9,10 @@ import cv2
 import numpy as np
 import pytest
 
-from core.board import detect_corners
-from core.board_spec import BoardSpec
-from core.calibration.pipeline import calibrate
-from core.capture import (
+from courtside.core.board.detection import detect_corners
+from courtside.core.board.spec import BoardSpec
+from courtside.core.calibration.pipeline import calibrate
+from courtside.core.capture import (
     AutoCapture,
     AutoCaptureConfig,
     CameraSource,
@@ -29,9 +29,9 @@ from core.capture import (
     suggest_next_view,
     tilt_coverage,
 )
-from core.errors import CourtsideError, ImageError
-from core.geometry import rotation_from_rvec
-from core.synth import default_paper_camera, random_board_poses, render_checkerboard
+from courtside.core.errors import CourtsideError, ImageError
+from courtside.core.geometry.rotations import rotation_from_rvec
+from courtside.core.synth import default_paper_camera, random_board_poses, render_checkerboard
 
 BOARD = BoardSpec(9, 6, 0.03)
 SIZE = (640, 480)

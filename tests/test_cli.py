@@ -7,9 +7,9 @@ import cv2
 import numpy as np
 import pytest
 
-from core.cli import main
-from core.io import load_camera, load_rig
-from core.synth import render_stereo_capture, write_stereo_capture
+from courtside.core.cli.main import main
+from courtside.core.io import load_camera, load_rig
+from courtside.core.synth import render_stereo_capture, write_stereo_capture
 from tests.test_stereo import BOARD, LEFT, R_RL, RIGHT, T_RL
 
 from .conftest import real_set

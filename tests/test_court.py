@@ -5,9 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from core.camera import CameraModel
-from core.cli import main
-from core.court import (
+from courtside.core.cli.main import main
+from courtside.core.court.model import (
     KEYPOINTS,
     court_image_polylines,
     court_lines,
@@ -15,11 +14,12 @@ from core.court import (
     signed_margin,
     signed_margins,
 )
-from core.court_registration import load_points, register_court
-from core.errors import CourtsideError, FormatError
-from core.geometry import look_at
-from core.io import load_rig, save_rig
-from core.rig import PosedCamera, Rig
+from courtside.core.court.registration import load_points, register_court
+from courtside.core.errors import CourtsideError, FormatError
+from courtside.core.geometry.camera import CameraModel
+from courtside.core.geometry.rig import PosedCamera, Rig
+from courtside.core.geometry.rotations import look_at
+from courtside.core.io import load_rig, save_rig
 
 
 def _lines(**kw):

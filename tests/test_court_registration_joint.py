@@ -1,6 +1,6 @@
 """Court registration refined jointly with the stereo calibration's relative pose.
 
-The rig is :func:`core.synth.rally.courtside_rig` (two cameras 13 m apart behind the near
+The rig is :func:`courtside.core.synth.rally.courtside_rig` (two cameras 13 m apart behind the near
 baseline). A "stereo calibration" of it is the true relative pose perturbed by a draw from a
 stated covariance; the clicks are the true projections of the court keypoints plus pixel
 noise. Holding the perturbed relative pose fixed forces both cameras onto a wrong rig; the
@@ -12,19 +12,19 @@ import json
 import numpy as np
 import pytest
 
-from core.cli import main
-from core.court import KEYPOINTS
-from core.court_registration import (
+from courtside.core.cli.main import main
+from courtside.core.court.model import KEYPOINTS
+from courtside.core.court.registration import (
     BUMP_SIGMAS,
     RELATIVE_POSE_FIXED,
     RELATIVE_POSE_JOINT,
     register_court,
 )
-from core.errors import CourtsideError
-from core.geometry import rotation_angle, rotation_from_rvec, rvec_from_rotation
-from core.io import load_rig, save_rig
-from core.rig import PosedCamera, Rig, StereoReport
-from core.synth.rally import courtside_rig
+from courtside.core.errors import CourtsideError
+from courtside.core.geometry.rig import PosedCamera, Rig, StereoReport
+from courtside.core.geometry.rotations import rotation_angle, rotation_from_rvec, rvec_from_rotation
+from courtside.core.io import load_rig, save_rig
+from courtside.core.synth.rally import courtside_rig
 
 TRUE = courtside_rig()
 R_RL = TRUE.cameras[1].R_cam_world @ TRUE.cameras[0].R_cam_world.T

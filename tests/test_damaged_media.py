@@ -12,10 +12,10 @@ import cv2
 import numpy as np
 import pytest
 
-from core.errors import CourtsideError, ImageError
-from core.io.images import MAX_PIXELS, header_size, read_gray, read_images
-from core.review.frames import FrameReader
-from core.tracking.frames import FrameStream
+from courtside.core.errors import CourtsideError, ImageError
+from courtside.core.files.images import MAX_PIXELS, header_size, read_gray, read_images
+from courtside.core.review.frames import FrameReader
+from courtside.core.tracking.frames import FrameStream
 
 SIZE = (160, 120)
 
@@ -196,8 +196,8 @@ def test_frame_stream_reports_a_video_that_ends_early(short_video):
 
 
 def test_tracking_warns_of_a_video_that_ends_early(short_video, tmp_path):
-    from core.synth.rally import courtside_rig
-    from core.tracking.parallel import track_videos
+    from courtside.core.synth.rally import courtside_rig
+    from courtside.core.tracking.parallel import track_videos
 
     rig = courtside_rig(image_size=FrameStream(short_video).size)
     with pytest.raises(CourtsideError) as info:   # no ball in these frames: the error says so

@@ -15,18 +15,20 @@ import cv2
 import numpy as np
 import pytest
 
-import core.synth
-from core import demo
-from core.cli import main
-from core.errors import CancelledError, CourtsideError
-from core.io import load_camera, load_rig
+from courtside.core import synth as core_synth
+from courtside.core.cli import demo as cli_demo
+from courtside.core.cli.main import main
+from courtside.core.demo import cache, scene
+from courtside.core.demo import run as demo
+from courtside.core.errors import CancelledError, CourtsideError
+from courtside.core.io import load_camera, load_rig, rig_file
 
 PAIRS = 8  # the CLI's demo renders 16; 8 keep the test quick and still find the bump
 FIGURES = ("residuals-left.png", "view-rms.png", "split-halves-left.png", "rig-consistency.png",
            "rally-closeup.png", "rally-path.png", "beacons-error-vs-r.png")
 # The review rally (render + track, ~25 s) is shared with the review tests through the
 # user's cache: built once, then loaded.
-REVIEW_CACHE = demo.default_cache_dir()
+REVIEW_CACHE = cache.default_cache_dir()
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +80,7 @@ def test_summary_holds_both_methods_against_the_ground_truth(first_run):
             assert cam["fx"] - s["ground_truth"][side]["fx"] == pytest.approx(
                 cam["error_vs_truth"]["fx"])
         stereo = s["methods"][method]["stereo"]
-        assert stereo["baseline_m"] == pytest.approx(demo.BASELINE_M, rel=0.02)
+        assert stereo["baseline_m"] == pytest.approx(scene.BASELINE_M, rel=0.02)
         assert {"rms_px", "epipolar_px", "baseline_3sigma_m", "rigid", "flagged_pairs"} <= set(
             stereo)
 
@@ -125,7 +127,7 @@ def cli_run(first_run, cache_dir, tmp_path_factory) -> SimpleNamespace:
     stdout = io.StringIO()
     with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(stdout):
         # The command's own defaults (16 pairs, the user's cache) swapped for the test's.
-        mp.setattr(demo, "run_demo",
+        mp.setattr(cli_demo, "run_demo",
                    functools.partial(demo.run_demo, n_pairs=PAIRS, cache_dir=cache_dir,
                                      review_cache_dir=REVIEW_CACHE))
         code = main(["demo", "--out", str(out)])
@@ -180,12 +182,10 @@ def test_a_failed_write_leaves_the_output_folder_as_it_was(first_run, cache_dir,
     out = tmp_path / "existing"
     out.mkdir()
     (out / "notes.txt").write_text("mine")
-    import core.io
-
     def failing_save(path, rig):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(core.io, "save_rig", failing_save)
+    monkeypatch.setattr(rig_file, "save_rig", failing_save)
     with pytest.raises(CourtsideError, match="No space left"):
         demo.run_demo(out, n_pairs=PAIRS, cache_dir=cache_dir, review_cache_dir=REVIEW_CACHE,
                       beacon_trials=2)
@@ -233,7 +233,7 @@ def test_the_beacon_table_compares_the_three_algorithms(first_run):
 
 
 def test_a_failed_render_leaves_no_half_cache(tmp_path, monkeypatch):
-    real_render = core.synth.render_stereo_capture
+    real_render = core_synth.render_stereo_capture
 
     def tiny_render(*args, **kwargs):  # two pairs are enough to start writing
         args = list(args)
@@ -245,14 +245,14 @@ def test_a_failed_render_leaves_no_half_cache(tmp_path, monkeypatch):
         (Path(folder) / "left01.png").write_bytes(b"half an image")
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(core.synth, "render_stereo_capture", tiny_render)
-    monkeypatch.setattr(core.synth, "write_stereo_capture", failing_write)
+    monkeypatch.setattr(core_synth, "render_stereo_capture", tiny_render)
+    monkeypatch.setattr(core_synth, "write_stereo_capture", failing_write)
     with pytest.raises(CourtsideError, match="No space left"):
-        demo.demo_data(demo.demo_scene(PAIRS), tmp_path)
+        cache.demo_data(scene.demo_scene(PAIRS), tmp_path)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_the_cache_folder_is_named_by_the_parameters():
-    assert demo.demo_scene(PAIRS).key == demo.demo_scene(PAIRS).key
-    assert demo.demo_scene(PAIRS).key != demo.demo_scene(PAIRS + 1).key
-    assert demo.default_cache_dir().name.lower() == "courtside"
+    assert scene.demo_scene(PAIRS).key == scene.demo_scene(PAIRS).key
+    assert scene.demo_scene(PAIRS).key != scene.demo_scene(PAIRS + 1).key
+    assert cache.default_cache_dir().name.lower() == "courtside"

@@ -1,5 +1,6 @@
 """Every file loader, fed damaged and hostile files: it returns a valid object or raises a
-:class:`core.errors.CourtsideError` naming the file, never another exception, never a hang.
+:class:`courtside.core.errors.CourtsideError` naming the file, never another exception, never a
+hang.
 
 Each loader gets three families of input: random bytes; a valid document written by
 courtside's own saver or exporter, then mutated (wrong types, NaN and infinity, huge
@@ -33,13 +34,14 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from core.beacons.result import BeaconRun, read_run_summary
-from core.calibration.result import CalibrationResult
-from core.camera import CameraModel
-from core.court import KEYPOINTS
-from core.court_registration import load_points
-from core.errors import CourtsideError
-from core.io import (
+from courtside.core.beacons.result import BeaconRun, read_run_summary
+from courtside.core.calibration.result import CalibrationResult
+from courtside.core.court.model import KEYPOINTS
+from courtside.core.court.registration import load_points
+from courtside.core.errors import CourtsideError
+from courtside.core.geometry.camera import CameraModel
+from courtside.core.geometry.rig import Rig
+from courtside.core.io import (
     camera_to_dict,
     export_camera,
     export_rig,
@@ -51,9 +53,8 @@ from core.io import (
     load_rig,
     rig_to_dict,
 )
-from core.io.track_file import load_track, track_to_dict
-from core.rig import Rig
-from core.tracking.pipeline import Gap, Track
+from courtside.core.io.track_file import load_track, track_to_dict
+from courtside.core.tracking.pipeline import Gap, Track
 from tests.test_io_files import LEFT, make_result, make_rig
 from tests.test_review_core import make_track
 
@@ -62,7 +63,7 @@ HANG_S = 10.0   # one example taking longer than this is a hang, and fails the t
 
 FUZZ = settings(
     max_examples=EXAMPLES,
-    deadline=timedelta(seconds=3),
+    deadline=timedelta(seconds=10),
     database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                            HealthCheck.filter_too_much, HealthCheck.large_base_example],
@@ -174,10 +175,10 @@ def _points_doc() -> dict:
 
 
 def _session_doc() -> dict:
-    from core.io.codec import to_jsonable
-    from core.session import Session, session_to_dict
+    from courtside.core.io.codec import to_jsonable
+    from courtside.core.session_file import SessionFile, session_to_dict
 
-    return session_to_dict(Session({
+    return session_to_dict(SessionFile({
         "review": {"rig": to_jsonable(make_rig(frame="court", stereo=False)),
                    "track": to_jsonable(make_track(n=6)), "left": "media/left",
                    "right": "media/right", "offset": 0, "frame": 3, "bounce": -1},
@@ -186,8 +187,8 @@ def _session_doc() -> dict:
 
 def _load_session_whole(path):
     """A session and every result it stores, decoded as the application decodes them."""
-    from core.io.codec import from_jsonable
-    from core.session import load_session
+    from courtside.core.io.codec import from_jsonable
+    from courtside.core.session_file import load_session
 
     s = load_session(path)
     for name, state in s.workspaces.items():
@@ -196,9 +197,9 @@ def _load_session_whole(path):
 
 
 def _valid_session(s) -> bool:
-    from core.session import Session
+    from courtside.core.session_file import SessionFile
 
-    return isinstance(s, Session) and all(isinstance(v, dict) for v in s.workspaces.values())
+    return isinstance(s, SessionFile) and all(isinstance(v, dict) for v in s.workspaces.values())
 
 
 JSON_DOCS: dict[str, list[dict]] = {

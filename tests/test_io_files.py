@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 import yaml
 
-from core.board_spec import BoardSpec
-from core.calibration.result import CalibrationResult, Intrinsics3Sigma, ViewReport
-from core.camera import CameraModel
-from core.errors import CourtsideError, FormatError, InputFileError
-from core.geometry import rotation_from_rvec
-from core.io import (
+from courtside.core.board.spec import BoardSpec
+from courtside.core.calibration.result import CalibrationResult, Intrinsics3Sigma, ViewReport
+from courtside.core.errors import CourtsideError, FormatError, InputFileError
+from courtside.core.geometry.camera import CameraModel
+from courtside.core.geometry.rig import FlaggedPair, PosedCamera, Rig, StereoReport
+from courtside.core.geometry.rotations import rotation_from_rvec
+from courtside.core.io import (
     atomic_output,
     camera_to_dict,
     export_camera,
@@ -34,7 +35,6 @@ from core.io import (
     write_json,
     write_text_atomic,
 )
-from core.rig import FlaggedPair, PosedCamera, Rig, StereoReport
 
 # --- objects built by hand ----------------------------------------------------------------
 

@@ -8,10 +8,10 @@ import cv2
 import numpy as np
 import pytest
 
-from core.errors import CourtsideError, FormatError, ImageError, InputFileError
-from core.io import save_rig
-from core.io.track_file import load_track, save_track, track_to_dict
-from core.review import (
+from courtside.core.errors import CourtsideError, FormatError, ImageError, InputFileError
+from courtside.core.io import save_rig
+from courtside.core.io.track_file import load_track, save_track, track_to_dict
+from courtside.core.review import (
     DROPPED,
     HIGH_REPROJ,
     NO_BALL,
@@ -30,10 +30,10 @@ from core.review import (
     track_px,
     write_replay_clip,
 )
-from core.review.session import NO_BOUNCE
-from core.synth.rally import courtside_rig
-from core.tracking.line_call import call_bounce
-from core.tracking.pipeline import BounceCall, Gap, Track, TrackPoint
+from courtside.core.review.inputs import NO_BOUNCE
+from courtside.core.synth.rally import courtside_rig
+from courtside.core.tracking.line_call import call_bounce
+from courtside.core.tracking.pipeline import BounceCall, Gap, Track, TrackPoint
 
 SMALL = (320, 180)
 

@@ -7,7 +7,8 @@ import time
 
 import numpy as np
 
-from core.review import open_review, review_demo
+from courtside.core.demo.review import demo_from, review_demo
+from courtside.core.review import open_review
 
 
 def test_review_demo_builds_a_close_call_and_reuses_its_cache(tmp_path):
@@ -34,9 +35,8 @@ def test_review_demo_builds_a_close_call_and_reuses_its_cache(tmp_path):
 
 
 def test_an_incomplete_review_demo_is_not_reused(tmp_path):
-    from core.review.demo import _demo_from
 
     folder = tmp_path / "review-demo-v1"
     (folder / "left").mkdir(parents=True)
     (folder / "truth.json").write_text('{"true_margin_m": -0.004}')
-    assert _demo_from(folder) is None
+    assert demo_from(folder) is None

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from core.errors import CourtsideError
-from core.io import export_camera, export_rig, import_kalibr_yaml, import_ros_yaml
+from courtside.core.errors import CourtsideError
+from courtside.core.io import export_camera, export_rig, import_kalibr_yaml, import_ros_yaml
 from tests.test_io_files import make_result, make_rig
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,15 +10,15 @@ import time
 import numpy as np
 import pytest
 
-import core.session as cs
-from core.errors import FormatError
-from core.io.codec import from_jsonable, to_jsonable
-from core.synth.rally import courtside_rig
-from core.tracking.pipeline import Gap, Track, TrackPoint
+import courtside.core.session_file as cs
+from courtside.core.errors import FormatError
+from courtside.core.io.codec import from_jsonable, to_jsonable
+from courtside.core.synth.rally import courtside_rig
+from courtside.core.tracking.pipeline import Gap, Track, TrackPoint
 
 
 def test_a_session_round_trips_atomically(tmp_path):
-    s = cs.Session({"beacons": {"panel": {"nodes": 120}}})
+    s = cs.SessionFile({"beacons": {"panel": {"nodes": 120}}})
     path = cs.save_session(tmp_path / "s.json", s)
     back = cs.load_session(path)
     assert back.workspaces == s.workspaces and back.path == path
@@ -75,7 +75,7 @@ def test_media_paths_are_relative_to_the_session(tmp_path):
 
 def test_autosave_is_a_sidecar_offered_only_when_newer(tmp_path):
     data = tmp_path / "data"
-    s = cs.Session({"review": {"frame": 7}})
+    s = cs.SessionFile({"review": {"frame": 7}})
     assert cs.find_recovery(None, data) is None
     side = cs.write_autosave(s, data)          # never saved: under the data folder
     assert side.parent == data / "autosave"
@@ -127,8 +127,8 @@ def test_the_codec_refuses_what_it_would_not_write(doc):
 
 def test_an_autosave_written_at_exit_says_so(tmp_path):
     data = tmp_path / "data"
-    cs.write_autosave(cs.Session({"beacons": {}}), data, at_exit=True)
+    cs.write_autosave(cs.SessionFile({"beacons": {}}), data, at_exit=True)
     rec = cs.find_recovery(None, data)
     assert rec is not None and rec.at_exit
-    cs.write_autosave(cs.Session({"beacons": {}}), data)
+    cs.write_autosave(cs.SessionFile({"beacons": {}}), data)
     assert not cs.find_recovery(None, data).at_exit

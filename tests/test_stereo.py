@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from core.board import detect_views
-from core.board_spec import BoardSpec
-from core.calibration.stereo import stereo_calibrate
-from core.camera import CameraModel
-from core.geometry import rotation_angle, rotation_from_rvec
-from core.io.images import read_images
-from core.synth import render_stereo_capture
+from courtside.core.board.detection import detect_views
+from courtside.core.board.spec import BoardSpec
+from courtside.core.calibration.stereo import stereo_calibrate
+from courtside.core.files.images import read_images
+from courtside.core.geometry.camera import CameraModel
+from courtside.core.geometry.rotations import rotation_angle, rotation_from_rvec
+from courtside.core.synth import render_stereo_capture
 
 from .conftest import real_set
 
@@ -22,7 +22,7 @@ R_RL = rotation_from_rvec([0.0, -0.08, 0.0])
 T_RL = np.array([-0.13, 0.002, 0.01])
 
 
-def _calibrate(bumped=()):
+def calibrate_pair(bumped=()):
     cap = render_stereo_capture(LEFT, RIGHT, R_RL, T_RL, BOARD, 12, seed=11,
                                 bumped_pairs=bumped)
     li = [v.image for v in cap.left.views]
@@ -35,7 +35,7 @@ def _calibrate(bumped=()):
 
 @pytest.fixture(scope="module")
 def rigid():
-    return _calibrate()
+    return calibrate_pair()
 
 
 def test_a_rigid_rig_is_recovered_and_reported_rigid(rigid):
@@ -72,7 +72,7 @@ def test_the_rig_file_frame_is_the_left_camera(rigid):
 
 
 def test_bumped_camera_is_reported():
-    st = _calibrate(bumped=(7,))
+    st = calibrate_pair(bumped=(7,))
     assert not st.rig.stereo.rigid
     assert [f.pair for f in st.rig.stereo.flagged_pairs] == [7]
     assert "moved" in st.rig.stereo.flagged_pairs[0].reason

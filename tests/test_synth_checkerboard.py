@@ -8,11 +8,11 @@ import cv2
 import numpy as np
 import pytest
 
-from core.board_spec import BoardSpec
-from core.camera import CameraModel
-from core.errors import CourtsideError
-from core.geometry import rotation_angle, rotation_from_rvec
-from core.synth import (
+from courtside.core.board.spec import BoardSpec
+from courtside.core.errors import CourtsideError
+from courtside.core.geometry.camera import CameraModel
+from courtside.core.geometry.rotations import rotation_angle, rotation_from_rvec
+from courtside.core.synth import (
     default_paper_camera,
     default_wide_camera,
     paper_board,

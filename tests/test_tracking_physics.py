@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from core.camera import CameraModel
-from core.geometry import look_at
-from core.rig import PosedCamera, Rig
-from core.tracking import (
+from courtside.core.geometry.camera import CameraModel
+from courtside.core.geometry.rig import PosedCamera, Rig
+from courtside.core.geometry.rotations import look_at
+from courtside.core.geometry.triangulate import triangulate
+from courtside.core.tracking import (
     BALL_RADIUS,
     DEFAULT_BALL,
     GRAVITY,
@@ -16,7 +17,6 @@ from core.tracking import (
     simulate_flight,
     simulate_shot,
 )
-from core.triangulate import triangulate
 
 FPS = 340.0
 ALPHA = 0.55  # the bounce model's default inertia factor

@@ -8,13 +8,13 @@ import cv2
 import numpy as np
 import pytest
 
-from core.cli import main
-from core.errors import CourtsideError
-from core.io import save_rig
-from core.rig import Rig
-from core.synth.rally import RallyRenderer, courtside_rig
-from core.tracking.physics import simulate_shot
-from core.tracking.pipeline import track_frames
+from courtside.core.cli.main import main
+from courtside.core.errors import CourtsideError
+from courtside.core.geometry.rig import Rig
+from courtside.core.io import save_rig
+from courtside.core.synth.rally import RallyRenderer, courtside_rig
+from courtside.core.tracking.physics import simulate_shot
+from courtside.core.tracking.pipeline import track_frames
 
 RIG = courtside_rig()
 
@@ -112,8 +112,8 @@ def test_a_serve_is_called_against_its_service_box():
     rally = track_frames(RIG, left, right, 340.0)
     serve = track_frames(RIG, left, right, 340.0, serve_box="near_left")
     assert rally.bounces and serve.bounces
-    from core.court import signed_margin
-    from core.tracking.line_call import contact_radius
+    from courtside.core.court.model import signed_margin
+    from courtside.core.tracking.line_call import contact_radius
 
     b = shot.bounces[0]
     r = contact_radius(abs(b.v_in[2]))
@@ -151,7 +151,7 @@ def test_dropped_frames_are_gaps_and_do_not_shift_the_pairing(rally):
 
 
 def test_frame_slots_come_from_file_numbers_and_video_timestamps(tmp_path):
-    from core.tracking.frames import FrameStream
+    from courtside.core.tracking.frames import FrameStream
 
     img = np.full((32, 48, 3), 90, np.uint8)
     for n in (10, 11, 13, 14, 17):
@@ -171,7 +171,7 @@ def test_frame_slots_come_from_file_numbers_and_video_timestamps(tmp_path):
 
 
 def test_pairing_by_slot_reports_drops_and_the_shorter_stream():
-    from core.tracking.sync import SyncReport, pair_by_slot
+    from courtside.core.tracking.sync import SyncReport, pair_by_slot
 
     rep = SyncReport()
     got = list(pair_by_slot([(0, "a"), (1, "b"), (3, "d"), (4, "e")],

@@ -6,7 +6,7 @@ import numpy as np
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QSlider, QVBoxLayout, QWidget
 
-from widgets.image_view import ImageView
+from courtside.widgets.image_view import ImageView
 
 
 def _rgb(image: np.ndarray) -> np.ndarray:

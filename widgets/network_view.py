@@ -16,7 +16,7 @@ an even sample (localized and unlocalized in proportion), with a note saying so;
 beacons are always all drawn, and hovering or clicking picks among all the nodes.
 
 A 2D network is a pyqtgraph plot. A 3D network uses ``pyqtgraph.opengl`` where OpenGL
-works (:func:`widgets.gl_fallback.opengl_available`); elsewhere the x-y projection is
+works (:func:`courtside.widgets.gl_fallback.opengl_available`); elsewhere the x-y projection is
 drawn instead and a note says so (:attr:`NetworkView.is_3d` tells which).
 """
 

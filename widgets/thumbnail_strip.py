@@ -38,7 +38,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from widgets.image_view import numpy_to_qimage
+from courtside.widgets.image_view import numpy_to_qimage
 
 Loader = Callable[[int], np.ndarray]
 ModelIndex = QModelIndex | QPersistentModelIndex

@@ -23,14 +23,14 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.beacons.experiments import VARIABLES
-from core.beacons.multilateration import LINEARIZATIONS
-from core.beacons.paths import PATHS
-from core.beacons.radio import MODELS
-from core.beacons.region import REGIONS
-from core.beacons.spec import ALGORITHMS, RunSpec
+from courtside.core.beacons.experiments import VARIABLES
+from courtside.core.beacons.multilateration import LINEARIZATIONS
+from courtside.core.beacons.paths import PATHS
+from courtside.core.beacons.radio import MODELS
+from courtside.core.beacons.region import REGIONS
+from courtside.core.beacons.spec import ALGORITHMS, RunSpec
 
-from .session import ALGORITHM_LABELS, PARAMETER_LABELS, SweepRequest
+from .view_model import ALGORITHM_LABELS, PARAMETER_LABELS, SweepRequest
 
 THREE_D_ONLY = {"3d-dv-hop", "hierarchy"}
 TWO_D_ONLY = {"dv-hop", "mb-dv-hop", "tmb-dv-hop", "amorphous"}
@@ -305,7 +305,7 @@ class ParameterPanel(QWidget):
     def sweep_request(self) -> SweepRequest:
         """The sweep these fields describe (checked by core before any trial runs)."""
         algs = self.algorithms()
-        from core.beacons import BeaconInputError
+        from courtside.core.beacons import BeaconInputError
 
         if not algs:
             raise BeaconInputError("choose at least one algorithm")

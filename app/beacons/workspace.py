@@ -31,14 +31,14 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.errors import CourtsideError
-from widgets.network_view import NetworkPicture, NetworkView
-from widgets.sweep_plots import CdfPlot, StatsVsParameterPlot
+from courtside.core.errors import CourtsideError
+from courtside.widgets.network_view import NetworkPicture, NetworkView
+from courtside.widgets.sweep_plots import CdfPlot, StatsVsParameterPlot
 
 from .parameter_panel import ParameterPanel
-from .session import (
+from .view_model import (
     INLINE_BUDGET,
-    BeaconSession,
+    BeaconModel,
     RunBundle,
     label,
     run_cost,
@@ -75,13 +75,13 @@ class BeaconWorkspace(QWidget):
     ----------
     window : MainWindow
         Its ``run_task``, status bar and ``show_error`` are used.
-    session : BeaconSession, optional
+    model : BeaconModel, optional
     """
 
-    def __init__(self, window, session: BeaconSession | None = None) -> None:
+    def __init__(self, window, model: BeaconModel | None = None) -> None:
         super().__init__()
         self.window = window
-        self.session = session or BeaconSession(self)
+        self.model = model or BeaconModel(self)
         self.panel = ParameterPanel()
         self.run_button = QPushButton("Run (one network)")
         self.run_button.setToolTip("localize one network with every chosen algorithm")
@@ -154,10 +154,10 @@ class BeaconWorkspace(QWidget):
         self.shown_algorithm.currentIndexChanged.connect(self._draw_network)
         self.network_view.nodeClicked.connect(self.inspect)
         self.network_view.nodeHovered.connect(self._hovered)
-        self.session.runChanged.connect(self._on_run)
-        self.session.sweepReset.connect(self._on_sweep_reset)
-        self.session.sweepUpdated.connect(self._on_sweep_update)
-        self.session.sweepFinished.connect(self._on_sweep_finished)
+        self.model.runChanged.connect(self._on_run)
+        self.model.sweepReset.connect(self._on_sweep_reset)
+        self.model.sweepUpdated.connect(self._on_sweep_update)
+        self.model.sweepFinished.connect(self._on_sweep_finished)
         if hasattr(window, "busyChanged"):
             window.busyChanged.connect(self._busy)
 
@@ -206,7 +206,7 @@ class BeaconWorkspace(QWidget):
         """The first time it is shown, the workspace runs its default network, so that an
         analyst never meets an empty plot."""
         super().showEvent(event)
-        if self.session.bundle is None and not getattr(self, "_first_run", False):
+        if self.model.bundle is None and not getattr(self, "_first_run", False):
             self._first_run = True
             QTimer.singleShot(0, self.run_one)
 
@@ -227,14 +227,14 @@ class BeaconWorkspace(QWidget):
             except CourtsideError as exc:
                 self._failed("Run", str(exc))
                 return
-            self.session.set_bundle(bundle)
+            self.model.set_bundle(bundle)
             return
         self.window.run_task(f"localizing {specs[0].nodes:,} nodes", run_networks, specs,
-                             on_done=self.session.set_bundle,
+                             on_done=self.model.set_bundle,
                              on_failed=lambda m: self._failed("Run", m))
 
     def _on_run(self) -> None:
-        b = self.session.bundle
+        b = self.model.bundle
         assert b is not None
         self.shown_algorithm.blockSignals(True)
         self.shown_algorithm.clear()
@@ -264,7 +264,7 @@ class BeaconWorkspace(QWidget):
         self.tabs.setCurrentIndex(0)
 
     def _draw_network(self) -> None:
-        b = self.session.bundle
+        b = self.model.bundle
         a = self.shown_algorithm.currentData()
         if b is None or a is None:
             return
@@ -283,7 +283,7 @@ class BeaconWorkspace(QWidget):
 
     def inspect(self, index: int) -> str:
         """Show (and return) what core computed for node ``index``."""
-        b = self.session.bundle
+        b = self.model.bundle
         a = self.shown_algorithm.currentData()
         if b is None or a is None:
             return ""
@@ -314,21 +314,21 @@ class BeaconWorkspace(QWidget):
         except CourtsideError as exc:
             self._failed("Sweep", str(exc))
             return
-        self.session.begin_sweep(request)
+        self.model.begin_sweep(request)
         self.window.run_task(
             f"sweep: {request.total:,} trials", run_sweep, request,
-            on_trial=self.session.relay.trial.emit, on_done=self.session.finish_sweep,
+            on_trial=self.model.relay.trial.emit, on_done=self.model.finish_sweep,
             on_failed=self._sweep_failed,
-            on_cancelled=lambda: self.session.stop_sweep("cancelled"))
+            on_cancelled=lambda: self.model.stop_sweep("cancelled"))
         self.tabs.setCurrentIndex(1)
 
     def _sweep_failed(self, message: str) -> None:
         first = message.splitlines()[0] if message else "failed"
-        self.session.stop_sweep("failed", first)
+        self.model.stop_sweep("failed", first)
         self.window.show_error("Sweep", message)
 
     def _on_sweep_reset(self) -> None:
-        r = self.session.request
+        r = self.model.request
         assert r is not None
         names = [label(a) for a in r.algorithms]
         x_label = self.panel.x_label() if self.panel.vary.currentText() == r.vary else r.vary
@@ -340,7 +340,7 @@ class BeaconWorkspace(QWidget):
         self._say(f"sweep of {r.total:,} trials started")
 
     def _on_sweep_update(self, new: list) -> None:
-        s = self.session.summary
+        s = self.model.summary
         assert s is not None
         rows = defaultdict(list)
         for row in s.rows:
@@ -357,22 +357,22 @@ class BeaconWorkspace(QWidget):
             tr = [o.trial for o in os_]
             self.error_plot.add_points(a, vi, tr, [o.mean_error_r for o in os_])
             self.coverage_plot.add_points(a, vi, tr, [o.coverage for o in os_])
-        total = self.session.request.total if self.session.request else 0
-        self.status.setText(f"sweep: {len(self.session.outcomes):,} of {total:,} trials in")
+        total = self.model.request.total if self.model.request else 0
+        self.status.setText(f"sweep: {len(self.model.outcomes):,} of {total:,} trials in")
 
     def _on_sweep_finished(self, how: str) -> None:
         self._on_sweep_update([])
-        partial = self.session.partial
+        partial = self.model.partial
         for plot in (self.error_plot, self.coverage_plot):
             plot.set_partial(partial)
-        s = self.session.summary
+        s = self.model.summary
         if how == "done":
             best = []
             assert s is not None
             for a in dict.fromkeys(r.algorithm for r in s.rows):
                 means = [r.error[0] for r in s.rows if r.algorithm == a]
                 best.append(f"{label(a)} " + " / ".join(f"{m:.3f}" for m in means))
-            self._say(f"sweep done: {len(self.session.outcomes):,} trials; average error "
+            self._say(f"sweep done: {len(self.model.outcomes):,} trials; average error "
                       f"(fraction of R) per value: " + "; ".join(best))
         else:
             self._say(f"<b>PARTIAL</b> sweep: {partial}; the plots show the finished "

@@ -18,8 +18,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.board_spec import BoardSpec
-from core.errors import CourtsideError
+from courtside.core.board.spec import BoardSpec
+from courtside.core.errors import CourtsideError
 
 
 def board_drawing(board: BoardSpec, px_per_square: int = 28) -> np.ndarray:
@@ -46,7 +46,7 @@ class BoardPage(QWidget):
     def __init__(self, workspace) -> None:
         super().__init__()
         self.ws = workspace
-        s = workspace.session
+        s = workspace.model
         self.cols = QSpinBox(minimum=2, maximum=40, value=s.board.cols)
         self.rows = QSpinBox(minimum=2, maximum=40, value=s.board.rows)
         self.square = QDoubleSpinBox(minimum=1.0, maximum=500.0, decimals=2, suffix=" mm",
@@ -94,7 +94,7 @@ class BoardPage(QWidget):
 
     def _changed(self) -> None:
         b = self.board()
-        self.ws.session.set_board(b)
+        self.ws.model.set_board(b)
         img = np.ascontiguousarray(board_drawing(b))
         q = QImage(img.data, img.shape[1], img.shape[0], 3 * img.shape[1],
                    QImage.Format.Format_RGB888).copy()
@@ -116,7 +116,7 @@ class BoardPage(QWidget):
             self.export_to(path, kind)
 
     def export_to(self, path: str, kind: str) -> bool:
-        from core.capture.printable_board import save_board_pdf, save_board_png
+        from courtside.core.capture.printable_board import save_board_pdf, save_board_png
 
         try:
             if kind == "pdf":

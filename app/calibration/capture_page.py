@@ -26,14 +26,14 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.board import detect_corners_fast
-from core.errors import CourtsideError
-from core.io.images import expand_image_paths
-from widgets.heatmap import HeatmapView
-from widgets.image_view import ImageView
+from courtside.core.board.detection import detect_corners_fast
+from courtside.core.errors import CourtsideError
+from courtside.core.files.images import expand_image_paths
+from courtside.widgets.heatmap import HeatmapView
+from courtside.widgets.image_view import ImageView
 
 from ..worker import Worker, start
-from .session import detect_all
+from .view_model import detect_all
 
 
 class LivePreview(QObject):
@@ -105,7 +105,7 @@ class LivePreview(QObject):
         if not self.timer.isActive():
             return
         if self.auto is None:
-            from core.capture.auto_capture import AutoCapture
+            from courtside.core.capture.auto_capture import AutoCapture
 
             self.auto = AutoCapture(self.board, (img.shape[1], img.shape[0]))
         decision = self.auto.feed(time.monotonic(), det.corners if det.found else None)
@@ -123,13 +123,13 @@ class CapturePage(QWidget):
     def __init__(self, workspace) -> None:
         super().__init__()
         self.ws = workspace
-        self.session = workspace.session
+        self.model = workspace.model
         self.live: LivePreview | None = None
         # cameras
         self.mono = QRadioButton("One camera")
         self.pair = QRadioButton("Stereo pair (left and right)")
-        self.mono.setChecked(len(self.session.cameras) == 1)
-        self.pair.setChecked(len(self.session.cameras) == 2)
+        self.mono.setChecked(len(self.model.cameras) == 1)
+        self.pair.setChecked(len(self.model.cameras) == 2)
         grp = QButtonGroup(self)
         grp.addButton(self.mono)
         grp.addButton(self.pair)
@@ -211,7 +211,7 @@ class CapturePage(QWidget):
                                   if self.live else None)
         self.detect.clicked.connect(self.detect_views)
         self.clear.clicked.connect(self._clear)
-        self.session.viewsChanged.connect(self._update)
+        self.model.viewsChanged.connect(self._update)
         self._last_frame = None
         self._rate_timer = QTimer(self)
         self._rate_timer.setInterval(1000)
@@ -222,24 +222,24 @@ class CapturePage(QWidget):
 
     # cameras ------------------------------------------------------------------------
     def _camera_count(self, pair: bool) -> None:
-        if any(len(c) for c in self.session.cameras):
+        if any(len(c) for c in self.model.cameras):
             self.ws.window.statusBar().showMessage(
                 "changing between one camera and a pair starts a new capture", 6000)
-        self.session.set_camera_count(2 if pair else 1)
+        self.model.set_camera_count(2 if pair else 1)
 
     def _update(self) -> None:
-        names = [c.name for c in self.session.cameras]
+        names = [c.name for c in self.model.cameras]
         if [self.target.itemText(i) for i in range(self.target.count())] != names:
             self.target.clear()
             self.target.addItems(names)
         parts = []
-        for c in self.session.cameras:
+        for c in self.model.cameras:
             found = sum(1 for d in c.detections if d is not None and d.found)
             pending = sum(1 for d in c.detections if d is None)
             parts.append(f"{c.name}: {len(c)} views, board found in {found}"
                          + (f", {pending} not detected yet" if pending else ""))
         self.counts.setText(";  ".join(parts))
-        self.detect.setEnabled(any(len(c) for c in self.session.cameras))
+        self.detect.setEnabled(any(len(c) for c in self.model.cameras))
         self.update_coverage()
 
     # sources ------------------------------------------------------------------------
@@ -257,22 +257,22 @@ class CapturePage(QWidget):
             self.ws.window.show_error("Add images", str(exc))
             return 0
         added = 0
-        if camera is None and len(self.session.cameras) == 2:
+        if camera is None and len(self.model.cameras) == 2:
             left = [p for p in paths if p.name.lower().startswith("left")]
             right = [p for p in paths if p.name.lower().startswith("right")]
             if left and len(left) == len(right):
                 for p in left:
-                    self.session.camera("left").add(p.name, None, p)
+                    self.model.camera("left").add(p.name, None, p)
                 for p in right:
-                    self.session.camera("right").add(p.name, None, p)
+                    self.model.camera("right").add(p.name, None, p)
                 added = len(left) + len(right)
         if not added:
-            cam = self.session.camera(camera or self.target.currentText() or "left")
+            cam = self.model.camera(camera or self.target.currentText() or "left")
             for p in paths:
                 cam.add(p.name, None, p)
             added = len(paths)
         self.ws.window.add_recent(str(folder))
-        self.session.viewsChanged.emit()
+        self.model.viewsChanged.emit()
         self.detect_views()
         return added
 
@@ -282,23 +282,23 @@ class CapturePage(QWidget):
             self.add_video_frames(path, self.n_frames.value())
 
     def add_video_frames(self, path: str, n: int) -> int:
-        from core.capture.sources import sample_frames
+        from courtside.core.capture.sources import sample_frames
 
         try:
             frames = sample_frames(path, n)
         except CourtsideError as exc:
             self.ws.window.show_error("Sample a video", str(exc))
             return 0
-        cam = self.session.camera(self.target.currentText() or "left")
+        cam = self.model.camera(self.target.currentText() or "left")
         stem = Path(path).stem
         for k, f in enumerate(frames):
             cam.add(f"{stem}#{k + 1:03d}", f)
-        self.session.viewsChanged.emit()
+        self.model.viewsChanged.emit()
         self.detect_views()
         return len(frames)
 
     def find_cameras(self, quiet: bool = False) -> list[int]:
-        from core.capture.sources import list_cameras
+        from courtside.core.capture.sources import list_cameras
 
         found = list_cameras()
         self.devices.clear()
@@ -321,7 +321,7 @@ class CapturePage(QWidget):
         if self.live is not None:
             self.live.stop("stopped by you")
             return
-        from core.capture.sources import CameraSource
+        from courtside.core.capture.sources import CameraSource
 
         text = self.devices.currentText()
         if not text.startswith("camera "):
@@ -337,7 +337,7 @@ class CapturePage(QWidget):
     def _ask_live_video(self) -> None:
         path, _ = QFileDialog.getOpenFileName(self, "Video of the board")
         if path:
-            from core.capture.sources import VideoFileSource
+            from courtside.core.capture.sources import VideoFileSource
 
             try:
                 self.start_live(VideoFileSource(path))
@@ -347,7 +347,7 @@ class CapturePage(QWidget):
     def start_live(self, source) -> LivePreview:
         if self.live is not None:
             self.live.stop("replaced")
-        self.live = LivePreview(self.session.board, source)
+        self.live = LivePreview(self.model.board, source)
         self.live.auto_capture = self.auto.isChecked()
         self.live.frame.connect(self._show_frame)
         self.live.captured.connect(self._captured)
@@ -364,19 +364,19 @@ class CapturePage(QWidget):
         self.preview.set_message("")
         self.preview.set_image(img)
         self.preview.set_corners(det.corners if det is not None and det.found else None,
-                                 self.session.board.cols)
+                                 self.model.board.cols)
 
     def _captured(self, img, corners) -> None:
-        from core.board import Detection
+        from courtside.core.board.detection import Detection
 
-        cam = self.session.camera(self.target.currentText() or "left")
+        cam = self.model.camera(self.target.currentText() or "left")
         i = cam.add(f"capture{len(cam) + 1:03d}", img.copy())
         if corners is not None:
             # Provisional: the preview's fast corners; all views are detected again with the
             # full detector when the preview stops.
             cam.detections[i] = Detection(cam.names[i], np.asarray(corners, float), None,
                                           "fast")
-        self.session.viewsChanged.emit()
+        self.model.viewsChanged.emit()
         self.ws.window.statusBar().showMessage(f"captured view {len(cam)} of {cam.name}", 3000)
         self.update_guidance()
 
@@ -393,7 +393,7 @@ class CapturePage(QWidget):
         self.ws.window.statusBar().showMessage(f"live preview: {reason}", 8000)
         if self._last_frame is None:
             self.preview.set_message(f"No preview: {reason}")
-        if any(d is None or d.detector == "fast" for c in self.session.cameras
+        if any(d is None or d.detector == "fast" for c in self.model.cameras
                for d in c.detections):
             self.detect_views()
 
@@ -407,25 +407,25 @@ class CapturePage(QWidget):
     def detect_views(self) -> None:
         if self.ws.window.busy:
             return
-        self.ws.window.run_task("detecting corners", detect_all, self.session.board,
-                                self.session.cameras, on_done=self._detected)
+        self.ws.window.run_task("detecting corners", detect_all, self.model.board,
+                                self.model.cameras, on_done=self._detected)
 
     def _detected(self, detections) -> None:
-        self.session.apply_detections(detections)
-        missing = [f"{c.name} {c.names[i]}" for c in self.session.cameras
+        self.model.apply_detections(detections)
+        missing = [f"{c.name} {c.names[i]}" for c in self.model.cameras
                    for i, d in enumerate(c.detections) if d is not None and not d.found]
-        if missing and all(not d.found for c in self.session.cameras for d in c.detections
+        if missing and all(not d.found for c in self.model.cameras for d in c.detections
                            if d is not None):
-            b = self.session.board
+            b = self.model.board
             self.ws.window.show_error(
                 "Board not found", f"No {b.cols}x{b.rows} board was found in any view. Check "
                 "the inner-corner counts in the Board step (9x6 for a 10x7-square board).")
         self.update_guidance()
 
     def update_coverage(self) -> None:
-        from core.capture.coverage import coverage_map
+        from courtside.core.capture.coverage import coverage_map
 
-        cam = self.session.camera(self.target.currentText() or self.session.cameras[0].name)
+        cam = self.model.camera(self.target.currentText() or self.model.cameras[0].name)
         size = cam.size or (640, 480)
         corners = [d.corners for d in cam.detections if d is not None and d.found]
         cov = coverage_map(corners, size)
@@ -440,17 +440,17 @@ class CapturePage(QWidget):
     def update_guidance(self) -> None:
         """Advice from the engine on the next pose that most reduces the uncertainty of fx
         and cx (a quick default calibration of the views so far gives the estimate)."""
-        from core.calibration.pipeline import calibrate
-        from core.capture.guidance import suggest_next_view
-        from core.errors import CalibrationError
+        from courtside.core.calibration.pipeline import calibrate
+        from courtside.core.capture.guidance import suggest_next_view
+        from courtside.core.errors import CalibrationError
 
-        cam = self.session.camera(self.target.currentText() or self.session.cameras[0].name)
+        cam = self.model.camera(self.target.currentText() or self.model.cameras[0].name)
         size = cam.size or (640, 480)
         found = [d for d in cam.detections if d is not None and d.found]
         kwargs: dict = {"corners": [d.corners for d in found]}
         if len(found) >= 3:
             try:
-                res = calibrate(found, self.session.board, size, method="default")
+                res = calibrate(found, self.model.board, size, method="default")
                 kwargs = dict(camera=res.camera, corners=list(res.corners),
                               R_cam_board=list(res.R_cam_board),
                               t_cam_board=list(res.t_cam_board),
@@ -458,7 +458,7 @@ class CapturePage(QWidget):
             except CalibrationError:
                 kwargs = dict(corners=[d.corners for d in found])
         try:
-            g = suggest_next_view(self.session.board, size, **kwargs)
+            g = suggest_next_view(self.model.board, size, **kwargs)
         except CourtsideError as exc:
             self.advice.setText(str(exc))
             return
@@ -469,7 +469,7 @@ class CapturePage(QWidget):
 
     def show_tilts(self, R_cam_board) -> None:
         """Which tilt directions the views cover, from the engine's poses."""
-        from core.capture.coverage import TILT_BINS, tilt_coverage
+        from courtside.core.capture.coverage import TILT_BINS, tilt_coverage
 
         if not R_cam_board:
             self.tilts.setText("<b>Tilts</b>: known once 3 views are calibrated")
@@ -485,4 +485,4 @@ class CapturePage(QWidget):
     def _clear(self) -> None:
         if self.live is not None:
             self.live.stop("views removed")
-        self.session.set_camera_count(len(self.session.cameras))
+        self.model.set_camera_count(len(self.model.cameras))

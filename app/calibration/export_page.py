@@ -16,8 +16,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.errors import CourtsideError
-from core.io import export_camera, export_rig, save_camera, save_rig
+from courtside.core.errors import CourtsideError
+from courtside.core.io import export_camera, export_rig, save_camera, save_rig
 
 FORMATS = (("courtside", "courtside JSON", "json"), ("opencv", "OpenCV YAML", "yaml"),
            ("ros", "ROS camera_info", "yaml"), ("kalibr", "Kalibr camchain", "yaml"),
@@ -28,7 +28,7 @@ class ExportPage(QWidget):
     def __init__(self, workspace) -> None:
         super().__init__()
         self.ws = workspace
-        self.session = workspace.session
+        self.model = workspace.model
         self.method = QComboBox()
         self.method.addItems(["refined", "default"])
         self.what = QComboBox()
@@ -53,7 +53,7 @@ class ExportPage(QWidget):
         lay.addLayout(top)
         lay.addLayout(grid)
         lay.addWidget(self.log, 1)
-        self.session.resultsChanged.connect(self.refresh)
+        self.model.resultsChanged.connect(self.refresh)
         self.what.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToContents)
         self.what.setMinimumContentsLength(14)
         ws_window = workspace.window
@@ -64,7 +64,7 @@ class ExportPage(QWidget):
         self.refresh()
 
     def refresh(self) -> None:
-        out = self.session.outcome
+        out = self.model.outcome
         items = []
         if out is not None:
             if out.stereo:
@@ -76,7 +76,7 @@ class ExportPage(QWidget):
             b.setEnabled(bool(items))
 
     def _ask(self, fmt: str) -> None:
-        if self.session.outcome is None:
+        if self.model.outcome is None:
             self.ws.window.statusBar().showMessage("nothing to export yet: calibrate first", 5000)
             return
         ext = dict((f, e) for f, _, e in FORMATS)[fmt]
@@ -86,7 +86,7 @@ class ExportPage(QWidget):
 
     def export_to(self, fmt: str, path: str) -> list[Path]:
         """Export the chosen item; errors go to the log and a dialog, never a crash."""
-        out = self.session.outcome
+        out = self.model.outcome
         method = self.method.currentText()
         what = self.what.currentText()
         try:

@@ -19,15 +19,15 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.calibration.result import CalibrationResult
-from widgets.blend_view import BlendView
-from widgets.board_3d_view import Board3DView
-from widgets.heatmap import HeatmapView
-from widgets.parameter_table import ParameterTable
-from widgets.residual_plot import ResidualScatter
-from widgets.rms_bars import ViewRmsBars
+from courtside.core.calibration.result import CalibrationResult
+from courtside.widgets.blend_view import BlendView
+from courtside.widgets.board_3d_view import Board3DView
+from courtside.widgets.heatmap import HeatmapView
+from courtside.widgets.parameter_table import ParameterTable
+from courtside.widgets.residual_plot import ResidualScatter
+from courtside.widgets.rms_bars import ViewRmsBars
 
-from .session import run_calibration
+from .view_model import run_calibration
 
 
 def comparison_rows(a: CalibrationResult, b: CalibrationResult):
@@ -62,7 +62,7 @@ class CalibratePage(QWidget):
     def __init__(self, workspace) -> None:
         super().__init__()
         self.ws = workspace
-        self.session = workspace.session
+        self.model = workspace.model
         self.button = QPushButton("Calibrate (default and refined)")
         self.button.setMinimumHeight(36)
         self.summary = QLabel()
@@ -76,31 +76,31 @@ class CalibratePage(QWidget):
         lay.addWidget(self.button)
         lay.addWidget(self.log, 1)
         self.button.clicked.connect(self.start)
-        self.session.viewsChanged.connect(self._update)
-        self.session.resultsChanged.connect(self._update)
+        self.model.viewsChanged.connect(self._update)
+        self.model.resultsChanged.connect(self._update)
         workspace.window.busyChanged.connect(lambda busy: self.button.setEnabled(not busy))
         self._update()
 
     def _update(self) -> None:
-        ok, why = self.session.can_calibrate()
-        counts = ", ".join(f"{c.name}: {self.session.usable_count(c.name)} usable views"
-                           for c in self.session.cameras)
+        ok, why = self.model.can_calibrate()
+        counts = ", ".join(f"{c.name}: {self.model.usable_count(c.name)} usable views"
+                           for c in self.model.cameras)
         self.summary.setText(counts + ("" if ok else f"<br><span style='color:#b00'>{why}"
                                                        f"</span>"))
         self.button.setEnabled(ok and not self.ws.window.busy)
 
     def start(self) -> None:
-        ok, why = self.session.can_calibrate()
+        ok, why = self.model.can_calibrate()
         if not ok:
             self.ws.window.show_error("Calibrate", why)
             return
         self.log.appendPlainText("calibrating ...")
-        self.ws.window.run_task("calibrating", run_calibration, self.session.board,
-                                self.session.cameras, on_done=self._done,
+        self.ws.window.run_task("calibrating", run_calibration, self.model.board,
+                                self.model.cameras, on_done=self._done,
                                 on_failed=self._failed, on_cancelled=self._cancelled)
 
     def _done(self, outcome) -> None:
-        self.session.set_outcome(outcome)
+        self.model.set_outcome(outcome)
         for cam, res in outcome.results.items():
             for method, r in res.items():
                 self.log.appendPlainText(f"{cam} {method}: RMS {r.rms_px:.4f} px, fx "
@@ -123,7 +123,7 @@ class ResultsPage(QWidget):
     def __init__(self, workspace) -> None:
         super().__init__()
         self.ws = workspace
-        self.session = workspace.session
+        self.model = workspace.model
         self.camera = QComboBox()
         self.table = ParameterTable()
         self.scatter_default = ResidualScatter()
@@ -179,7 +179,7 @@ class ResultsPage(QWidget):
         self._stale: set[int] = set()
         self.tabs.currentChanged.connect(self._draw_tab)
         self.camera.currentTextChanged.connect(lambda _: self.refresh())
-        self.session.resultsChanged.connect(self.refresh)
+        self.model.resultsChanged.connect(self.refresh)
         self.scatter_default.pointClicked.connect(lambda v, c: self._open(v, c, "default"))
         self.scatter_refined.pointClicked.connect(lambda v, c: self._open(v, c, "refined"))
         self.bars.viewClicked.connect(lambda v: self._open_view(v))
@@ -188,7 +188,7 @@ class ResultsPage(QWidget):
         self.refresh()
 
     def result(self, method: str) -> CalibrationResult | None:
-        out = self.session.outcome
+        out = self.model.outcome
         name = self.camera.currentText()
         if out is None or name not in out.results:
             return None
@@ -197,7 +197,7 @@ class ResultsPage(QWidget):
     def refresh(self) -> None:
         """Mark every tab out of date and draw the one in view (drawing all of them at once
         would stall the event loop for half a second on a big capture)."""
-        out = self.session.outcome
+        out = self.model.outcome
         names = list(out.results) if out else []
         if [self.camera.itemText(i) for i in range(self.camera.count())] != names:
             self.camera.blockSignals(True)
@@ -245,19 +245,19 @@ class ResultsPage(QWidget):
         self.bars.set_threshold(1.15 * worst)
 
     def _draw_boards(self, a: CalibrationResult, b: CalibrationResult) -> None:
-        obj = self.session.board.object_points()
+        obj = self.model.board.object_points()
         boards = [obj @ R.T + t for R, t in zip(b.R_cam_board, b.t_cam_board, strict=True)]
         self.boards.set_data(boards, list(b.used_images),
                              frustum_size=0.5 * float(np.median([t[2] for t in b.t_cam_board])))
 
     def _draw_blend(self, a: CalibrationResult, b: CalibrationResult) -> None:
-        cam = self.session.camera(self.camera.currentText())
+        cam = self.model.camera(self.camera.currentText())
         self.blend_view.setMaximum(max(1, len(cam)))
         self._show_blend()
         self.blend.set_blend(100)
 
     def _draw_split(self, a: CalibrationResult, b: CalibrationResult) -> None:
-        rep = self.session.outcome.split.get(self.camera.currentText())
+        rep = self.model.outcome.split.get(self.camera.currentText())
         if isinstance(rep, str):
             self.verdict.setText(f"Split halves not possible: {rep}")
         elif rep is not None:
@@ -266,7 +266,7 @@ class ResultsPage(QWidget):
                                  "projections differ across the image.")
             self.split.set_data(rep.u, rep.v, rep.difference_px,
                                 "difference between the halves' projections", units="px",
-                                label="difference", image_size=self.session.camera(
+                                label="difference", image_size=self.model.camera(
                                     self.camera.currentText()).size)
 
     @staticmethod
@@ -294,7 +294,7 @@ class ResultsPage(QWidget):
             return
         import cv2
 
-        cam = self.session.camera(self.camera.currentText())
+        cam = self.model.camera(self.camera.currentText())
         i = self.blend_view.value() - 1
         if i >= len(cam):
             return
@@ -321,13 +321,13 @@ class ResultsPage(QWidget):
         if not above:
             self.ws.window.statusBar().showMessage("no view is above the line", 5000)
             return
-        remaining = self.session.usable_count(cam) - sum(
-            1 for i in above if self.session.camera(cam).accepted[i])
+        remaining = self.model.usable_count(cam) - sum(
+            1 for i in above if self.model.camera(cam).accepted[i])
         if remaining < 3:
             self.ws.window.show_error(
                 "Exclude views", f"excluding {len(above)} views would leave {remaining} usable "
                 "views; at least 3 are needed. Lower the line less, or capture more views.")
             return
         for i in above:
-            self.session.set_accepted(cam, i, False)
+            self.model.set_accepted(cam, i, False)
         self.ws.calibrate_page.start()

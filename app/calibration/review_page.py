@@ -16,18 +16,18 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.board import detect_corners
-from core.errors import CourtsideError
-from core.io.images import read_gray
-from widgets.image_view import ImageView
-from widgets.thumbnail_strip import ThumbnailStrip
+from courtside.core.board.detection import detect_corners
+from courtside.core.errors import CourtsideError
+from courtside.core.files.images import read_gray
+from courtside.widgets.image_view import ImageView
+from courtside.widgets.thumbnail_strip import ThumbnailStrip
 
 
 class ReviewPage(QWidget):
     def __init__(self, workspace) -> None:
         super().__init__()
         self.ws = workspace
-        self.session = workspace.session
+        self.model = workspace.model
         self.camera = QComboBox()
         self.strip = ThumbnailStrip()
         self.strip.setFixedHeight(128)
@@ -67,16 +67,16 @@ class ReviewPage(QWidget):
         self.redetect.clicked.connect(self._redetect)
         self.magnify.valueChanged.connect(lambda _: self.show_view(self.current))
         self.method.currentTextChanged.connect(lambda _: self.show_view(self.current))
-        self.session.viewsChanged.connect(self.refresh)
-        self.session.resultsChanged.connect(lambda: self.show_view(self.current))
+        self.model.viewsChanged.connect(self.refresh)
+        self.model.resultsChanged.connect(lambda: self.show_view(self.current))
         self.refresh()
 
     def cam(self):
-        name = self.camera.currentText() or self.session.cameras[0].name
-        return self.session.camera(name)
+        name = self.camera.currentText() or self.model.cameras[0].name
+        return self.model.camera(name)
 
     def refresh(self) -> None:
-        names = [c.name for c in self.session.cameras]
+        names = [c.name for c in self.model.cameras]
         if [self.camera.itemText(i) for i in range(self.camera.count())] != names:
             self.camera.blockSignals(True)
             self.camera.clear()
@@ -134,7 +134,7 @@ class ReviewPage(QWidget):
 
     def _result_for(self, cam_name: str, index: int):
         """The residuals of view ``index`` in the chosen method's result, if it was used."""
-        out = self.session.outcome
+        out = self.model.outcome
         if out is None or cam_name not in out.results:
             return None, None
         res = out.results[cam_name][self.method.currentText()]
@@ -155,7 +155,7 @@ class ReviewPage(QWidget):
         self.view.set_message("" if img is not None else
                               f"{cam.names[i]}: {d.reason if d is not None else 'unreadable'}")
         self.view.set_corners(d.corners if d is not None and d.found else None,
-                              self.session.board.cols)
+                              self.model.board.cols)
         fitted, report = self._result_for(cam.name, i)
         if fitted is not None:
             corners, res = fitted
@@ -199,20 +199,20 @@ class ReviewPage(QWidget):
 
     def _accept_toggled(self, on: bool) -> None:
         if self.current >= 0:
-            self.session.set_accepted(self.cam().name, self.current, on)
+            self.model.set_accepted(self.cam().name, self.current, on)
 
     def _redetect(self) -> None:
         cam, i = self.cam(), self.current
         if i < 0 or cam.image_safe(i) is None:
             return
-        det = detect_corners(cam.image(i), self.session.board,
+        det = detect_corners(cam.image(i), self.model.board,
                              detector=self.redetect.property("other"), name=cam.names[i])
         if not det.found:
             self.ws.window.statusBar().showMessage(
                 f"{cam.names[i]}: the {self.redetect.property('other')} detector found no "
                 f"board either ({det.reason})", 8000)
             return
-        self.session.set_detection(cam.name, i, det)
+        self.model.set_detection(cam.name, i, det)
 
     def keyPressEvent(self, event) -> None:
         if event.key() in (Qt.Key.Key_Left, Qt.Key.Key_Right) and self.current >= 0:

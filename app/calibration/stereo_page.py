@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QSpinBox, QVBoxLayout, QWidget
 
-from core.calibration.rectify import rectify
-from core.epipolar import epipolar_lines_in_left, epipolar_lines_in_right
-from core.geometry import rvec_from_rotation
-from widgets.image_view import ImageView
-from widgets.parameter_table import ParameterTable
+from courtside.core.calibration.rectify import rectify
+from courtside.core.geometry.epipolar import epipolar_lines_in_left, epipolar_lines_in_right
+from courtside.core.geometry.rotations import rvec_from_rotation
+from courtside.widgets.image_view import ImageView
+from courtside.widgets.parameter_table import ParameterTable
 
 
 def stereo_rows(st):
@@ -40,7 +40,7 @@ class StereoPage(QWidget):
     def __init__(self, workspace) -> None:
         super().__init__()
         self.ws = workspace
-        self.session = workspace.session
+        self.model = workspace.model
         self.method = QComboBox()
         self.method.addItems(["refined", "default"])
         self.pair = QSpinBox(minimum=1, maximum=1)
@@ -72,19 +72,19 @@ class StereoPage(QWidget):
         self.view_kind.currentIndexChanged.connect(lambda _: self.show_pair())
         self.left.pointClicked.connect(lambda u, v: self.epipolar("left", u, v))
         self.right.pointClicked.connect(lambda u, v: self.epipolar("right", u, v))
-        self.session.resultsChanged.connect(self.refresh)
+        self.model.resultsChanged.connect(self.refresh)
         self.rect = None
         self.refresh()
 
     def stereo(self):
-        out = self.session.outcome
+        out = self.model.outcome
         if out is None or out.stereo is None:
             return None
         return out.stereo[self.method.currentText()]
 
     def refresh(self) -> None:
         st = self.stereo()
-        out = self.session.outcome
+        out = self.model.outcome
         if st is None:
             msg = (out.stereo_error if out is not None and out.stereo_error else
                    "Calibrate two cameras to see the pair.")
@@ -92,7 +92,7 @@ class StereoPage(QWidget):
             return
         self.table.set_rows(*stereo_rows(st))
         self.rect = rectify(st.rig)
-        self.pair.setMaximum(max(1, len(self.session.cameras[0])))
+        self.pair.setMaximum(max(1, len(self.model.cameras[0])))
         self.show_pair()
 
     def rectified(self) -> bool:
@@ -100,10 +100,10 @@ class StereoPage(QWidget):
 
     def show_pair(self) -> None:
         st = self.stereo()
-        if st is None or len(self.session.cameras) < 2:
+        if st is None or len(self.model.cameras) < 2:
             return
         i = self.pair.value() - 1
-        a, b = self.session.cameras
+        a, b = self.model.cameras
         if i >= len(a) or i >= len(b):
             return
         la, rb = a.image_safe(i), b.image_safe(i)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from PySide6.QtWidgets import QHBoxLayout, QListWidget, QStackedWidget, QWidget
 
-from .session import CalibrationSession
+from .view_model import CalibrationModel
 
 STEPS = ("1  Board", "2  Capture", "3  Corner review", "4  Calibrate", "5  Results",
          "6  Stereo", "7  Export")
@@ -13,7 +13,7 @@ STEPS = ("1  Board", "2  Capture", "3  Corner review", "4  Calibrate", "5  Resul
 class CalibrationWorkspace(QWidget):
     """Steps on the left (the user can go back to any of them), pages on the right."""
 
-    def __init__(self, window, session: CalibrationSession | None = None) -> None:
+    def __init__(self, window, model: CalibrationModel | None = None) -> None:
         super().__init__()
         from .board_page import BoardPage
         from .capture_page import CapturePage
@@ -23,7 +23,7 @@ class CalibrationWorkspace(QWidget):
         from .stereo_page import StereoPage
 
         self.window = window
-        self.session = session or CalibrationSession()
+        self.model = model or CalibrationModel()
         self.steps = QListWidget()
         self.steps.addItems(STEPS)
         self.steps.setFixedWidth(170)
@@ -45,15 +45,15 @@ class CalibrationWorkspace(QWidget):
         lay.addWidget(self.pages, 1)
         self.steps.currentRowChanged.connect(self.pages.setCurrentIndex)
         self.steps.setCurrentRow(0)
-        self.session.viewsChanged.connect(self._update_steps)
-        self.session.resultsChanged.connect(self._update_steps)
+        self.model.viewsChanged.connect(self._update_steps)
+        self.model.resultsChanged.connect(self._update_steps)
         self._update_steps()
 
     def go(self, step: int) -> None:
         self.steps.setCurrentRow(step)
 
     def _update_steps(self) -> None:
-        s = self.session
+        s = self.model
         has_views = any(len(c) for c in s.cameras)
         has_results = s.outcome is not None
         stereo = len(s.cameras) == 2

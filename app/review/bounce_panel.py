@@ -17,10 +17,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from widgets.bounce_closeup import BounceCloseupView
-from widgets.image_view import numpy_to_qimage
+from courtside.widgets.bounce_closeup import BounceCloseupView
+from courtside.widgets.image_view import numpy_to_qimage
 
-from .session import ReviewSession
+from .view_model import ReviewModel
 
 COLUMNS = ("t (s)", "call", "line", "margin (mm)", "± σ (mm)", "confidence",
            "in / out (km/h)")
@@ -120,9 +120,9 @@ class RawFrames(QWidget):
 class BouncePanel(QWidget):
     """The bounce list, the close-up of the selected bounce, and its raw frames."""
 
-    def __init__(self, session: ReviewSession, parent: QWidget | None = None) -> None:
+    def __init__(self, model: ReviewModel, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self.session = session
+        self.model = model
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         self.list = BounceList()
@@ -141,11 +141,11 @@ class BouncePanel(QWidget):
         self.raw = RawFrames()
         rl.addWidget(self.raw)
         lay.addWidget(self.review, 1)
-        session.loaded.connect(self._on_loaded)
-        session.bounceSelected.connect(self._show_bounce)
+        model.loaded.connect(self._on_loaded)
+        model.bounceSelected.connect(self._show_bounce)
 
     def _on_loaded(self) -> None:
-        s = self.session
+        s = self.model
         rows = [(f"{c.t:.4f}", c.call, c.line.replace("_", " "), f"{c.margin_mm:+.1f}",
                  f"{c.sigma_mm:.1f}", f"{c.confidence:.3f}",
                  f"{c.speed_in_kmh:.0f} / {c.speed_out_kmh:.0f}") for c in s.closeups]
@@ -157,14 +157,14 @@ class BouncePanel(QWidget):
             self.raw.show_frames([], [], ("left", "right"), 0)
 
     def _chosen(self, index: int) -> None:
-        self.session.select_bounce(index)
-        if 0 <= index < len(self.session.bounce_frames):
-            self.session.set_frame(self.session.bounce_frames[index])
+        self.model.select_bounce(index)
+        if 0 <= index < len(self.model.bounce_frames):
+            self.model.set_frame(self.model.bounce_frames[index])
 
     def _show_bounce(self, index: int) -> None:
-        from core.review.closeup import lines_in_window
+        from courtside.core.review.closeup import lines_in_window
 
-        s = self.session
+        s = self.model
         c = s.closeups[index]
         self.list.select(index)
         # the lines as far as the widget's wider-than-tall view reaches, not only the window
@@ -180,7 +180,7 @@ class BouncePanel(QWidget):
         self._show_raw(index)
 
     def _show_raw(self, index: int) -> None:
-        s = self.session
+        s = self.model
         b = s.bounce_frames[index]
         frames = [f for f in range(b - AROUND, b + AROUND + 1) if 0 <= f < s.n_frames]
         centre = self._ball_px_near(b)
@@ -193,7 +193,7 @@ class BouncePanel(QWidget):
 
     def _ball_px_near(self, frame: int) -> list[np.ndarray | None]:
         """Each view's reprojected ball at the track point nearest ``frame``."""
-        s = self.session
+        s = self.model
         if not len(s.point_frames):
             return [None, None]
         k = int(np.argmin(np.abs(s.point_frames - frame)))

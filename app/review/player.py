@@ -1,8 +1,8 @@
 """The synchronized two-view player: frames, overlays, transport, health and the epipolar
 tool.
 
-Overlays are layers of :class:`~widgets.layered_image_view.LayeredImageView`: the court
-lines and the reprojected track are set once per session, only the ball markers change
+Overlays are layers of :class:`~courtside.widgets.layered_image_view.LayeredImageView`: the court
+lines and the reprojected track are set once per review, only the ball markers change
 from frame to frame, so a step costs two pixmaps and two small layers.
 """
 
@@ -22,11 +22,11 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.review.overlays import epipolar_curve, epipolar_distance_px
-from widgets.health_strip import HealthStrip
-from widgets.layered_image_view import LayeredImageView, LayerStyle
+from courtside.core.review.overlays import epipolar_curve, epipolar_distance_px
+from courtside.widgets.health_strip import HealthStrip
+from courtside.widgets.layered_image_view import LayeredImageView, LayerStyle
 
-from .session import ReviewSession
+from .view_model import ReviewModel
 
 OVERLAYS = (("candidates", "Candidates"), ("ball", "Chosen ball"), ("track", "3D track"),
             ("court", "Court lines"), ("epipolar", "Epipolar"))
@@ -53,9 +53,9 @@ class PlayerPanel(QWidget):
 
     epipolarMeasured = Signal(str)
 
-    def __init__(self, session: ReviewSession, parent: QWidget | None = None) -> None:
+    def __init__(self, model: ReviewModel, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self.session = session
+        self.model = model
         self.views = (LayeredImageView(), LayeredImageView())
         self.titles = (QLabel("left"), QLabel("right"))
         self.toggles: dict[str, QCheckBox] = {}
@@ -68,9 +68,9 @@ class PlayerPanel(QWidget):
         self.timer.setInterval(int(1000 / DISPLAY_HZ))
         self.timer.timeout.connect(self._tick)
         self._build()
-        session.loaded.connect(self._on_loaded)
-        session.frameChanged.connect(self._show_frame)
-        session.candidatesChanged.connect(lambda: self._show_frame(session.frame))
+        model.loaded.connect(self._on_loaded)
+        model.frameChanged.connect(self._show_frame)
+        model.candidatesChanged.connect(lambda: self._show_frame(model.frame))
 
     # ------------------------------------------------------------------ layout
     def _build(self) -> None:
@@ -85,7 +85,7 @@ class PlayerPanel(QWidget):
             self.toggles[key] = box
             bar.addWidget(box)
         self.rectified.setToolTip("show the rectified pair: corresponding points share a row")
-        self.rectified.toggled.connect(lambda _: self._show_frame(self.session.frame))
+        self.rectified.toggled.connect(lambda _: self._show_frame(self.model.frame))
         bar.addWidget(self.rectified)
         bar.addStretch(1)
         lay.addLayout(bar)
@@ -108,10 +108,10 @@ class PlayerPanel(QWidget):
         lay.addWidget(self.readout)
         self.slider = QSlider(Qt.Orientation.Horizontal)
         self.slider.setRange(0, 0)
-        self.slider.valueChanged.connect(self.session.set_frame)
+        self.slider.valueChanged.connect(self.model.set_frame)
         lay.addWidget(self.slider)
         self.health = HealthStrip()
-        self.health.frameClicked.connect(self.session.set_frame)
+        self.health.frameClicked.connect(self.model.set_frame)
         lay.addWidget(self.health)
         tr = QHBoxLayout()
 
@@ -124,12 +124,12 @@ class PlayerPanel(QWidget):
             return b
 
         self.prev_bounce = button("|◀ bounce", "previous bounce (PgUp)",
-                                  lambda: self.session.jump_bounce(-1))
-        self.back = button("◀", "one frame back (Left)", lambda: self.session.step(-1))
+                                  lambda: self.model.jump_bounce(-1))
+        self.back = button("◀", "one frame back (Left)", lambda: self.model.step(-1))
         self.play_button = button("▶ play", "play or pause (Space)", self.toggle_play)
-        self.fwd = button("▶", "one frame forward (Right)", lambda: self.session.step(1))
+        self.fwd = button("▶", "one frame forward (Right)", lambda: self.model.step(1))
         self.next_bounce = button("bounce ▶|", "next bounce (PgDown)",
-                                  lambda: self.session.jump_bounce(1))
+                                  lambda: self.model.jump_bounce(1))
         self.speed = QComboBox()
         for text, _ in SPEEDS:
             self.speed.addItem(text)
@@ -141,10 +141,10 @@ class PlayerPanel(QWidget):
         for view, k in zip(self.views, (0, 1), strict=True):
             view.pointClicked.connect(lambda u, v, k=k: self.click(k, u, v))
         self._keys = {Qt.Key.Key_Space: self.toggle_play,
-                      Qt.Key.Key_Left: lambda: self.session.step(-1),
-                      Qt.Key.Key_Right: lambda: self.session.step(1),
-                      Qt.Key.Key_PageUp: lambda: self.session.jump_bounce(-1),
-                      Qt.Key.Key_PageDown: lambda: self.session.jump_bounce(1)}
+                      Qt.Key.Key_Left: lambda: self.model.step(-1),
+                      Qt.Key.Key_Right: lambda: self.model.step(1),
+                      Qt.Key.Key_PageUp: lambda: self.model.jump_bounce(-1),
+                      Qt.Key.Key_PageDown: lambda: self.model.jump_bounce(1)}
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         for w in (*self.views, self.slider, self.health):
             w.installEventFilter(self)
@@ -163,9 +163,9 @@ class PlayerPanel(QWidget):
         else:
             super().keyPressEvent(event)
 
-    # ------------------------------------------------------------------ session
+    # ------------------------------------------------------------------ review
     def _on_loaded(self) -> None:
-        s = self.session
+        s = self.model
         self._rect = self._rect_maps = None
         self._click = None
         for view, cam in zip(self.views, s.views, strict=True):
@@ -192,7 +192,7 @@ class PlayerPanel(QWidget):
                 view.set_layer_visible("click", on and not self.rectified.isChecked())
 
     def _show_frame(self, frame: int) -> None:
-        s = self.session
+        s = self.model
         if s.inputs is None or frame < 0:
             return
         rect = self.rectified.isChecked()
@@ -233,7 +233,7 @@ class PlayerPanel(QWidget):
         self.banner.setVisible(bool(text))
 
     def _draw_markers(self, frame: int) -> None:
-        s = self.session
+        s = self.model
         k = s.point_index(frame)
         cands = s.candidates.at(frame) if s.candidates is not None else ((), ())
         for c, view in enumerate(self.views):
@@ -244,10 +244,10 @@ class PlayerPanel(QWidget):
 
     # ------------------------------------------------------------------ rectified
     def _rectified(self, images):
-        from core.calibration.rectify import rectify
+        from courtside.core.calibration.rectify import rectify
 
         if self._rect is None:
-            self._rect = rectify(self.session.inputs.rig, alpha=1.0)
+            self._rect = rectify(self.model.inputs.rig, alpha=1.0)
             self._rect_maps = self._rect.maps()
         (lx, ly), (rx, ry) = self._rect_maps
         return (cv2.remap(images[0], lx, ly, cv2.INTER_LINEAR),
@@ -255,7 +255,7 @@ class PlayerPanel(QWidget):
 
     def _mark_rows(self) -> None:
         """Mark the row of the last click (or of the ball) in both rectified views."""
-        s = self.session
+        s = self.model
         if self._rect is None:
             return
         if self._click is not None:
@@ -275,7 +275,7 @@ class PlayerPanel(QWidget):
     def click(self, view: int, u: float, v: float) -> None:
         """The epipolar tool: the clicked pixel's epipolar line in the other view, and the
         distance from the ball matched there to that line."""
-        s = self.session
+        s = self.model
         if s.inputs is None or self.rectified.isChecked():
             return
         uv = np.array([u, v], float)
@@ -310,7 +310,7 @@ class PlayerPanel(QWidget):
             self.play_button.setText("❚❚ pause")
 
     def _tick(self) -> None:
-        s = self.session
+        s = self.model
         rate = SPEEDS[self.speed.currentIndex()][1] * (s.fps or DISPLAY_HZ)
         self._play_acc += rate / DISPLAY_HZ
         step = int(self._play_acc)

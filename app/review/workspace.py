@@ -26,13 +26,13 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.progress import sub_progress
-from widgets.court_3d_view import Court3DView
+from courtside.core.progress import sub_progress
+from courtside.widgets.court_3d_view import Court3DView
 
 from .bounce_panel import BouncePanel
 from .open_dialog import OpenReviewDialog
 from .player import PlayerPanel
-from .session import ReviewSession
+from .view_model import ReviewModel
 
 
 def load_review(rig, left, right, track=None, *, offset: int = 0, fps: float | None = None,
@@ -48,8 +48,8 @@ def load_review(rig, left, right, track=None, *, offset: int = 0, fps: float | N
     """
     from dataclasses import replace
 
-    from core.review.detections import track_from_candidates
-    from core.review.session import open_review
+    from courtside.core.review.detections import track_from_candidates
+    from courtside.core.review.inputs import open_review
 
     inputs = open_review(rig, left, right, track, offset=offset,
                          progress=sub_progress(progress, 0.0, 0.1), cancelled=cancelled)
@@ -57,7 +57,7 @@ def load_review(rig, left, right, track=None, *, offset: int = 0, fps: float | N
         return inputs, None
     fps = fps or inputs.left.fps or inputs.right.fps
     if not fps:
-        from core.errors import CourtsideError
+        from courtside.core.errors import CourtsideError
 
         raise CourtsideError("the frame rate is unknown (image folders carry none): "
                              "give it in the Open dialog, or open a track file")
@@ -72,8 +72,8 @@ def load_review(rig, left, right, track=None, *, offset: int = 0, fps: float | N
 def find_candidates(inputs, *, progress=None, cancelled=None):
     """Worker body: every frame's ball candidates, read with readers of its own (so that
     the player's reads never make it seek)."""
-    from core.review.detections import detect_all
-    from core.review.frames import FrameReader
+    from courtside.core.review.detections import detect_all
+    from courtside.core.review.frames import FrameReader
 
     with FrameReader(inputs.left.path, offset=inputs.left.offset) as left, \
             FrameReader(inputs.right.path, offset=inputs.right.offset) as right:
@@ -81,14 +81,14 @@ def find_candidates(inputs, *, progress=None, cancelled=None):
 
 
 class ReviewWorkspace(QWidget):
-    """Player, bounce review and 3D path of one review session."""
+    """Player, bounce review and 3D path of one review."""
 
-    def __init__(self, window, session: ReviewSession | None = None) -> None:
+    def __init__(self, window, model: ReviewModel | None = None) -> None:
         super().__init__()
         self.window = window
-        self.session = session or ReviewSession(self)
-        self.player = PlayerPanel(self.session)
-        self.bounces = BouncePanel(self.session)
+        self.model = model or ReviewModel(self)
+        self.player = PlayerPanel(self.model)
+        self.bounces = BouncePanel(self.model)
         self.scene3d = Court3DView()
         self.demo_requested = False
         self.source: tuple | None = None   # (rig path or None, left, right, offset) shown
@@ -140,9 +140,9 @@ class ReviewWorkspace(QWidget):
         split.setStretchFactor(1, 2)
         split.setSizes([1000, 600])
         lay.addWidget(split, 1)
-        self.session.loaded.connect(self._on_loaded)
-        self.session.frameChanged.connect(self._on_frame)
-        self.session.bounceSelected.connect(lambda _: self._preset(self.preset.currentText()))
+        self.model.loaded.connect(self._on_loaded)
+        self.model.frameChanged.connect(self._on_frame)
+        self.model.bounceSelected.connect(lambda _: self._preset(self.preset.currentText()))
 
     # ------------------------------------------------------------------ opening
     def open_dialog(self) -> None:
@@ -160,7 +160,7 @@ class ReviewWorkspace(QWidget):
             inputs, cands = result
             self.source = (None if not isinstance(rig, str | Path) else str(rig), str(left),
                            str(right), int(offset))
-            self.session.set_inputs(inputs, cands)
+            self.model.set_inputs(inputs, cands)
             if then is not None:
                 then()
             note = "; ".join(inputs.warnings)
@@ -170,8 +170,8 @@ class ReviewWorkspace(QWidget):
                 self.window.run_task("finding the ball candidates of every frame",
                                      find_candidates, inputs,
                                      on_done=lambda c, inp=inputs: (
-                                         self.session.inputs is inp
-                                         and self.session.set_candidates(c)),
+                                         self.model.inputs is inp
+                                         and self.model.set_candidates(c)),
                                      on_failed=lambda m: self.message.setText(
                                          f"candidates overlay unavailable: {m}"))
 
@@ -187,7 +187,7 @@ class ReviewWorkspace(QWidget):
 
     def open_demo(self) -> None:
         """The built-in demo: a rendered rally holding a bounce a few mm from a line."""
-        from core.review.demo import review_demo
+        from courtside.core.demo.review import review_demo
 
         self.demo_requested = True
         self.message.setText("preparing the demo rally …")
@@ -201,9 +201,9 @@ class ReviewWorkspace(QWidget):
 
     # ------------------------------------------------------------------ views
     def _on_loaded(self) -> None:
-        from core.review.overlays import world_polylines
+        from courtside.core.review.overlays import world_polylines
 
-        s = self.session
+        s = self.model
         world = world_polylines(0.25)
         on_ground = [p for p in world if np.allclose(p[:, 2], 0.0)]
         net = [np.vstack([p, np.full((1, 3), np.nan)]) for p in world
@@ -222,11 +222,11 @@ class ReviewWorkspace(QWidget):
         self.png_button.setEnabled(bool(s.closeups))
 
     def _on_frame(self, frame: int) -> None:
-        k = self.session.point_index(frame)
-        self.scene3d.set_current(self.session.xyz[k] if k is not None else None)
+        k = self.model.point_index(frame)
+        self.scene3d.set_current(self.model.xyz[k] if k is not None else None)
 
     def _preset(self, name: str) -> None:
-        s = self.session
+        s = self.model
         target = None
         if s.closeups and s.bounce_index >= 0:
             c = s.closeups[s.bounce_index]
@@ -261,9 +261,9 @@ class ReviewWorkspace(QWidget):
 
     def export_clip(self, path: str | None = None) -> None:
         """A short replay around the selected bounce (or the current frame), as MP4."""
-        from core.review.replay import write_replay_clip
+        from courtside.core.review.replay import write_replay_clip
 
-        s = self.session
+        s = self.model
         path = path or self._ask("Export a replay clip", "replay.mp4", "MP4 video (*.mp4)")
         if not path or s.inputs is None:
             return
@@ -281,9 +281,9 @@ class ReviewWorkspace(QWidget):
 
     def export_scene(self, path: str | None = None) -> None:
         """The court, the path and the bounce marks as PLY or glTF (open3d)."""
-        from core.review.scene_export import export_scene
+        from courtside.core.review.scene_export import export_scene
 
-        s = self.session
+        s = self.model
         path = path or self._ask("Export the 3D scene", "rally.gltf",
                                  "glTF (*.gltf *.glb);;PLY (*.ply)")
         if not path or s.inputs is None:

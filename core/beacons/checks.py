@@ -1,6 +1,6 @@
 """Input checks at the door of the beacon engine, and the error they raise.
 
-Every public function of :mod:`core.beacons` checks its user-facing parameters with these
+Every public function of :mod:`courtside.core.beacons` checks its user-facing parameters with these
 helpers, so a bad value is reported by its name, with what was expected and what to do.
 """
 

@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CancelledError, CourtsideError
-from ..io.atomic import write_text_atomic
-from ..io.json_files import format_tag, write_json
+from ..files.atomic import write_text_atomic
+from ..files.json_files import format_tag, write_json
 from ..progress import Cancelled, Progress, check, report
 from .checks import BeaconInputError, positive_int
 from .spec import RunSpec

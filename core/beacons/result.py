@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.json_files import Fields, format_tag, read_json, write_json
+from ..files.json_files import Fields, format_tag, read_json, write_json
 
 
 @dataclass(frozen=True, eq=False)

@@ -29,8 +29,8 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
-from ..board_spec import BoardSpec
-from ..camera import CameraModel
+from ..board.spec import BoardSpec
+from ..geometry.camera import CameraModel
 
 SYMMETRY_RADIUS = 0.55  # squares
 GN_ITERATIONS = 10

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..camera import CameraModel
 from ..errors import CalibrationError
+from ..geometry.camera import CameraModel
 from ..progress import Cancelled, Progress, check, report
-from .refine import LMFit, refine
+from .bundle_adjust import LMFit, bundle_adjust
 
 CANDIDATE_MODELS: tuple[tuple[str, ...], ...] = (
     (),
@@ -58,7 +58,8 @@ def _zeroed(camera: CameraModel, terms: Sequence[str]) -> CameraModel:
 
 def heldout_rms(fit_train: LMFit, R0, t0, object_points, image_points, masks) -> np.ndarray:
     """Fit only the poses of held-out views with the training intrinsics; their residuals."""
-    test = refine(fit_train.camera, R0, t0, object_points, image_points, free=(), masks=masks)
+    test = bundle_adjust(fit_train.camera, R0, t0, object_points, image_points, free=(),
+                         masks=masks)
     return test.all_residuals
 
 
@@ -98,7 +99,7 @@ def select_model(
     for terms in candidates:
         check(cancelled)
         start = _zeroed(camera, terms)
-        full = refine(start, R_cam_board, t_cam_board, object_points, image_points,
+        full = bundle_adjust(start, R_cam_board, t_cam_board, object_points, image_points,
                       free=(*base_free, *terms), masks=masks, cancelled=cancelled)
         fits[terms] = full
         step += 1
@@ -109,7 +110,7 @@ def select_model(
             step += 1
             tr = np.flatnonzero(fold_of != f)
             te = np.flatnonzero(fold_of == f)
-            train = refine(full.camera, [full.R_cam_board[i] for i in tr],
+            train = bundle_adjust(full.camera, [full.R_cam_board[i] for i in tr],
                            [full.t_cam_board[i] for i in tr], [object_points[i] for i in tr],
                            [image_points[i] for i in tr], free=(*base_free, *terms),
                            masks=[masks[i] for i in tr], max_iterations=10)

@@ -16,17 +16,17 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..board import Detection
-from ..board_spec import BoardSpec
-from ..camera import DIST_NAMES, CameraModel
+from ..board.detection import Detection
+from ..board.spec import BoardSpec
 from ..errors import CalibrationError
+from ..geometry.camera import DIST_NAMES, CameraModel
 from ..progress import Cancelled, Progress, check, report, sub_progress
+from .bundle_adjust import FULL_MODEL, LMFit, bundle_adjust
 from .control_points import refine_control_points
 from .model_selection import select_model
 from .outliers import find_outliers
-from .refine import FULL_MODEL, LMFit, refine
 from .result import CalibrationResult, Intrinsics3Sigma, ViewReport
-from .zhang import _PARALLEL, zhang_calibrate
+from .zhang import PARALLEL_VIEWS_MESSAGE, zhang_calibrate
 
 METHODS = ("default", "refined")
 MIN_VIEWS = 3
@@ -45,14 +45,15 @@ def initial_fit(uv: Sequence[np.ndarray], board: BoardSpec, image_size: tuple[in
     obj = board.object_points()
     z = zhang_calibrate([obj[:, :2]] * len(uv), uv, zero_skew=fix_skew)
     cam = CameraModel.from_matrix(z.K, None, image_size)
-    return refine(cam, z.R_cam_board, z.t_cam_board, [obj] * len(uv), uv, free=free,
+    return bundle_adjust(cam, z.R_cam_board, z.t_cam_board, [obj] * len(uv), uv, free=free,
                   cancelled=cancelled)
 
 
 def _check_solvable(fit: LMFit) -> None:
     rel = max(fit.sigma3("fx") / fit.camera.fx, fit.sigma3("fy") / fit.camera.fy)
     if not np.isfinite(rel) or rel > 0.2:
-        raise CalibrationError(_PARALLEL + f" (fx is uncertain by {100 * rel:.0f}% at 3 sigma)")
+        raise CalibrationError(PARALLEL_VIEWS_MESSAGE
+                               + f" (fx is uncertain by {100 * rel:.0f}% at 3 sigma)")
 
 
 def calibrate(
@@ -149,7 +150,7 @@ def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
                 if ok.any():
                     moved = max(moved, float(np.max(np.linalg.norm(c[ok] - uv[k][ok], axis=1))))
                 uv[k] = np.where(ok[:, None], c, uv[k])
-            fit = refine(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(idx),
+            fit = bundle_adjust(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(idx),
                          [uv[k] for k in idx], free=full, masks=[masks[k] for k in idx],
                          cancelled=cancelled)
             if moved < CONTROL_POINT_TOL_PX:
@@ -190,7 +191,7 @@ def _reject(fit, uv, masks, rejected, obj, free, *, views: bool = True):
         new_rejected[keep[j]] = reason
     keep2 = [k for k in range(len(uv)) if k not in new_rejected]
     pos = {k: j for j, k in enumerate(keep)}
-    fit2 = refine(fit.camera, [fit.R_cam_board[pos[k]] for k in keep2],
+    fit2 = bundle_adjust(fit.camera, [fit.R_cam_board[pos[k]] for k in keep2],
                   [fit.t_cam_board[pos[k]] for k in keep2], [obj] * len(keep2),
                   [uv[k] for k in keep2], free=free, masks=[new_masks[k] for k in keep2])
     return fit2, new_masks, new_rejected
@@ -203,7 +204,7 @@ def _select(fit, uv, masks, keep, obj, base, progress, cancelled):
 
 
 def _restrict(fit, uv, masks, keep, obj, free):
-    return refine(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(keep),
+    return bundle_adjust(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(keep),
                   [uv[k] for k in keep], free=free, masks=[masks[k] for k in keep])
 
 

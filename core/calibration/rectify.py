@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..camera import CameraModel
 from ..errors import CalibrationError
-from ..rig import Rig
+from ..geometry.camera import CameraModel
+from ..geometry.rig import Rig
 
 
 @dataclass(frozen=True)

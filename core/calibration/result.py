@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..board_spec import BoardSpec
-from ..camera import CameraModel
+from ..board.spec import BoardSpec
+from ..geometry.camera import CameraModel
 
 
 @dataclass(frozen=True)

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..board import Detection
-from ..board_spec import BoardSpec
-from ..camera import CameraModel
+from ..board.detection import Detection
+from ..board.spec import BoardSpec
 from ..errors import CalibrationError
+from ..geometry.camera import CameraModel
 from ..progress import Cancelled, Progress, sub_progress
 from .pipeline import MIN_VIEWS, calibrate
 

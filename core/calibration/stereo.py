@@ -26,17 +26,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..board import Detection
-from ..board_spec import BoardSpec
-from ..camera import CameraModel
-from ..epipolar import essential_matrix, fundamental_matrix, symmetric_epipolar_distance
+from ..board.detection import Detection
+from ..board.spec import BoardSpec
 from ..errors import CalibrationError, CourtsideError
-from ..geometry import rotation_from_rvec, rvec_from_rotation
+from ..geometry.camera import CameraModel
+from ..geometry.epipolar import essential_matrix, fundamental_matrix, symmetric_epipolar_distance
+from ..geometry.rig import FlaggedPair, PosedCamera, Rig, StereoReport
+from ..geometry.rotations import rotation_from_rvec, rvec_from_rotation
 from ..progress import Cancelled, Progress, check, report, sub_progress
-from ..rig import FlaggedPair, PosedCamera, Rig, StereoReport
 from . import lm
+from .bundle_adjust import INTRINSIC_NAMES, bundle_adjust
 from .pipeline import calibrate
-from .refine import INTRINSIC_NAMES, refine
 from .result import CalibrationResult
 
 FLAG_CHI2 = 27.86  # chi-square, 6 dof, p = 1e-4
@@ -256,10 +256,10 @@ def stereo_calibrate(
     m_l = [np.all(np.isfinite(cal_l.residuals[k]), axis=1) for k in kl]
     m_r = [np.all(np.isfinite(cal_r.residuals[k]), axis=1) for k in kr]
     # Per-view pose covariances with the intrinsics held (poses-only LM).
-    pl = refine(cal_l.camera, [cal_l.R_cam_board[k] for k in kl],
+    pl = bundle_adjust(cal_l.camera, [cal_l.R_cam_board[k] for k in kl],
                 [cal_l.t_cam_board[k] for k in kl], [obj] * len(pairs), uv_l, free=(),
                 masks=m_l)
-    pr = refine(cal_r.camera, [cal_r.R_cam_board[k] for k in kr],
+    pr = bundle_adjust(cal_r.camera, [cal_r.R_cam_board[k] for k in kr],
                 [cal_r.t_cam_board[k] for k in kr], [obj] * len(pairs), uv_r, free=(),
                 masks=m_r)
     rel, covs = [], []

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import CalibrationError
-from ..geometry import nearest_rotation
+from ..geometry.rotations import nearest_rotation
 
 
 @dataclass(frozen=True)
@@ -104,11 +104,11 @@ def intrinsics_from_homographies(Hs: Sequence[np.ndarray], *, zero_skew: bool = 
         B11, B12, B22, B13, B23, B33 = -b
     den = B11 * B22 - B12 * B12
     if B11 <= 0 or den <= 0:
-        raise CalibrationError(_PARALLEL)
+        raise CalibrationError(PARALLEL_VIEWS_MESSAGE)
     v0 = (B12 * B13 - B11 * B23) / den
     lam = B33 - (B13 * B13 + v0 * (B12 * B13 - B11 * B23)) / B11
     if lam / B11 <= 0:
-        raise CalibrationError(_PARALLEL)
+        raise CalibrationError(PARALLEL_VIEWS_MESSAGE)
     alpha = np.sqrt(lam / B11)
     beta = np.sqrt(lam * B11 / den)
     gamma = -B12 * alpha * alpha * beta / lam
@@ -117,7 +117,7 @@ def intrinsics_from_homographies(Hs: Sequence[np.ndarray], *, zero_skew: bool = 
     return K, conditioning
 
 
-_PARALLEL = (
+PARALLEL_VIEWS_MESSAGE = (
     "the board views are too close to parallel to solve the focal length and principal "
     "point; capture the board tilted by 20-45 degrees in different directions"
 )
@@ -172,6 +172,6 @@ def zhang_calibrate(board_xy: Sequence[np.ndarray], uv: Sequence[np.ndarray], *,
     if zero_skew:
         K[0, 1] = 0.0
     if not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0:
-        raise CalibrationError(_PARALLEL)
+        raise CalibrationError(PARALLEL_VIEWS_MESSAGE)
     poses = [pose_from_homography(K, H) for H in Hs_pix]
     return ZhangSolution(K, tuple(p[0] for p in poses), tuple(p[1] for p in poses), cond)

@@ -3,14 +3,7 @@ on where to hold the board next, automatic capture of steady new poses, frame so
 (folders, video files, cameras) and printable boards."""
 
 from .auto_capture import AutoCapture, AutoCaptureConfig, CaptureDecision
-from .coverage import (
-    TILT_BINS,
-    CoverageMap,
-    TiltCoverage,
-    coverage_map,
-    tilt_angles,
-    tilt_coverage,
-)
+from .coverage import TILT_BINS, CoverageMap, TiltCoverage, coverage_map, tilt_angles, tilt_coverage
 from .guidance import (
     REGION_NAMES,
     TILT_DIRECTIONS,

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..board_spec import BoardSpec
+from ..board.spec import BoardSpec
 from ..calibration.zhang import board_homography, pose_from_homography
 from ..errors import CalibrationError, CourtsideError
 

@@ -2,7 +2,8 @@
 uncertainty of fx and cx.
 
 The method is the linearized (Gauss-Newton) covariance the refinement reports
-(:mod:`core.calibration.refine`), evaluated before the view is taken. With the current
+(:mod:`courtside.core.calibration.bundle_adjust`), evaluated before the view is taken. With the
+current
 estimate of the camera and of every view's pose, the Jacobian ``J`` of the reprojection
 residual is assembled analytically (each corner depends on the free intrinsics and on the
 six pose terms of its own view). The six pose terms of every view are marginalized with a
@@ -45,18 +46,18 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..board_spec import BoardSpec
-from ..calibration.refine import FULL_MODEL, INTRINSIC_NAMES
+from ..board.spec import BoardSpec
+from ..calibration.bundle_adjust import FULL_MODEL, INTRINSIC_NAMES
 from ..calibration.result import CalibrationResult
-from ..camera import (
+from ..errors import CourtsideError
+from ..geometry.camera import (
     CameraModel,
     distort,
     distort_jacobians,
     intrinsics_jacobian,
     perspective_jacobian,
 )
-from ..errors import CourtsideError
-from ..geometry import rotation_from_rvec
+from ..geometry.rotations import rotation_from_rvec
 
 REGION_NAMES = (("top left", "top", "top right"),
                 ("left", "centre", "right"),

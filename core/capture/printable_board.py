@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..board_spec import BoardSpec
+from ..board.spec import BoardSpec
 from ..errors import CourtsideError
-from ..io.atomic import write_bytes_atomic
+from ..files.atomic import write_bytes_atomic
 
 PAPER_SIZES_MM = {"A4": (210.0, 297.0), "A3": (297.0, 420.0), "letter": (215.9, 279.4)}
 QUIET_ZONE_SQUARES = 1.0

@@ -3,7 +3,7 @@
 Every source hands out 8-bit grayscale frames, shape (H, W), one per :meth:`read`, and
 None when it has no more (the end of the folder or the video, or a camera unplugged).
 OpenCV's video layer reports failures by printing warnings; here they are silenced while a
-video or camera is opened and turned into :class:`~core.errors.CourtsideError` messages.
+video or camera is opened and turned into :class:`~courtside.core.errors.CourtsideError` messages.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from ..errors import CourtsideError, ImageError
-from ..io.images import expand_image_paths, read_gray
+from ..files.images import expand_image_paths, read_gray
 
 
 @runtime_checkable

@@ -1,15 +1,17 @@
-"""Reading and writing calibration files: courtside's own JSON formats and the exports.
+"""courtside's file formats and the exports to other tools (the safe file primitives they
+are written with are in :mod:`courtside.core.files`).
 
-- :mod:`.atomic`: atomic writes (temporary file, ``fsync``, rename), for every file written.
-- :mod:`.json_files`: the ``"format": "courtside.<kind>/1"`` check and checked fields.
 - :mod:`.camera_file`: ``courtside.camera/1``, one calibrated camera.
 - :mod:`.rig_file`: ``courtside.rig/1``, posed cameras and the stereo report.
 - :mod:`.exports`: OpenCV FileStorage, ROS ``camera_info``, Kalibr camchain and COLMAP
   ``cameras.txt``, written and read back.
-- :mod:`.images`: calibration images from files or folders (imported from there, not here).
+- :mod:`.track_file`: ``courtside.track/1``, a tracked rally and its calls.
+- :mod:`.codec` and :mod:`.result_types`: computed results as JSON, under stable type tags,
+  for session files.
 """
 
-from .atomic import atomic_output, write_bytes_atomic, write_text_atomic
+from ..files.atomic import atomic_output, write_bytes_atomic, write_text_atomic
+from ..files.json_files import read_json, write_json
 from .camera_file import camera_to_dict, load_camera, save_camera
 from .exports import (
     EXPORT_FORMATS,
@@ -20,7 +22,6 @@ from .exports import (
     import_opencv_yaml,
     import_ros_yaml,
 )
-from .json_files import read_json, write_json
 from .rig_file import load_rig, rig_to_dict, save_rig
 
 __all__ = [

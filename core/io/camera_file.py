@@ -11,10 +11,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..board_spec import BoardSpec
+from ..board.spec import BoardSpec
 from ..calibration.result import CalibrationResult, Intrinsics3Sigma, ViewReport
-from ..camera import DIST_NAMES, CameraModel
-from .json_files import Fields, format_tag, read_json, write_json
+from ..files.json_files import Fields, format_tag, read_json, write_json
+from ..geometry.camera import DIST_NAMES, CameraModel
 
 KIND = "camera"
 _HINT = "fix the file or calibrate the camera again (courtside calibrate)"

@@ -1,17 +1,19 @@
 """Results as JSON: core's dataclasses, numpy arrays and plain values, both ways, so that a
 session can hold every computed result and reopen without recomputing.
 
-Safe by construction (no pickle, no ``eval``): decoding instantiates only dataclasses
-defined in ``core`` modules, by their qualified name, through their own constructor (which
-validates its fields), and only plain JSON values otherwise. Non-finite floats are written
-as the strings ``"nan"``, ``"inf"`` and ``"-inf"`` inside tagged numbers, so the file stays
-strict JSON.
+Safe by construction (no pickle, no ``eval``, no import driven by the file): a dataclass is
+stored under its stable type tag (:mod:`courtside.core.io.result_types`), and decoding
+instantiates only the registered types, through their own constructor (which validates its
+fields), and only plain JSON values otherwise. Files written by courtside 0.1 name their
+types ``module:qualname``; those names are read through the legacy alias table.
+
+Non-finite floats are written as the strings ``"nan"``, ``"inf"`` and ``"-inf"`` inside
+tagged numbers, so the file stays strict JSON.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import math
 from pathlib import Path
 from typing import Any
@@ -19,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import FormatError
+from .result_types import LEGACY_TAGS, RESULT_TYPES, TAG_OF
 
 _TYPE = "__dataclass__"
 _ARRAY = "__ndarray__"
@@ -30,7 +33,7 @@ _ALLOWED_DTYPES = {"float64", "float32", "int64", "int32", "int16", "uint16", "u
 
 
 def to_jsonable(obj: Any) -> Any:
-    """Encode ``obj`` (dataclasses of ``core``, arrays, tuples, dicts, scalars) as JSON
+    """Encode ``obj`` (registered result types, arrays, tuples, dicts, scalars) as JSON
     values.
 
     Raises
@@ -55,12 +58,13 @@ def to_jsonable(obj: Any) -> Any:
     if isinstance(obj, Path):
         return {_PATH: str(obj)}
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        cls = type(obj)
-        if not cls.__module__.startswith("core."):
-            raise FormatError(f"cannot store {cls.__qualname__}: only core's results")
+        tag = TAG_OF.get(type(obj))
+        if tag is None:
+            raise FormatError(f"cannot store {type(obj).__qualname__}: it is not a registered "
+                              "result type (courtside.core.io.result_types)")
         fields = {f.name: to_jsonable(getattr(obj, f.name))
                   for f in dataclasses.fields(obj) if f.init}
-        return {_TYPE: f"{cls.__module__}:{cls.__qualname__}", "fields": fields}
+        return {_TYPE: tag, "fields": fields}
     if isinstance(obj, tuple):
         return {_TUPLE: [to_jsonable(v) for v in obj]}
     if isinstance(obj, list):
@@ -147,20 +151,14 @@ def _array(doc: dict, where: str) -> np.ndarray:
 
 def _dataclass(doc: dict, where: str) -> Any:
     name, fields = doc.get(_TYPE), doc.get("fields")
-    if not isinstance(name, str) or ":" not in name or not isinstance(fields, dict):
-        raise FormatError(f"{where}: a stored result needs a type name and its fields")
-    module, _, qualname = name.partition(":")
-    if not (module == "core" or module.startswith("core.")) or not qualname.isidentifier():
-        raise FormatError(f"{where}: {name!r} is not one of courtside's result types")
-    try:
-        cls = getattr(importlib.import_module(module), qualname)
-    except (ImportError, AttributeError):
-        raise FormatError(f"{where}: unknown result type {name!r} (a file from another "
-                          "version of courtside?)") from None
-    if not (isinstance(cls, type) and dataclasses.is_dataclass(cls)):
-        raise FormatError(f"{where}: {name!r} is not one of courtside's result types")
+    if not isinstance(name, str) or not isinstance(fields, dict):
+        raise FormatError(f"{where}: a stored result needs a type tag and its fields")
+    cls = RESULT_TYPES.get(LEGACY_TAGS.get(name, name))
+    if cls is None:
+        raise FormatError(f"{where}: {name[:80]!r} is not one of courtside's result types "
+                          "(a file from another version of courtside?)")
     kwargs = {k: from_jsonable(v, where=f"{where}.{k}") for k, v in fields.items()}
     try:
         return cls(**kwargs)
     except Exception as exc:  # the constructor's own validation
-        raise FormatError(f"{where}: a stored {qualname} is invalid ({exc})") from None
+        raise FormatError(f"{where}: a stored {cls.__qualname__} is invalid ({exc})") from None

@@ -45,12 +45,12 @@ import numpy as np
 import yaml
 
 from ..calibration.result import CalibrationResult
-from ..camera import CameraModel
 from ..errors import CourtsideError, FormatError
-from ..geometry import skew_matrix
-from ..rig import PosedCamera, Rig
-from .atomic import atomic_output, write_text_atomic
-from .json_files import Fields, read_text, require_file
+from ..files.atomic import atomic_output, write_text_atomic
+from ..files.json_files import Fields, read_text, require_file
+from ..geometry.camera import CameraModel
+from ..geometry.rig import PosedCamera, Rig
+from ..geometry.rotations import skew_matrix
 
 EXPORT_FORMATS = ("opencv", "ros", "kalibr", "colmap")
 _COLMAP_HEADER = ("# Camera list with one line of data per camera:\n"
@@ -130,7 +130,8 @@ def _camera(f: Fields, key: str, K: np.ndarray, dist: np.ndarray,
 
 def _stereo_rectify(first: CameraModel, second: CameraModel, R: np.ndarray, T: np.ndarray
                     ) -> tuple[np.ndarray, ...]:
-    """``R1, R2, P1, P2, Q`` of :func:`core.calibration.rectify.rectify`, with ROS's defaults:
+    """``R1, R2, P1, P2, Q`` of :func:`courtside.core.calibration.rectify.rectify`, with ROS's
+    defaults:
     principal points made equal (``CALIB_ZERO_DISPARITY``), only valid pixels (``alpha = 0``)."""
     from ..calibration.rectify import rectify
 

@@ -2,7 +2,8 @@
 
 The layout is the one of DESIGN.md ("Contracts"). Besides the contract's stereo fields,
 ``"stereo"`` may hold the optional ``rotation_3sigma_rad``, ``translation_3sigma_m``,
-``pairs_used`` and ``relative_pose_cov`` of :class:`~core.rig.StereoReport`. The last is the
+``pairs_used`` and ``relative_pose_cov`` of :class:`~courtside.core.geometry.rig.StereoReport`. The
+last is the
 6x6 covariance of the second camera's pose with respect to the first, over
 ``[rvec (rad), t (m)]``, as a list of 6 rows; files without it load with ``None``.
 """
@@ -14,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..camera import CameraModel
-from ..rig import FlaggedPair, PosedCamera, Rig, StereoReport
-from .json_files import Fields, format_tag, read_json, write_json
+from ..files.json_files import Fields, format_tag, read_json, write_json
+from ..geometry.camera import CameraModel
+from ..geometry.rig import FlaggedPair, PosedCamera, Rig, StereoReport
 
 KIND = "rig"
 _HINT = "fix the file or calibrate the rig again (courtside stereo-calibrate)"

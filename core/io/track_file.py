@@ -1,6 +1,6 @@
 """``courtside.track/1``: the 3D ball path and the called bounces (DESIGN.md).
 
-:func:`save_track` writes a :class:`core.tracking.pipeline.Track`; :func:`load_track`
+:func:`save_track` writes a :class:`courtside.core.tracking.pipeline.Track`; :func:`load_track`
 reads it back. Besides the contract's fields, the writer adds ``frames``, ``gaps``,
 ``warnings`` and, per bounce, ``contact_radius_m``, ``speed_in_kmh`` and
 ``speed_out_kmh``; the reader tolerates their absence (files written by other tools).
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
-from .json_files import Fields, read_json, write_json
+from ..files.json_files import Fields, read_json, write_json
 
 KIND = "track"
 _HINT = "write the track again with `courtside track`"
@@ -27,7 +27,7 @@ def _speed(value: float) -> float | None:
 
 
 def track_to_dict(track) -> dict:
-    """The document of a :class:`core.tracking.pipeline.Track`.
+    """The document of a :class:`courtside.core.tracking.pipeline.Track`.
 
     Unknown speeds (NaN, e.g. of a track read from a file without them) are written as
     ``null``.
@@ -59,9 +59,9 @@ def save_track(path: str | os.PathLike, track) -> Path:
 
 
 def _margin_sigma(line: str, cov_xy: np.ndarray) -> float:
-    from ..tracking.line_call import _normal_of
+    from ..tracking.line_call import line_normal
 
-    n = _normal_of(line)
+    n = line_normal(line)
     return float(np.sqrt(max(n @ cov_xy @ n, 1e-12)))
 
 
@@ -92,7 +92,7 @@ def track_from_dict(doc: dict, source: str | os.PathLike = "<track>"):
     - ``BounceCall.cov_xy`` is ``diag(sigma_m ** 2)`` (the file keeps the standard
       deviations only, not their correlation);
     - ``LineCall.sigma_m`` (the margin's uncertainty) is ``sigma_m`` projected on the
-      deciding line's normal, as :func:`core.tracking.line_call.call_bounce` computes it;
+      deciding line's normal, as :func:`courtside.core.tracking.line_call.call_bounce` computes it;
     - a missing ``contact_radius_m`` is 0 (a point footprint), missing or ``null`` speeds
       are NaN, a missing ``frames`` is one past the last frame named by a point or gap,
       missing ``gaps`` and ``warnings`` are empty.

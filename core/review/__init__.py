@@ -1,7 +1,7 @@
 """The headless engine of the stereo review workspace.
 
 - :mod:`.frames`: :class:`FrameReader`, random access to one camera's frames by slot.
-- :mod:`.session`: :func:`open_review`, the rig, both cameras' frames and a track, checked
+- :mod:`.inputs`: :func:`open_review`, the rig, both cameras' frames and a track, checked
   against each other.
 - :mod:`.overlays`: court lines, the reprojected track and epipolar curves in distorted
   pixels; the ball's speed along the track.
@@ -9,11 +9,11 @@
 - :mod:`.health`: per-frame tracking health and its stretches, for the health strip.
 - :mod:`.scene_export`: the 3D scene as PLY or glTF (open3d).
 - :mod:`.replay`: a side-by-side MP4 replay clip.
-- :mod:`.demo`: :func:`review_demo`, a rendered rally with a close call, cached.
+
+The review demo (a rendered rally with a close call) is :mod:`courtside.core.demo.review`.
 """
 
 from .closeup import BounceCloseup, bounce_closeup, uncertainty_ellipse
-from .demo import ReviewDemo, review_demo
 from .frames import FrameReader
 from .health import (
     DROPPED,
@@ -25,6 +25,7 @@ from .health import (
     frame_status,
     health_stretches,
 )
+from .inputs import ReviewInputs, open_review
 from .overlays import (
     court_polylines_px,
     epipolar_curve,
@@ -34,7 +35,6 @@ from .overlays import (
 )
 from .replay import write_replay_clip
 from .scene_export import export_scene
-from .session import ReviewInputs, open_review
 
 __all__ = [
     "DROPPED",
@@ -45,7 +45,6 @@ __all__ = [
     "BounceCloseup",
     "FrameReader",
     "HealthStretch",
-    "ReviewDemo",
     "ReviewInputs",
     "bounce_closeup",
     "court_polylines_px",
@@ -56,7 +55,6 @@ __all__ = [
     "health_stretches",
     "open_review",
     "point_speeds",
-    "review_demo",
     "track_px",
     "uncertainty_ellipse",
     "write_replay_clip",

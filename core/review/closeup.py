@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..court import court_lines
+from ..court.model import court_lines
 from ..tracking.pipeline import BounceCall
 
 CHI2_95_2DOF = 5.991   # the 95% quantile of the chi-square distribution with 2 dof

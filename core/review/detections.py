@@ -10,8 +10,8 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass
 
+from ..geometry.rig import Rig
 from ..progress import Cancelled, Progress, check, report
-from ..rig import Rig
 from ..tracking.detection import BallDetector, Candidate, DetectorConfig
 from ..tracking.pipeline import Track, track_detections
 from ..tracking.sync import SyncReport, pair_by_slot
@@ -43,7 +43,7 @@ def detect_all(left, right, *, config: DetectorConfig | None = None,
     Parameters
     ----------
     left, right : FrameReader
-        The review's frame readers (:mod:`core.review.frames`); read in slot order.
+        The review's frame readers (:mod:`courtside.core.review.frames`); read in slot order.
     config : DetectorConfig, optional
 
     Returns

@@ -1,7 +1,7 @@
 """Random access to one camera's frames by frame slot, for a player that steps, jumps and
 plays back.
 
-Slots are numbered as :class:`core.tracking.frames.FrameStream` numbers them, so a track's
+Slots are numbered as :class:`courtside.core.tracking.frames.FrameStream` numbers them, so a track's
 ``frame`` indexes the same image here: for a folder, the number in the file names relative
 to the first kept file (when every name carries one, increasing), else the order; for a
 video, the frame's timestamp (``CAP_PROP_POS_MSEC``) times the stated frame rate, relative
@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from ..errors import ImageError, InputFileError
-from ..io.images import IMAGE_SUFFIXES, decode_image
+from ..files.images import IMAGE_SUFFIXES, decode_image
 from ..progress import Cancelled, Progress, check, report
 from ..tracking.frames import SlotClock, check_video_length, file_numbers
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..court import NET_HEIGHT_CENTRE_M, NET_HEIGHT_POSTS_M, NET_POST_Y_M, court_lines
-from ..epipolar import epipolar_lines_in_left, epipolar_lines_in_right, fundamental_matrix
-from ..rig import PosedCamera, Rig
+from ..court.model import NET_HEIGHT_CENTRE_M, NET_HEIGHT_POSTS_M, NET_POST_Y_M, court_lines
+from ..geometry.epipolar import epipolar_lines_in_left, epipolar_lines_in_right, fundamental_matrix
+from ..geometry.rig import PosedCamera, Rig
 from ..tracking.pipeline import Track
 
 _MIN_DEPTH_M = 1e-3
@@ -178,7 +178,8 @@ def epipolar_curve(rig: Rig, view: int, uv, *, samples: int = 400,
                    margin_px: float = 2.0) -> np.ndarray:
     """The epipolar line of a pixel, drawn in the other camera's distorted image.
 
-    The line is straight in undistorted pixels (``F`` of :mod:`core.epipolar`); it is
+    The line is straight in undistorted pixels (``F`` of :mod:`courtside.core.geometry.epipolar`);
+    it is
     sampled across the other image's undistorted extent and each sample distorted back, so
     it curves as the lens does.
 
@@ -221,7 +222,7 @@ def epipolar_curve(rig: Rig, view: int, uv, *, samples: int = 400,
     pu = p0[None, :] + s[:, None] * d[None, :]
     cam = other.camera
     h = np.column_stack([pu, np.ones(len(pu))]) @ np.linalg.inv(cam.K).T
-    from ..camera import distort
+    from ..geometry.camera import distort
 
     uvd = cam.normalized_to_pixels(distort(h[:, :2] / h[:, 2:3], cam.dist))
     w, hh = cam.image_size
@@ -246,7 +247,8 @@ def epipolar_distance_px(rig: Rig, view: int, uv, uv_other) -> float:
     Returns
     -------
     float
-        Pixels, measured in the other view's undistorted image (as :mod:`core.epipolar`
+        Pixels, measured in the other view's undistorted image (as
+        :mod:`courtside.core.geometry.epipolar`
         measures every epipolar distance).
     """
     _, other = _views(rig, view)

@@ -74,7 +74,7 @@ def write_replay_clip(path: str | os.PathLike, left: FrameReader, right: FrameRe
     CancelledError
         When ``cancelled()`` says so; the previous file, if any, is left as it was.
     """
-    from ..io.atomic import atomic_output
+    from ..files.atomic import atomic_output
 
     target = Path(path)
     if target.suffix.lower() != ".mp4":

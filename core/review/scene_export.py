@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..court import NET_HEIGHT_POSTS_M, NET_POST_Y_M, court_lines
+from ..court.model import NET_HEIGHT_POSTS_M, NET_POST_Y_M, court_lines
 from ..errors import CourtsideError
-from ..rig import PosedCamera, Rig
+from ..geometry.rig import PosedCamera, Rig
 from ..tracking.pipeline import Track
 from .overlays import net_top_points, point_speeds
 
@@ -232,7 +232,7 @@ def export_scene(path: str | os.PathLike, track: Track, *, rig: Rig | None = Non
         The suffix is not one of ``.ply``, ``.gltf``, ``.glb``, or the file cannot be
         written; the previous file, if any, is left as it was.
     """
-    from ..io.atomic import atomic_output, write_bytes_atomic
+    from ..files.atomic import atomic_output, write_bytes_atomic
 
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,6 @@
 """Aiming a rendered shot: the launch direction that makes its first bounce land on a target.
 
-A shooting method on the flight model (:func:`core.tracking.physics.simulate_shot`): the
+A shooting method on the flight model (:func:`courtside.core.tracking.physics.simulate_shot`): the
 azimuth and elevation of the launch velocity are solved by least squares so that the
 first ground contact lies at the target, for a given launch point, speed and spin.
 """

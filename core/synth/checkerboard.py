@@ -23,10 +23,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ..board_spec import BoardSpec
-from ..camera import CameraModel, distort
+from ..board.spec import BoardSpec
 from ..errors import CourtsideError
-from ..geometry import rotation_angle, rotation_from_rvec
+from ..geometry.camera import CameraModel, distort
+from ..geometry.rotations import rotation_angle, rotation_from_rvec
 
 BLACK_LEVEL = 30.0
 WHITE_LEVEL = 220.0

@@ -1,5 +1,5 @@
 """Rendered rallies with ground truth: an ITF court, two courtside cameras, and a ball whose
-flight follows :mod:`core.tracking.physics`, imaged with motion blur, sensor noise and
+flight follows :mod:`courtside.core.tracking.physics`, imaged with motion blur, sensor noise and
 distractors (a moving player-sized blob, a static ball-coloured object).
 
 The court and net are rendered once per camera (ray-plane intersections, supersampled);
@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from ..camera import CameraModel
-from ..court import NET_HEIGHT_CENTRE_M, NET_HEIGHT_POSTS_M, NET_POST_Y_M, court_lines
-from ..geometry import look_at
-from ..rig import PosedCamera, Rig
+from ..court.model import NET_HEIGHT_CENTRE_M, NET_HEIGHT_POSTS_M, NET_POST_Y_M, court_lines
+from ..geometry.camera import CameraModel
+from ..geometry.rig import PosedCamera, Rig
+from ..geometry.rotations import look_at
 from ..tracking.physics import BALL_RADIUS, Shot
 
 COURT_BGR = np.array([140, 95, 55], float)      # blue hard court
@@ -99,7 +99,7 @@ class RallyRenderer:
     rig : Rig
         Cameras posed in the court frame.
     shot : Shot
-        The ball's flight (:func:`core.tracking.physics.simulate_shot`).
+        The ball's flight (:func:`courtside.core.tracking.physics.simulate_shot`).
     fps : float
     exposure_s : float
         Shutter time: the ball is drawn at ``blur_steps`` positions across it.
@@ -180,7 +180,7 @@ class RallyRenderer:
         returns the number of frames."""
         from pathlib import Path
 
-        from ..io.json_files import write_json
+        from ..files.json_files import write_json
 
         root = Path(folder)
         for pc in self.rig.cameras:

@@ -1,7 +1,8 @@
 """Ball tracking: flight physics, trajectory fits and bounce location.
 
-- :mod:`core.tracking.physics`: gravity, drag and Magnus flight, rigid-ball bounce, shots.
-- :mod:`core.tracking.trajectory_fit`: least-squares fits of flight segments and the bounce
+- :mod:`courtside.core.tracking.physics`: gravity, drag and Magnus flight, rigid-ball bounce, shots.
+- :mod:`courtside.core.tracking.trajectory_fit`: least-squares fits of flight segments and the
+bounce
   point where the incoming and outgoing flights meet the ground.
 """
 

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..epipolar import fundamental_matrix, symmetric_epipolar_distance
-from ..rig import Rig
-from ..triangulate import triangulate
+from ..geometry.epipolar import fundamental_matrix, symmetric_epipolar_distance
+from ..geometry.rig import Rig
+from ..geometry.triangulate import triangulate
 from .detection import Candidate
 
 NO_BALL = "no ball seen by either camera"

@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from ..errors import ImageError
-from ..io.images import IMAGE_SUFFIXES, decode_image
+from ..files.images import IMAGE_SUFFIXES, decode_image
 
 _NUMBER = re.compile(r"(\d+)(?!.*\d)")  # the last run of digits in a name
 

@@ -22,7 +22,7 @@ from math import erf, sqrt
 
 import numpy as np
 
-from ..court import signed_margin
+from ..court.model import signed_margin
 from .physics import BallParams
 
 BALL_STIFFNESS_N_PER_M = 30_000.0
@@ -51,7 +51,7 @@ def contact_radius(normal_speed_mps: float, params: BallParams | None = None,
     return float(np.sqrt(max(2.0 * p.radius * delta - delta * delta, 0.0)))
 
 
-def _normal_of(line: str) -> np.ndarray:
+def line_normal(line: str) -> np.ndarray:
     """Unit normal (court frame, on the ground) of a line by its name."""
     if "baseline" in line or (line.endswith("service_line") and "centre" not in line):
         return np.array([1.0, 0.0])
@@ -78,7 +78,7 @@ def call_bounce(xy: np.ndarray, cov_xy: np.ndarray, *, normal_speed_mps: float,
     r = contact_radius(normal_speed_mps) if contact_radius_m is None else float(contact_radius_m)
     margin, line = signed_margin(np.asarray(xy, float), line_set, serve_box=serve_box,
                                  footprint_radius_m=r)
-    n = _normal_of(line)
+    n = line_normal(line)
     sigma = float(np.sqrt(max(n @ np.asarray(cov_xy, float) @ n, 1e-12)))
     confidence = 0.5 * (1.0 + erf(abs(margin) / (sigma * sqrt(2.0))))
     return LineCall("IN" if margin >= 0 else "OUT", line, float(margin), sigma,

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CourtsideError
+from ..geometry.rig import Rig
 from ..progress import Cancelled, Progress
-from ..rig import Rig
 from .detection import BallDetector, DetectorConfig
 from .frames import FrameStream
 from .pipeline import Track, check_inputs, track_detections

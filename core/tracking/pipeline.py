@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import CourtsideError
+from ..geometry.rig import Rig
 from ..progress import Cancelled, Progress, check, report
-from ..rig import Rig
 from .association import StereoAssociator
 from .detection import BallDetector, DetectorConfig
 from .line_call import LineCall, call_bounce

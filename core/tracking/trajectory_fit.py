@@ -1,7 +1,7 @@
 """Fit the physics model to one flight segment of triangulated ball positions.
 
 A segment is the stretch of a track between two ground contacts (or a racket hit). The
-model is :func:`core.tracking.physics.acceleration` integrated from ``(p0, v0)`` at the
+model is :func:`courtside.core.tracking.physics.acceleration` integrated from ``(p0, v0)`` at the
 segment's first sample time; the unknowns are ``p0``, ``v0`` and optionally the spin ``w0``
 and a drag scale (``C_D = drag_scale * params.drag_cd``). We minimise the whitened residual
 ``L_i^-1 (x(t_i) - x_i)`` (``C_i = L_i L_i^T``) with ``scipy.optimize.least_squares``; the

@@ -18,13 +18,13 @@ from PySide6.QtCore import QSettings, Qt, QTimer
 from PySide6.QtGui import QImage
 from PySide6.QtTest import QTest
 
-from app.beacons.parameter_panel import PRESETS
-from app.beacons.workspace import BeaconWorkspace
-from app.main_window import MainWindow
-from core.beacons import RunSpec, run
-from core.beacons.experiments import sweep
+from courtside.app.beacons.parameter_panel import PRESETS
+from courtside.app.beacons.workspace import BeaconWorkspace
+from courtside.app.main_window import MainWindow
+from courtside.core.beacons import RunSpec, run
+from courtside.core.beacons.experiments import sweep
+from courtside.widgets.network_view import FALLBACK_NOTE, LINK_BUDGET, NetworkPicture, NetworkView
 from tests.gui.helpers import run_gl_child
-from widgets.network_view import FALLBACK_NOTE, LINK_BUDGET, NetworkPicture, NetworkView
 
 ROOT = Path(__file__).resolve().parents[2]
 SHOTS = ROOT / "bench-out" / "screenshots" / "beacons"
@@ -86,7 +86,7 @@ def test_run_shows_cores_numbers_and_the_inspector_names_them(qtbot, window):
     set_fields(ws.panel, algorithms=["dv-hop", "mb-dv-hop", "tmb-dv-hop"], nodes=150,
                beacons=15, radius=20, seed=2)
     qtbot.mouseClick(ws.run_button, Qt.MouseButton.LeftButton)
-    b = ws.session.bundle
+    b = ws.model.bundle
     assert b is not None and set(b.runs) == {"dv-hop", "mb-dv-hop", "tmb-dv-hop"}
     want = run(RunSpec("tmb-dv-hop", 150, 15, 20, seed=2))
     np.testing.assert_array_equal(b.runs["tmb-dv-hop"].estimates, want.estimates)
@@ -128,7 +128,7 @@ def test_3d_network_falls_back_to_its_projection_offscreen(qtbot, window):
     set_fields(ws.panel, dim=3, algorithms=["3d-dv-hop", "hierarchy"], side=50, nodes=150,
                beacons=20, radius=15)
     ws.run_one()
-    assert set(ws.session.bundle.runs) == {"3d-dv-hop", "hierarchy"}
+    assert set(ws.model.bundle.runs) == {"3d-dv-hop", "hierarchy"}
     ws.shown_algorithm.setCurrentIndex(1)
     assert not ws.network_view.is_3d and FALLBACK_NOTE in ws.network_view.note_label.text()
     shoot(ws.network_view.render_image(), "network_3d_fallback")
@@ -140,7 +140,7 @@ GL_CHILD = textwrap.dedent("""
     from PySide6.QtWidgets import QApplication
     app = QApplication(sys.argv)
     from core.beacons import RunSpec
-    from app.beacons.session import run_networks
+    from app.beacons.model import run_networks
     from app.beacons.workspace import describe
     from widgets.network_view import NetworkView, NetworkPicture
     spec = RunSpec("hierarchy", 200, 20, 15, dim=3, side=50, seed=3)
@@ -206,7 +206,7 @@ def test_a_thousand_trial_sweep_does_not_stall_the_event_loop(qtbot, window):
     ws.start_sweep()
     wait_idle(qtbot, window, timeout=50_000)
     timer.stop()
-    assert len(ws.session.outcomes) == 1000
+    assert len(ws.model.outcomes) == 1000
     gaps = np.diff(ticks)
     assert len(gaps) > 20 and gaps.max() < 0.25, f"longest stall {gaps.max():.3f} s"
 
@@ -216,10 +216,10 @@ def test_a_cancelled_sweep_keeps_its_trials_marked_partial(qtbot, window):
     set_fields(ws.panel, algorithms=["dv-hop", "centroid"], nodes=40, beacons=8, radius=35,
                vary="radius", values="30, 35, 45", trials=300, executor="serial")
     ws.start_sweep()
-    qtbot.waitUntil(lambda: len(ws.session.outcomes) >= 30, timeout=30_000)
+    qtbot.waitUntil(lambda: len(ws.model.outcomes) >= 30, timeout=30_000)
     window.cancel_work()
     wait_idle(qtbot, window)
-    n = len(ws.session.outcomes)
+    n = len(ws.model.outcomes)
     assert 30 <= n < 1800
     assert ws.error_plot.partial and "cancelled" in ws.error_plot.partial
     assert "PARTIAL" in ws.status.text()
@@ -232,7 +232,7 @@ def test_a_disconnected_network_reports_its_unreachable_nodes(qtbot, window):
     ws = window.beacons
     set_fields(ws.panel, algorithms=["dv-hop"], nodes=80, beacons=10, radius=9, seed=1)
     ws.run_one()
-    b = ws.session.bundle
+    b = ws.model.bundle
     assert b.unreachable_ids("dv-hop").size > 0
     assert "unreachable (disconnected network)" in ws.status.text()
     node = int(b.unreachable_ids("dv-hop")[0])
@@ -242,11 +242,11 @@ def test_a_disconnected_network_reports_its_unreachable_nodes(qtbot, window):
 
 def test_too_few_beacons_gets_a_message_not_a_crash(qtbot, window):
     ws = window.beacons
-    before = ws.session.bundle          # the default network, run when first shown
+    before = ws.model.bundle          # the default network, run when first shown
     set_fields(ws.panel, algorithms=["dv-hop"], nodes=50, beacons=2)
     ws.run_one()
     assert window.errors and "needs at least 3 static beacons" in window.errors[-1][1]
-    assert ws.session.bundle is before  # a refused run keeps the previous result
+    assert ws.model.bundle is before  # a refused run keeps the previous result
     ws.panel.set_algorithms([])
     ws.start_sweep()
     assert "choose at least one algorithm" in window.errors[-1][1]

@@ -11,11 +11,11 @@ import pytest
 from PySide6.QtCore import QSettings, QTimer
 from PySide6.QtGui import QImage
 
-from app.calibration.results_page import comparison_rows
-from app.calibration.workspace import CalibrationWorkspace
-from app.main_window import MainWindow
-from core.io import load_rig
-from core.synth import render_stereo_capture, write_stereo_capture
+from courtside.app.calibration.results_page import comparison_rows
+from courtside.app.calibration.workspace import CalibrationWorkspace
+from courtside.app.main_window import MainWindow
+from courtside.core.io import load_rig
+from courtside.core.synth import render_stereo_capture, write_stereo_capture
 from tests.conftest import real_set
 from tests.gui import helpers
 from tests.test_stereo import BOARD, LEFT, R_RL, RIGHT, T_RL
@@ -62,7 +62,7 @@ def test_wizard_end_to_end_on_a_rendered_stereo_pair(qtbot, window, pair_folder,
     cal.capture_page.pair.setChecked(True)
     assert cal.capture_page.add_folder_path(str(pair_folder)) == 20
     wait_idle(qtbot, window)
-    assert all(d.found for c in cal.session.cameras for d in c.detections)
+    assert all(d.found for c in cal.model.cameras for d in c.detections)
     shoot(window, "2-capture")
     cal.go(2)
     cal.review_page.strip.model().wait_for_done()
@@ -81,7 +81,7 @@ def test_wizard_end_to_end_on_a_rendered_stereo_pair(qtbot, window, pair_folder,
     assert len(ticks) > 10  # the event loop kept running during the calibration
     gaps = np.diff(ticks)
     assert gaps.max() < 1.0
-    out = cal.session.outcome
+    out = cal.model.outcome
     assert out is not None and out.stereo is not None
     shoot(window, "4-calibrate")
     # The tables show core's numbers.
@@ -105,7 +105,7 @@ def test_wizard_end_to_end_on_a_rendered_stereo_pair(qtbot, window, pair_folder,
     sp = cal.stereo_page
     sp.view_kind.setCurrentIndex(1)
     line = sp.epipolar_line("left", 300.0, 200.0)
-    from core.epipolar import epipolar_lines_in_right
+    from courtside.core.geometry.epipolar import epipolar_lines_in_right
 
     want = epipolar_lines_in_right(st.F, st.rig.cameras[0].camera.undistort_pixels(
         np.array([[300.0, 200.0]])))[0]
@@ -129,7 +129,7 @@ def test_wizard_on_opencvs_sample_photographs(qtbot, window):
     wait_idle(qtbot, window)
     cal.calibrate_page.start()
     wait_idle(qtbot, window)
-    res = cal.session.outcome.results["left"]["refined"]
+    res = cal.model.outcome.results["left"]["refined"]
     assert abs(res.camera.fx - 532.8) / 532.8 < 0.005
     cal.go(4)
     shoot(window, "real-results")
@@ -143,7 +143,7 @@ def test_cancel_keeps_the_earlier_results(qtbot, window, pair_folder):
     qtbot.wait(100)
     window.cancel_work()
     wait_idle(qtbot, window)
-    assert cal.session.outcome is None
+    assert cal.model.outcome is None
     assert window.errors == []
 
 
@@ -151,10 +151,10 @@ def test_excluding_views_until_fewer_than_three_is_refused(qtbot, window):
     cal = window.cal
     cal.capture_page.add_folder_path(str(real_set("opencv-left")))
     wait_idle(qtbot, window)
-    cam = cal.session.camera("left")
+    cam = cal.model.camera("left")
     for i in range(len(cam) - 2):
-        cal.session.set_accepted("left", i, False)
-    ok, why = cal.session.can_calibrate()
+        cal.model.set_accepted("left", i, False)
+    ok, why = cal.model.can_calibrate()
     assert not ok and "at least 3" in why
     cal.calibrate_page.start()
     assert window.errors and "at least 3" in window.errors[-1][1]
@@ -166,7 +166,7 @@ def test_a_folder_with_non_images_and_corrupt_files_gets_a_message(qtbot, window
     cal = window.cal
     cal.capture_page.add_folder_path(str(tmp_path))
     wait_idle(qtbot, window)
-    det = cal.session.camera("left").detections[0]
+    det = cal.model.camera("left").detections[0]
     assert not det.found and "broken.png" in det.reason and "PNG" in det.reason
 
 
@@ -193,8 +193,8 @@ def test_printable_board_export(qtbot, window, tmp_path):
 def _board_video(path: Path, poses: int = 3, frames_each: int = 25) -> None:
     import cv2
 
-    from core.geometry import rotation_from_rvec
-    from core.synth import render_checkerboard
+    from courtside.core.geometry.rotations import rotation_from_rvec
+    from courtside.core.synth import render_checkerboard
 
     vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30, (640, 480))
     for k in range(poses):
@@ -207,7 +207,7 @@ def _board_video(path: Path, poses: int = 3, frames_each: int = 25) -> None:
 
 
 def test_live_preview_captures_steady_new_poses_from_a_video(qtbot, window, tmp_path):
-    from core.capture.sources import VideoFileSource
+    from courtside.core.capture.sources import VideoFileSource
 
     video = tmp_path / "board.avi"
     _board_video(video)
@@ -217,7 +217,7 @@ def test_live_preview_captures_steady_new_poses_from_a_video(qtbot, window, tmp_
     qtbot.waitUntil(lambda: live.detections_done > 30, timeout=30_000)
     shoot(window, "2-capture-live")
     qtbot.waitUntil(lambda: page.live is None, timeout=30_000)  # the video ends by itself
-    cam = window.cal.session.camera("left")
+    cam = window.cal.model.camera("left")
     assert 2 <= len(cam) <= 3  # one capture per steady pose, none twice
     assert live.detections_done > 0 and live.frames_shown >= 60
     wait_idle(qtbot, window)  # captured views are detected again with the full detector

@@ -12,12 +12,12 @@ from PySide6.QtCore import QPoint, QPointF, Qt
 from PySide6.QtGui import QGuiApplication, QImage, QWheelEvent
 from PySide6.QtWidgets import QApplication, QTableWidgetSelectionRange, QWidget
 
-from core.board import detect_corners
-from core.board_spec import BoardSpec
-from widgets.blend_view import BlendView
-from widgets.image_view import ImageView, clip_line
-from widgets.parameter_table import HIGHLIGHT_BACKGROUND, ParameterTable
-from widgets.thumbnail_strip import ThumbnailStrip
+from courtside.core.board.detection import detect_corners
+from courtside.core.board.spec import BoardSpec
+from courtside.widgets.blend_view import BlendView
+from courtside.widgets.image_view import ImageView, clip_line
+from courtside.widgets.parameter_table import HIGHLIGHT_BACKGROUND, ParameterTable
+from courtside.widgets.thumbnail_strip import ThumbnailStrip
 
 ROOT = Path(__file__).resolve().parents[2]
 SHOTS = ROOT / "bench-out" / "screenshots" / "widgets"

@@ -14,10 +14,10 @@ import cv2
 import numpy as np
 import pytest
 
-from core.board import detect_corners
-from core.board_spec import BoardSpec
-from core.io.images import read_gray
-from core.synth import default_paper_camera, render_capture, write_capture
+from courtside.core.board.detection import detect_corners
+from courtside.core.board.spec import BoardSpec
+from courtside.core.files.images import read_gray
+from courtside.core.synth import default_paper_camera, render_capture, write_capture
 
 BOARD = BoardSpec(9, 6, 0.03)
 
@@ -34,7 +34,7 @@ def env(tmp_path, monkeypatch):
 
 
 def window(qtbot):
-    from app.main import build_window
+    from courtside.app.main import build_window
 
     w = build_window(demo=False)
     w.errors = []
@@ -54,13 +54,13 @@ def test_500_image_session_opens_quickly_without_reading_every_image(qtbot, env)
     folder.mkdir()
     w = window(qtbot)
     cal = w.calibration
-    cal.session.set_board(BOARD)
-    cam = cal.session.camera("left")
+    cal.model.set_board(BOARD)
+    cam = cal.model.camera("left")
     for k in range(500):
         p = folder / f"view{k:03d}.png"
         shutil.copyfile(src[k % 3], p)
         cam.detections[cam.add(p.name, None, p)] = replace(dets[k % 3], image=p.name)
-    cal.session.viewsChanged.emit()
+    cal.model.viewsChanged.emit()
     cal.go(2)
     path = w.sessions.save_as(str(env / "session.json"))
     assert path is not None
@@ -71,7 +71,7 @@ def test_500_image_session_opens_quickly_without_reading_every_image(qtbot, env)
     strip = w2.calibration.review_page.strip
     qtbot.waitUntil(lambda: 0 in strip.model()._cache, timeout=10_000)
     seconds = time.perf_counter() - t0
-    cam2 = w2.calibration.session.camera("left")
+    cam2 = w2.calibration.model.camera("left")
     assert len(cam2) == 500 and w2.errors == []
     assert seconds < 5.0, f"opening 500 images took {seconds:.1f} s (about 0.3 s here)"
     held = sum(im is not None for im in cam2.images)
@@ -83,7 +83,7 @@ def test_500_image_session_opens_quickly_without_reading_every_image(qtbot, env)
 
 
 def test_long_video_streams_through_the_frame_reader_in_bounded_memory(tmp_path):
-    from core.review.frames import FrameReader
+    from courtside.core.review.frames import FrameReader
 
     path = tmp_path / "long.avi"
     frames = []
@@ -110,7 +110,7 @@ def test_long_video_streams_through_the_frame_reader_in_bounded_memory(tmp_path)
 
 
 def test_100000_node_network_is_drawn_decimated_quickly_and_says_so(qtbot):
-    from widgets.network_view import LINK_BUDGET, NODE_BUDGET, NetworkPicture, NetworkView
+    from courtside.widgets.network_view import LINK_BUDGET, NODE_BUDGET, NetworkPicture, NetworkView
 
     rng = np.random.default_rng(1)
     n = 100_000

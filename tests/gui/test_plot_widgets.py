@@ -18,11 +18,16 @@ from PySide6.QtGui import QCursor, QGuiApplication, QImage, QMouseEvent
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QWidget
 
+from courtside.widgets.board_3d_view import (
+    FALLBACK_NOTE,
+    Board3DView,
+    board_outline,
+    camera_to_display,
+)
+from courtside.widgets.heatmap import HeatmapView
+from courtside.widgets.residual_plot import ResidualScatter, short_view_labels
+from courtside.widgets.rms_bars import WARNING_COLOURS, ViewRmsBars
 from tests.gui.helpers import run_gl_child
-from widgets.board_3d_view import FALLBACK_NOTE, Board3DView, board_outline, camera_to_display
-from widgets.heatmap import HeatmapView
-from widgets.residual_plot import ResidualScatter, short_view_labels
-from widgets.rms_bars import WARNING_COLOURS, ViewRmsBars
 
 ROOT = Path(__file__).resolve().parents[2]
 SHOTS = ROOT / "bench-out" / "screenshots" / "widgets"

@@ -21,11 +21,11 @@ from PySide6.QtGui import QColor, QGuiApplication, QImage
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QWidget
 
-from core.court import KEYPOINTS, court_lines
+from courtside.core.court.model import KEYPOINTS, court_lines
+from courtside.widgets.bounce_closeup import TOO_CLOSE_TEXT, BounceCloseupView
+from courtside.widgets.court_3d_view import FALLBACK_NOTE, PRESETS, Court3DView
+from courtside.widgets.health_strip import LEGEND, HealthStrip
 from tests.gui.helpers import run_gl_child
-from widgets.bounce_closeup import TOO_CLOSE_TEXT, BounceCloseupView
-from widgets.court_3d_view import FALLBACK_NOTE, PRESETS, Court3DView
-from widgets.health_strip import LEGEND, HealthStrip
 
 ROOT = Path(__file__).resolve().parents[2]
 SHOTS = ROOT / "bench-out" / "screenshots" / "widgets"

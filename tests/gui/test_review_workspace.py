@@ -11,15 +11,15 @@ import pytest
 from PySide6.QtCore import QPoint, QSettings, Qt
 from PySide6.QtGui import QImage
 
-from app.main_window import MainWindow
-from app.review.workspace import ReviewWorkspace
-from core.io import save_rig
-from core.io.track_file import save_track
-from core.rig import Rig
-from core.synth.rally import RallyRenderer, courtside_rig
-from core.tracking.frames import FrameStream
-from core.tracking.physics import simulate_shot
-from core.tracking.pipeline import track_frames
+from courtside.app.main_window import MainWindow
+from courtside.app.review.workspace import ReviewWorkspace
+from courtside.core.geometry.rig import Rig
+from courtside.core.io import save_rig
+from courtside.core.io.track_file import save_track
+from courtside.core.synth.rally import RallyRenderer, courtside_rig
+from courtside.core.tracking.frames import FrameStream
+from courtside.core.tracking.physics import simulate_shot
+from courtside.core.tracking.pipeline import track_frames
 from tests.gui import helpers
 
 SHOTS = Path(__file__).resolve().parents[2] / "bench-out" / "screenshots" / "review"
@@ -59,7 +59,7 @@ def window(qtbot, tmp_path):
     w.resize(1600, 900)
     w.show()
     yield w
-    ws.session.close()
+    ws.model.close()
 
 
 def open_rally(qtbot, window, root, track="track.json", rig="rig.json", fps=None):
@@ -79,7 +79,7 @@ def test_the_bounce_list_matches_the_track_file(qtbot, window, rally):
         assert table.item(r, 3).text() == f"{1000 * b['margin_m']:+.1f}"
         assert table.item(r, 0).text() == f"{b['t']:.4f}"
     # the session opens on the first bounce, its close-up shown
-    s = window.ws.session
+    s = window.ws.model
     assert s.bounce_index == 0 and s.frame == s.bounce_frames[0]
     assert not window.errors
 
@@ -101,7 +101,7 @@ def test_a_click_draws_the_epipolar_line_core_computes(qtbot, window, rally):
                     for i in range(path.elementCount())])
     # the click lands on a whole screen pixel: take the clicked scene point, as core would
     clicked = left.mapToScene(pos)
-    from core.review.overlays import epipolar_curve
+    from courtside.core.review.overlays import epipolar_curve
 
     want = epipolar_curve(RIG, 0, np.array([clicked.x(), clicked.y()]))
     d = np.min(np.linalg.norm(pts[:, None, :] - want[None, ::7, :], axis=2), axis=0)
@@ -124,7 +124,7 @@ def test_every_panel_renders(qtbot, window, rally):
     root, _ = rally
     open_rally(qtbot, window, root)
     ws = window.ws
-    s = ws.session
+    s = ws.model
     assert s.candidates is not None and any(s.candidates.left.values())
     s.set_frame(s.bounce_frames[0] - 2)
     shoot(ws.player, "player")
@@ -143,7 +143,7 @@ def test_every_panel_renders(qtbot, window, rally):
 def test_stepping_and_bounce_jumps(qtbot, window, rally):
     root, _track = rally
     open_rally(qtbot, window, root)
-    s = window.ws.session
+    s = window.ws.model
     b = s.bounce_frames[0]
     s.step(-5)
     assert s.frame == b - 5
@@ -165,7 +165,7 @@ def test_tracking_runs_here_without_a_track_file(qtbot, window, rally):
     assert window.errors and "frame rate" in window.ws.message.text()
     window.errors.clear()
     open_rally(qtbot, window, root, track=None, fps=340.0)
-    s = window.ws.session
+    s = window.ws.model
     assert not window.errors
     assert len(s.inputs.track.points) == len(track.points)
     assert len(s.inputs.track.bounces) == len(track.bounces)
@@ -204,19 +204,19 @@ def test_bad_input_gets_a_message_not_a_crash(qtbot, window, rally, case, tmp_pa
         assert window.ws.bounces.list.rowCount() == 0
     else:
         assert window.errors and text.startswith("could not open the review")
-        assert window.ws.session.inputs is None
+        assert window.ws.model.inputs is None
 
 
 def test_the_demo_opens_a_close_call(qtbot, window):
     """The demo rally: a bounce a few mm from a line, shown as an official sees it."""
     ws = window.ws
     ws.open_demo()
-    qtbot.waitUntil(lambda: ws.session.inputs is not None and not window.busy,
+    qtbot.waitUntil(lambda: ws.model.inputs is not None and not window.busy,
                     timeout=180_000)
-    s = ws.session
+    s = ws.model
     c = s.closeups[0]
     assert abs(c.margin_mm) < 10.0 and c.line.endswith("baseline")
-    from core.review.demo import review_demo
+    from courtside.core.demo.review import review_demo
 
     truth = json.loads(review_demo().truth_path.read_text())["bounce"]
     assert np.linalg.norm(np.asarray(c.xy) - np.asarray(truth["xy"])) < 0.005
@@ -241,7 +241,7 @@ def test_a_gap_is_never_shown_as_a_clean_track(qtbot, window, rally, tmp_path):
     window.ws.open(str(root / "rig.json"), str(root / "left"), str(root / "right"),
                    str(tmp_path / "t.json"))
     qtbot.waitUntil(lambda: not window.busy, timeout=120_000)
-    s, player = window.ws.session, window.ws.player
+    s, player = window.ws.model, window.ws.player
     s.set_frame(lo + 3)
     assert player.banner.isVisible() and "left camera only" in player.banner.text()
     assert player.views[0].layer_items("ball") == []     # no chosen ball drawn in the gap

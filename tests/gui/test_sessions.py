@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from core.synth import render_stereo_capture, write_stereo_capture
+from courtside.core.synth import render_stereo_capture, write_stereo_capture
 from tests.test_stereo import BOARD, LEFT, R_RL, RIGHT, T_RL
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,7 +29,7 @@ def env(tmp_path, monkeypatch):
 
 
 def make_window(qtbot, located=None):
-    from app.main import build_window
+    from courtside.app.main import build_window
 
     w = build_window(demo=False)
     w.errors = []
@@ -59,17 +59,17 @@ def pairs(tmp_path_factory):
 def calibrated(qtbot, w, folder):
     cal = w.calibration
     cal.capture_page.pair.setChecked(True)
-    cal.session.set_board(BOARD)
+    cal.model.set_board(BOARD)
     cal.capture_page.add_folder_path(str(folder))
     idle(qtbot, w)
     cal.calibrate_page.start()
     idle(qtbot, w)
-    assert cal.session.outcome is not None
+    assert cal.model.outcome is not None
 
 
 def test_a_saved_session_reopens_every_workspace_without_recomputing(qtbot, env, pairs,
                                                                      monkeypatch):
-    from core.review.demo import review_demo
+    from courtside.core.demo.review import review_demo
 
     w = make_window(qtbot)
     calibrated(qtbot, w, pairs)
@@ -77,7 +77,7 @@ def test_a_saved_session_reopens_every_workspace_without_recomputing(qtbot, env,
     w.review.open(str(demo.rig_path), str(demo.left_dir), str(demo.right_dir),
                   str(demo.track_path))
     idle(qtbot, w)
-    w.review.session.set_frame(w.review.session.frame - 4)
+    w.review.model.set_frame(w.review.model.frame - 4)
     panel = w.beacons.panel
     panel.nodes.setValue(120)
     panel.values.setText("20, 30")
@@ -85,29 +85,29 @@ def test_a_saved_session_reopens_every_workspace_without_recomputing(qtbot, env,
     panel.executor.setCurrentText("serial")
     w.beacons.start_sweep()
     idle(qtbot, w)
-    means = [r.error[0] for r in w.beacons.session.summary.rows]
+    means = [r.error[0] for r in w.beacons.model.summary.rows]
     path = w.sessions.save_as(str(env / "work" / "session.json"))
     assert path is not None and path.is_file() and not w.errors
     doc = json.loads(path.read_text())
     assert doc["format"] == "courtside.session/1" and doc["schema"] == 1
     assert not Path(doc["workspaces"]["calibration"]["cameras"][0]["paths"][0]).is_absolute()
-    fx = w.calibration.session.outcome.results["left"]["refined"].camera.fx
-    frame = w.review.session.frame
+    fx = w.calibration.model.outcome.results["left"]["refined"].camera.fx
+    frame = w.review.model.frame
 
-    import app.calibration.session as calsession
+    import courtside.app.calibration.view_model as calsession
 
     monkeypatch.setattr(calsession, "run_calibration",
                         lambda *a, **k: pytest.fail("reopening recalibrated"))
     w2 = make_window(qtbot)
     assert w2.sessions.open(str(path))
-    assert w2.calibration.session.outcome is not None      # at once: nothing recomputed
-    assert w2.calibration.session.outcome.results["left"]["refined"].camera.fx == fx
+    assert w2.calibration.model.outcome is not None      # at once: nothing recomputed
+    assert w2.calibration.model.outcome.results["left"]["refined"].camera.fx == fx
     idle(qtbot, w2)
-    assert w2.review.session.frame == frame
-    assert len(w2.review.session.inputs.track.points) == len(
-        w.review.session.inputs.track.points)
+    assert w2.review.model.frame == frame
+    assert len(w2.review.model.inputs.track.points) == len(
+        w.review.model.inputs.track.points)
     assert w2.beacons.panel.nodes.value() == 120
-    assert [r.error[0] for r in w2.beacons.session.summary.rows] == means
+    assert [r.error[0] for r in w2.beacons.model.summary.rows] == means
     qtbot.waitUntil(lambda: not w2.sessions.modified, timeout=10_000)
     assert not w2.errors
 
@@ -118,19 +118,19 @@ def test_moved_media_is_asked_for_and_the_rest_kept(qtbot, env, pairs):
     w = make_window(qtbot)
     cal = w.calibration
     cal.capture_page.pair.setChecked(True)
-    cal.session.set_board(BOARD)
+    cal.model.set_board(BOARD)
     cal.capture_page.add_folder_path(str(media / "pairs"))
     idle(qtbot, w)
     w.beacons.panel.nodes.setValue(150)
     path = w.sessions.save_as(str(env / "s" / "session.json"))
-    n_views = len(cal.session.cameras[0])
+    n_views = len(cal.model.cameras[0])
     shutil.move(media / "pairs", env / "elsewhere")
     w2 = make_window(qtbot, located=env / "elsewhere")
     w2.sessions.open(str(path))
-    assert w2.located and len(w2.calibration.session.cameras[0]) == n_views
+    assert w2.located and len(w2.calibration.model.cameras[0]) == n_views
     w3 = make_window(qtbot, located=None)            # the user does not know: drop them
     w3.sessions.open(str(path))
-    assert len(w3.calibration.session.cameras[0]) == 0
+    assert len(w3.calibration.model.cameras[0]) == 0
     assert w3.beacons.panel.nodes.value() == 150     # everything else kept
     assert "could not be found" in w3.statusBar().currentMessage()
 

@@ -1,0 +1,2 @@
+"""The calibration target: the checkerboard's specification (``spec``) and the detection
+of its inner corners in images (``detection``)."""

@@ -1,0 +1,1 @@
+"""The ``courtside`` command line: one module per command, the parser in ``main``."""

@@ -1,0 +1,422 @@
+"""Register a calibrated stereo rig to the court from clicked court keypoints.
+
+Each camera's clicked keypoints (named as in :data:`courtside.core.court.model.KEYPOINTS`) first
+give that
+camera's court pose on its own (``cv2.solvePnP``: IPPE on the ground points for a start,
+then iterative refinement); the best of them, carried to the first camera through the rig,
+starts the fit.
+
+The fit is refined jointly with the stereo calibration. Its parameters are the first
+camera's court pose (6) and the pose of the second camera relative to the first (6); its
+residuals are every keypoint's reprojection error in every camera divided by the clicked
+points' noise ``point_sigma_px``, and a Gaussian prior that keeps the relative pose near
+the stereo calibration's, whitened by that calibration's covariance
+(:attr:`courtside.core.geometry.rig.StereoReport.relative_pose_cov`). This is the linearized
+equivalent of one
+bundle adjustment over the stereo board views and the court keypoints together: the board
+views enter through the Gaussian they left on the relative pose. Further cameras keep their
+rig pose relative to the first.
+
+A rig without that covariance (a file written before it was kept, or a rig without a stereo
+report) has its relative poses held fixed, and the result says so. A relative pose that moves
+by many of its sigmas means the rig changed between the stereo calibration and the
+registration (a camera was bumped); the result warns about it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..calibration.stereo import FLAG_CHI2
+from ..errors import CourtsideError, FormatError
+from ..files.json_files import read_text
+from ..geometry.rig import PosedCamera, Rig
+from ..geometry.rotations import rotation_angle, rotation_from_rvec, rvec_from_rotation
+from .model import KEYPOINTS
+
+MIN_POINTS = 4
+_MIN_SPREAD_M = 0.25  # rms spread across the main direction below which points are "a line"
+POINT_SIGMA_PX = 1.0  # default noise (std, each axis) of a clicked keypoint, pixels
+# A relative pose that moves by more than this many sigmas (Mahalanobis distance under the
+# stereo covariance) is reported as a bumped rig: the chi-square threshold stereo-calibrate
+# flags a moved pair with (6 degrees of freedom, p = 1e-4), about 5.3.
+BUMP_SIGMAS = math.sqrt(FLAG_CHI2)
+# The prior is never tighter than this std (radians for the rotation vector, metres for the
+# translation): it keeps a singular or zero covariance invertible, 0.1 microradian / 0.1 um.
+PRIOR_FLOOR_SIGMA = 1e-7
+RELATIVE_POSE_JOINT = "refined jointly"
+RELATIVE_POSE_FIXED = "held fixed (no stereo covariance in the rig)"
+
+
+@dataclass(frozen=True)
+class Registration:
+    """A rig registered to the court.
+
+    Attributes
+    ----------
+    rig : Rig
+        The cameras posed in the court frame (``frame == "court"``), stereo report kept as
+        the stereo calibration wrote it (its relative pose covariance included).
+    per_point_px : dict of str to dict of str to float
+        ``per_point_px[camera][keypoint]``: reprojection error in pixels after the fit.
+    camera_positions : dict of str to ndarray, shape (3,)
+        Each camera's optical centre in the court frame, metres.
+    rms_px : float
+        Root mean square reprojection error over every point of every camera.
+    relative_pose : str
+        :data:`RELATIVE_POSE_JOINT` (``"refined jointly"``) when the second camera's pose
+        relative to the first was refined with the stereo covariance as its prior, or
+        :data:`RELATIVE_POSE_FIXED` (``"held fixed (no stereo covariance in the rig)"``).
+    relative_pose_moved_deg, relative_pose_moved_mm : float
+        How far the refinement moved the relative pose from the stereo calibration's: the
+        angle of the rotation change (degrees) and the length of the translation change
+        (millimetres). 0 when held fixed.
+    relative_pose_moved_sigmas : float or None
+        That move as a Mahalanobis distance under the stereo covariance (floored at
+        :data:`PRIOR_FLOOR_SIGMA`; 6 degrees of freedom); ``None`` when held fixed.
+    warnings : tuple of str
+        Things the user should know, such as a relative pose that moved by more than
+        ``bump_sigmas`` (the rig was probably bumped after the stereo calibration).
+    """
+
+    rig: Rig
+    per_point_px: dict[str, dict[str, float]]
+    camera_positions: dict[str, np.ndarray]
+    rms_px: float
+    relative_pose: str = RELATIVE_POSE_FIXED
+    relative_pose_moved_deg: float = 0.0
+    relative_pose_moved_mm: float = 0.0
+    relative_pose_moved_sigmas: float | None = None
+    warnings: tuple[str, ...] = ()
+
+
+def _valid_names() -> str:
+    return ", ".join(KEYPOINTS)
+
+
+def _check_camera_points(name: str, pts: dict[str, tuple[float, float]]
+                         ) -> tuple[list[str], np.ndarray, np.ndarray]:
+    unknown = [k for k in pts if k not in KEYPOINTS]
+    if unknown:
+        raise CourtsideError(
+            f"camera {name!r}: unknown keypoint name(s) {', '.join(map(repr, unknown))}; "
+            f"valid names are: {_valid_names()} (courtside register-court --list-keypoints)")
+    names = list(pts)
+    if len(names) < MIN_POINTS:
+        known = ", ".join(names) if names else "none"
+        raise CourtsideError(
+            f"camera {name!r}: {len(names)} keypoint(s) given ({known}); at least "
+            f"{MIN_POINTS} are needed: click more court keypoints in this camera's image")
+    X = np.array([KEYPOINTS[k] for k in names], dtype=float)
+    uv = np.array([pts[k] for k in names], dtype=float).reshape(-1, 2)
+    if not np.all(np.isfinite(uv)):
+        raise CourtsideError(f"camera {name!r}: pixel coordinates must be finite numbers")
+    s = np.linalg.svd(X - X.mean(axis=0), compute_uv=False)
+    if s[1] / math.sqrt(len(X)) < _MIN_SPREAD_M:
+        raise CourtsideError(
+            f"camera {name!r}: the keypoints {', '.join(names)} lie (nearly) on one line, "
+            "which cannot fix the camera's pose; add keypoints off that line (for example a "
+            "service line corner and a baseline corner)")
+    return names, X, uv
+
+
+def _reproj(cam: PosedCamera, R: np.ndarray, t: np.ndarray, X: np.ndarray,
+            uv: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(cam.camera.project(X, R, t) - uv, axis=1)
+
+
+def _single_camera_pose(cam: PosedCamera, X: np.ndarray, uv: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """The court pose ``(R_cam_court, t_cam_court)`` of one camera from its own points."""
+    K, dist = cam.camera.K, np.asarray(cam.camera.dist, dtype=float)
+    ground = np.abs(X[:, 2]) < 1e-9
+    guesses: list[tuple[np.ndarray, np.ndarray]] = []
+    if ground.sum() >= MIN_POINTS and np.linalg.svd(
+            X[ground, :2] - X[ground, :2].mean(axis=0), compute_uv=False)[1] > 1e-6:
+        n, rvecs, tvecs, _ = cv2.solvePnPGeneric(
+            X[ground].reshape(-1, 1, 3), uv[ground].reshape(-1, 1, 2), K, dist,
+            flags=cv2.SOLVEPNP_IPPE)
+        guesses += [(np.asarray(rvecs[i], float), np.asarray(tvecs[i], float))
+                    for i in range(n)]
+    if not guesses:
+        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv.reshape(-1, 1, 2), K, dist,
+                                      flags=cv2.SOLVEPNP_SQPNP)
+        if ok:
+            guesses.append((rvec, tvec))
+    best = None
+    for rvec, tvec in guesses:
+        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv.reshape(-1, 1, 2), K, dist,
+                                      rvec.copy(), tvec.copy(), useExtrinsicGuess=True,
+                                      flags=cv2.SOLVEPNP_ITERATIVE)
+        if not ok:
+            continue
+        R, t = rotation_from_rvec(rvec), np.asarray(tvec, float).reshape(3)
+        if np.any((X @ R.T + t)[:, 2] <= 0):
+            continue
+        err = float(np.sqrt(np.mean(_reproj(cam, R, t, X, uv) ** 2)))
+        if best is None or err < best[0]:
+            best = (err, R, t)
+    if best is None:
+        raise CourtsideError(
+            f"camera {cam.name!r}: no camera pose puts all its keypoints in front of it; "
+            "check that each click is on the keypoint it is named for")
+    return best[1], best[2]
+
+
+def _prior_whitener(cov: np.ndarray) -> np.ndarray:
+    """``W``, shape (6, 6), with ``W.T @ W`` the inverse of ``cov`` (floored): ``W @ d`` is a
+    relative-pose change ``d`` in sigmas.
+
+    ``cov`` is symmetrized and ``PRIOR_FLOOR_SIGMA ** 2`` added to its diagonal, so a
+    singular (even zero) covariance still gives a finite, very stiff prior.
+    """
+    C = 0.5 * (cov + cov.T) + PRIOR_FLOOR_SIGMA**2 * np.eye(6)
+    try:
+        L = np.linalg.cholesky(C)
+    except np.linalg.LinAlgError:  # indefinite: clip its eigenvalues to the floor
+        w, V = np.linalg.eigh(C)
+        L = np.linalg.cholesky((V * np.maximum(w, PRIOR_FLOOR_SIGMA**2)) @ V.T)
+    return np.linalg.inv(L)
+
+
+def _relative_to_first(rig: Rig) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each camera's pose relative to the first camera, ``x_i = R_i0 x_0 + t_i0``."""
+    c0 = rig.cameras[0]
+    out = {}
+    for c in rig.cameras:
+        R_i0 = c.R_cam_world @ c0.R_cam_world.T
+        out[c.name] = (R_i0, c.t_cam_world - R_i0 @ c0.t_cam_world)
+    return out
+
+
+def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], *,
+                   max_px: float = 3.0, point_sigma_px: float = POINT_SIGMA_PX,
+                   bump_sigmas: float = BUMP_SIGMAS) -> Registration:
+    """Pose a calibrated rig in the court frame from clicked court keypoints.
+
+    Parameters
+    ----------
+    rig : Rig
+        The calibrated cameras in any common frame (usually ``"left"``, from
+        ``stereo-calibrate``). When ``rig.stereo.relative_pose_cov`` is known, the second
+        camera's pose relative to the first is refined jointly with the court pose, with
+        that covariance as its prior; otherwise all relative poses are kept exactly.
+        Cameras after the second always keep their pose relative to the first.
+    points : dict
+        ``{camera_name: {keypoint_name: (u, v)}}``, distorted pixels, keypoint names from
+        :data:`courtside.core.court.model.KEYPOINTS`. Every camera named must have at least 4
+        keypoints,
+        not all on one line. Rig cameras without points are posed through the rig.
+    max_px : float
+        The largest reprojection error any point may keep after the fit.
+    point_sigma_px : float
+        Noise (standard deviation in u and in v, pixels) of a clicked keypoint: it weighs
+        the clicks against the stereo calibration. Default :data:`POINT_SIGMA_PX` (1 px).
+    bump_sigmas : float
+        A relative pose that moves by more than this Mahalanobis distance gives a warning
+        that the rig was probably bumped. Default :data:`BUMP_SIGMAS` (about 5.3).
+
+    Returns
+    -------
+    Registration
+        Poses, per-point errors, whether and how far the relative pose moved, warnings.
+
+    Raises
+    ------
+    CourtsideError
+        An unknown camera or keypoint name, fewer than 4 keypoints or collinear keypoints in
+        a camera, no valid pose, or points that do not fit (error above ``max_px``: the
+        message names the worst of them).
+        Also a ``point_sigma_px`` that is not a positive number.
+    """
+    if not (math.isfinite(point_sigma_px) and point_sigma_px > 0):
+        raise CourtsideError(f"the clicked points' noise must be a positive number of "
+                             f"pixels, got {point_sigma_px:g} (--point-sigma-px)")
+    if not points:
+        raise CourtsideError("no keypoints given; give clicked court keypoints for at least "
+                             "one camera of the rig")
+    rig_names = [c.name for c in rig.cameras]
+    data: dict[str, tuple[PosedCamera, list[str], np.ndarray, np.ndarray]] = {}
+    for cam_name, pts in points.items():
+        if cam_name not in rig_names:
+            raise CourtsideError(f"keypoints are given for camera {cam_name!r}, which is not "
+                                 f"in the rig (its cameras: {', '.join(rig_names)})")
+        cam = rig.camera(cam_name)
+        names, X, uv = _check_camera_points(cam_name, pts)
+        data[cam_name] = (cam, names, X, uv)
+
+    rel0 = _relative_to_first(rig)
+    cov = rig.stereo.relative_pose_cov if rig.stereo is not None else None
+    joint = cov is not None and len(rig.cameras) >= 2
+    second = rig.cameras[1].name if len(rig.cameras) >= 2 else None
+    if joint:
+        W = _prior_whitener(np.asarray(cov, dtype=float))
+        R_10, t_10 = rel0[second]
+        prior = np.concatenate([rvec_from_rotation(R_10), t_10])
+
+    # Parameters: the first camera's court pose [rvec, t], x_0 = R_0C x_C + t_0C, then (joint
+    # only) the second camera's pose relative to the first [rvec, t]. Camera i in the court
+    # frame: R_iC = R_i0 R_0C, t_iC = R_i0 t_0C + t_i0.
+    def poses(params: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        R_0C, t_0C = rotation_from_rvec(params[:3]), params[3:6]
+        rel = dict(rel0)
+        if joint:
+            rel[second] = (rotation_from_rvec(params[6:9]), params[9:12])
+        return {n: (R_i0 @ R_0C, R_i0 @ t_0C + t_i0) for n, (R_i0, t_i0) in rel.items()}
+
+    def residuals(params: np.ndarray) -> np.ndarray:
+        ps = poses(params)
+        parts = [(cam.camera.project(X, *ps[n]) - uv).ravel() / point_sigma_px
+                 for n, (cam, _, X, uv) in data.items()]
+        if joint:
+            parts.append(W @ (params[6:12] - prior))
+        return np.concatenate(parts)
+
+    candidates = []
+    for n, (cam, _, X, uv) in data.items():
+        R_iC, t_iC = _single_camera_pose(cam, X, uv)
+        R_i0, t_i0 = rel0[n]
+        start = [rvec_from_rotation(R_i0.T @ R_iC), R_i0.T @ (t_iC - t_i0)]
+        candidates.append(np.concatenate(start + ([prior] if joint else [])))
+    x0 = min(candidates, key=lambda p: float(np.sum(residuals(p) ** 2)))
+    fit = least_squares(residuals, x0, method="lm", x_scale="jac")
+    final = poses(fit.x)
+
+    per_point: dict[str, dict[str, float]] = {}
+    all_err: list[float] = []
+    for n, (cam, names, X, uv) in data.items():
+        R, t = final[n]
+        if np.any((X @ R.T + t)[:, 2] <= 0):
+            raise CourtsideError(f"camera {n!r}: the fitted pose puts keypoints behind the "
+                                 "camera; check the clicks and their names")
+        err = _reproj(cam, R, t, X, uv)
+        per_point[n] = {k: float(e) for k, e in zip(names, err, strict=True)}
+        all_err += [float(e) for e in err]
+    rms = float(np.sqrt(np.mean(np.square(all_err))))
+
+    bad = sorted(((e, n, k) for n, d in per_point.items() for k, e in d.items()
+                  if e > max_px), reverse=True)
+    if bad:
+        listed = ", ".join(f"{n}/{k} {e:.1f} px" for e, n, k in bad[:5])
+        more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
+        raise CourtsideError(
+            f"points that do not fit (reprojection error above {max_px:g} px after the "
+            f"registration): {listed}{more}; rms {rms:.1f} px. Check that these clicks are on "
+            "the keypoints they are named for, or remove them")
+
+    moved_deg = moved_mm = 0.0
+    moved_sigmas = None
+    warnings: list[str] = []
+    if joint:
+        R_10_new, t_10_new = rotation_from_rvec(fit.x[6:9]), fit.x[9:12]
+        moved_deg = math.degrees(rotation_angle(R_10_new @ R_10.T))
+        moved_mm = 1000.0 * float(np.linalg.norm(t_10_new - t_10))
+        moved_sigmas = float(np.linalg.norm(W @ (fit.x[6:12] - prior)))
+        if moved_sigmas > bump_sigmas:
+            first = rig.cameras[0].name
+            warnings.append(
+                f"the registration moved camera {second!r} relative to camera {first!r} by "
+                f"{moved_deg:.3f} degrees and {moved_mm:.1f} mm, {moved_sigmas:.1f} sigma of "
+                f"the stereo calibration (more than {bump_sigmas:.1f}): a camera was probably "
+                "bumped between the stereo calibration and the registration, or the clicks "
+                f"are less precise than {point_sigma_px:g} px; calibrate the stereo pair again")
+
+    cameras = tuple(PosedCamera(c.name, c.camera, final[c.name][0], final[c.name][1])
+                    for c in rig.cameras)
+    court_rig = replace(rig, cameras=cameras, frame="court")
+    positions = {c.name: c.centre_world for c in cameras}
+    return Registration(rig=court_rig, per_point_px=per_point, camera_positions=positions,
+                        rms_px=rms,
+                        relative_pose=RELATIVE_POSE_JOINT if joint else RELATIVE_POSE_FIXED,
+                        relative_pose_moved_deg=moved_deg, relative_pose_moved_mm=moved_mm,
+                        relative_pose_moved_sigmas=moved_sigmas, warnings=tuple(warnings))
+
+
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"non-finite number {name}")
+
+
+def _finite(text: str) -> float:
+    v = float(text)
+    if not math.isfinite(v):
+        raise ValueError(f"non-finite number {text}")
+    return v
+
+
+def load_points(path: str | os.PathLike) -> dict[str, dict[str, tuple[float, float]]]:
+    """Read clicked court keypoints (POINTS.json of DESIGN.md).
+
+    The file is ``{"left": {"KEYPOINT": [u, v], ...}, "right": {...}}`` in distorted pixels;
+    an optional ``"format": "courtside.points/1"`` is accepted.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    dict
+        ``{camera: {keypoint: (u, v)}}``. Keypoint names are checked by
+        :func:`register_court`, not here.
+
+    Raises
+    ------
+    InputFileError
+        The file is missing or unreadable.
+    FormatError
+        Not JSON, not an object of objects, a value that is not two finite numbers.
+    """
+    p = Path(path)
+    text = read_text(p, "a POINTS.json file of clicked court keypoints")
+    hint = ('expected {"left": {"near_baseline_singles_left": [u, v], ...}, "right": {...}}')
+    try:
+        doc = json.loads(text, parse_constant=_refuse_constant, parse_float=_finite)
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"{p} is not valid JSON ({exc.msg} at line {exc.lineno}, column "
+                          f"{exc.colno}); {hint}") from exc
+    except ValueError as exc:
+        if "non-finite" in str(exc):
+            raise FormatError(f"{p} contains a {exc}; pixel coordinates must be "
+                              "finite") from exc
+        raise FormatError(f"{p} holds a number too long to read ({exc}); pixel "
+                          f"coordinates are short numbers: {hint}") from exc
+    except RecursionError as exc:
+        raise FormatError(f"{p} nests lists or objects too deeply; {hint}") from exc
+    if not isinstance(doc, dict):
+        raise FormatError(f"{p}: expected a JSON object, got a JSON {type(doc).__name__}; "
+                          f"{hint}")
+    fmt = doc.pop("format", None)
+    if fmt is not None and fmt != "courtside.points/1":
+        raise FormatError(f"{p}: \"format\" is {fmt!r}; a POINTS.json file has no format or "
+                          "\"courtside.points/1\"")
+    if not doc:
+        raise FormatError(f"{p} holds no cameras; {hint}")
+    out: dict[str, dict[str, tuple[float, float]]] = {}
+    for cam, pts in doc.items():
+        if not isinstance(pts, dict):
+            raise FormatError(f"{p}: \"{cam}\" must be an object of keypoint: [u, v], got a "
+                              f"JSON {type(pts).__name__}; {hint}")
+        cam_pts: dict[str, tuple[float, float]] = {}
+        for name, uv in pts.items():
+            if (not isinstance(uv, list) or len(uv) != 2
+                    or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                               for v in uv)):
+                raise FormatError(f"{p}: \"{cam}\" / \"{name}\" must be [u, v], two numbers "
+                                  f"(pixels), got {json.dumps(uv)[:60]}")
+            try:
+                u, v = float(uv[0]), float(uv[1])
+            except OverflowError:  # an integer beyond the float range
+                u = v = math.inf
+            if not (math.isfinite(u) and math.isfinite(v)):
+                raise FormatError(f"{p}: \"{cam}\" / \"{name}\" is not finite")
+            cam_pts[name] = (u, v)
+        out[cam] = cam_pts
+    return out

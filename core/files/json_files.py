@@ -1,0 +1,523 @@
+"""courtside's JSON files: the ``"format"`` check on reading, atomic writing, checked fields.
+
+Every courtside file carries ``"format": "courtside.<kind>/1"``. :func:`read_json` refuses a
+file of another kind or of a newer version before anything else is read, and refuses
+``NaN`` and ``Infinity`` (which Python's :mod:`json` would otherwise accept). :class:`Fields`
+then gives checked, typed access to the fields of a parsed document (JSON here, YAML in
+:mod:`courtside.core.io.exports`), so every bad field is reported by its name and its file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+
+from ..errors import FormatError, InputFileError
+from .atomic import write_text_atomic
+
+FORMAT_VERSION = 1
+_KIND = re.compile(r"[a-z][a-z0-9_-]*")
+_FORMAT = re.compile(r"courtside\.([a-z][a-z0-9_-]*)/(\d{1,9})")
+
+
+def format_tag(kind: str) -> str:
+    """The ``"format"`` value of a courtside file of ``kind``, e.g. ``"courtside.rig/1"``."""
+    if not _KIND.fullmatch(kind):
+        raise ValueError(f"not a file kind: {kind!r}")
+    return f"courtside.{kind}/{FORMAT_VERSION}"
+
+
+class _NonFinite(ValueError):
+    pass
+
+
+def _refuse_constant(name: str) -> float:
+    raise _NonFinite(name)
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):  # 1e999 parses to inf
+        raise _NonFinite(text)
+    return value
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
+
+
+class _DuplicateKey(ValueError):
+    pass
+
+
+def require_file(path: str | os.PathLike, expected: str) -> Path:
+    """Check that ``path`` is an existing file, before a reader opens it.
+
+    Parameters
+    ----------
+    path : str or path-like
+    expected : str
+        What the file should be, for the message (``"a Kalibr camchain YAML file"``).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InputFileError
+        The path does not exist or is a folder.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise InputFileError(f"{p}: file not found; check the path (expected {expected})")
+    if p.is_dir():
+        raise InputFileError(f"{p} is a folder; give the path of {expected}")
+    return p
+
+
+def read_text(path: str | os.PathLike, expected: str) -> str:
+    """Read a UTF-8 text file (a leading byte-order mark is dropped).
+
+    Parameters
+    ----------
+    path : str or path-like
+    expected : str
+        What the file should be, for messages (``"a ROS camera_info YAML file"``).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    InputFileError
+        The file is missing, a folder, or unreadable.
+    FormatError
+        It is not UTF-8 text.
+    """
+    p = require_file(path, expected)
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise InputFileError(f"{p}: cannot read the file ({exc.strerror or exc}); "
+                             "check its permissions") from exc
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FormatError(f"{p} is not a text file (not UTF-8); expected {expected}") from exc
+
+
+def read_json(path: str | os.PathLike, kind: str) -> dict:
+    """Read a courtside JSON file and check its ``"format"``.
+
+    Parameters
+    ----------
+    path : str or path-like
+    kind : str
+        The expected kind: ``"camera"``, ``"rig"``, ``"track"`` ...
+
+    Returns
+    -------
+    dict
+        The parsed document, ``"format"`` included.
+
+    Raises
+    ------
+    InputFileError
+        The file is missing or cannot be read.
+    FormatError
+        It is not JSON, holds ``NaN``/``Infinity`` or a repeated key, is not a
+        ``courtside.<kind>/1`` file, or was written by a newer courtside.
+    """
+    p = Path(path)
+    expected = format_tag(kind)
+    text = read_text(p, f"a {expected} JSON file")
+    try:
+        data = json.loads(text, parse_constant=_refuse_constant, parse_float=_finite_float,
+                          object_pairs_hook=_unique_keys)
+    except _NonFinite as exc:
+        raise FormatError(f"{p} contains the non-finite number {exc}; courtside files never "
+                          "hold NaN or infinity: fix the value or write the file again") from exc
+    except _DuplicateKey as exc:
+        raise FormatError(f"{p}: the key {exc} appears twice in one object; remove one "
+                          "of them") from exc
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"{p} is not valid JSON ({exc.msg} at line {exc.lineno}, column "
+                          f"{exc.colno}); fix the file or write it again") from exc
+    except ValueError as exc:  # an integer of more digits than Python converts (4300)
+        raise FormatError(f"{p} holds a number too long to read ({exc}); courtside never "
+                          "writes one: fix the value or write the file again") from exc
+    except RecursionError as exc:
+        raise FormatError(f"{p} nests lists or objects too deeply to be a {expected} "
+                          "file; fix the file or write it again") from exc
+    if not isinstance(data, dict):
+        raise FormatError(f"{p}: expected a JSON object with \"format\": \"{expected}\", "
+                          f"got a JSON {type(data).__name__}")
+    fmt = data.get("format")
+    if fmt is None:
+        raise FormatError(f"{p} has no \"format\" field, so it is not a courtside file; "
+                          f"expected \"format\": \"{expected}\"")
+    m = _FORMAT.fullmatch(fmt) if isinstance(fmt, str) else None
+    if m is None:
+        raise FormatError(f"{p}: \"format\" is {fmt!r}, not a courtside format; "
+                          f"expected \"{expected}\"")
+    got_kind, version = m.group(1), int(m.group(2))
+    if got_kind != kind:
+        raise FormatError(f"{p} is a courtside.{got_kind} file, not a courtside.{kind} file; "
+                          f"give a {expected} file here")
+    if version > FORMAT_VERSION:
+        raise FormatError(f"{p} is {fmt}, written by a newer courtside; this version reads "
+                          f"{expected} only: update courtside to read it")
+    if version != FORMAT_VERSION:
+        raise FormatError(f"{p}: {fmt} is not a version courtside ever wrote; "
+                          f"expected \"{expected}\"")
+    return data
+
+
+# --- writing ----------------------------------------------------------------------------
+
+def _scalar_json(value: Any) -> str:
+    if isinstance(value, np.generic):
+        value = value.item()
+    if value is not None and not isinstance(value, str | bool | int | float):
+        raise TypeError(f"cannot store a {type(value).__name__} in JSON")
+    return json.dumps(value, allow_nan=False, ensure_ascii=False)
+
+
+def _is_container(value: Any) -> bool:
+    return isinstance(value, Mapping | list | tuple | np.ndarray)
+
+
+def _encode(value: Any, level: int) -> str:
+    """JSON with objects and nested lists indented, lists of scalars on one line."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    pad, inner = "  " * level, "  " * (level + 1)
+    if isinstance(value, Mapping):
+        if not value:
+            return "{}"
+        items = []
+        for key, item in value.items():
+            if not isinstance(key, str):
+                raise TypeError(f"JSON object keys must be strings, got {key!r}")
+            items.append(f"{inner}{json.dumps(key, ensure_ascii=False)}: "
+                         f"{_encode(item, level + 1)}")
+        return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+    if isinstance(value, list | tuple):
+        if not any(_is_container(v) for v in value):
+            return "[" + ", ".join(_scalar_json(v) for v in value) + "]"
+        return "[\n" + ",\n".join(inner + _encode(v, level + 1) for v in value) + "\n" + pad + "]"
+    return _scalar_json(value)
+
+
+def dumps_json(obj: Mapping) -> str:
+    """Serialize a document as courtside writes it: indented, matrix rows on one line.
+
+    Raises
+    ------
+    ValueError
+        A value is NaN or infinite.
+    TypeError
+        A value is not JSON data (numpy scalars and arrays are converted).
+    """
+    return _encode(obj, 0) + "\n"
+
+
+def write_json(path: str | os.PathLike, obj: Mapping) -> Path:
+    """Write a document as JSON, atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file to create or replace; its folder is created if missing.
+    obj : mapping
+        JSON data; numpy scalars and arrays are converted to numbers and lists.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    FormatError
+        A value is NaN or infinite; nothing is written.
+    CourtsideError
+        The file cannot be written; the previous file is left as it was.
+    """
+    p = Path(path)
+    try:
+        text = dumps_json(obj)
+    except ValueError as exc:
+        raise FormatError(f"cannot write {p}: a value is NaN or infinite ({exc}); "
+                          "the result being saved is degenerate, compute it again") from exc
+    return write_text_atomic(p, text)
+
+
+# --- checked fields ---------------------------------------------------------------------
+
+def _list_shape(value: Any, budget: list[int], depth: int = 0) -> tuple[int, ...] | None:
+    """The shape of regular nested lists, ``()`` for a scalar, ``None`` when ragged.
+
+    A YAML file can make a list that holds itself, or that repeats one alias so often
+    that it expands to billions of items: the walk gives up past a few levels and a few
+    thousand items (``budget``) and calls the list ragged.
+    """
+    if not isinstance(value, list | tuple | np.ndarray):
+        return ()
+    budget[0] -= len(value)
+    if depth >= 8 or budget[0] < 0:
+        return None
+    shapes = {_list_shape(v, budget, depth + 1) for v in value}
+    if len(shapes) > 1 or None in shapes:
+        return None
+    return (len(value), *(shapes.pop() if shapes else ()))
+
+
+def _describe(value: Any) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, list | tuple | np.ndarray):
+        shape = _list_shape(value, [10_000])
+        if shape is None:
+            return "a ragged list"
+        return f"a list of shape {shape}" if len(shape) > 1 else f"a list of {len(value)}"
+    if isinstance(value, Mapping):
+        return f"a mapping of {len(value)} fields"
+    if isinstance(value, int) and abs(value) >= 10 ** 30:
+        return "a number too large for a float"
+    text = repr(value)
+    return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
+
+
+class Fields:
+    """Checked access to the fields of one parsed document (a JSON or YAML mapping).
+
+    Each accessor returns the value in the type courtside uses, or raises
+    :class:`FormatError` with a message naming the file and the field
+    (``"rig.json: field 'cameras[1].R' is not a rotation ...; <hint>"``).
+
+    Parameters
+    ----------
+    data : mapping
+    source : str or path-like
+        The file, named in messages.
+    hint : str
+        What the user can do, appended to every message.
+    prefix : str
+        Path of this mapping inside the document (``"cameras[1]."``).
+    numeric_strings : bool
+        Accept numbers written as strings. PyYAML's YAML 1.1 resolver reads ``1e-05``
+        (no dot) as a string, and other tools' YAML holds such numbers.
+    """
+
+    def __init__(self, data: Any, source: str | os.PathLike, *, hint: str = "",
+                 prefix: str = "", numeric_strings: bool = False) -> None:
+        self.source = str(source)
+        self.hint = hint
+        self.prefix = prefix
+        self.numeric_strings = numeric_strings
+        if not isinstance(data, Mapping):
+            where = f"field '{prefix[:-1]}'" if prefix else "the document"
+            raise FormatError(f"{self.source}: {where} must be a mapping of fields, got "
+                              f"{_describe(data)}{self._tail()}")
+        self.data = data
+
+    def _tail(self) -> str:
+        return f"; {self.hint}" if self.hint else ""
+
+    def fail(self, key: str, problem: str) -> NoReturn:
+        """Raise a FormatError about field ``key``."""
+        raise FormatError(f"{self.source}: field '{self.prefix}{key}' {problem}{self._tail()}")
+
+    def has(self, key: str) -> bool:
+        return key in self.data and self.data[key] is not None
+
+    def raw(self, key: str) -> Any:
+        """The value of a required field, unchecked."""
+        if key not in self.data:
+            self.fail(key, "is missing")
+        return self.data[key]
+
+    def _child(self, data: Any, prefix: str) -> Fields:
+        return Fields(data, self.source, hint=self.hint, prefix=prefix,
+                      numeric_strings=self.numeric_strings)
+
+    def sub(self, key: str) -> Fields:
+        """A nested mapping."""
+        return self._child(self.raw(key), f"{self.prefix}{key}.")
+
+    def items(self, key: str, *, min_len: int = 0) -> list[Fields]:
+        """A list of mappings."""
+        value = self.raw(key)
+        if not isinstance(value, list | tuple):
+            self.fail(key, f"must be a list, got {_describe(value)}")
+        if len(value) < min_len:
+            self.fail(key, f"must hold at least {min_len} entries, got {len(value)}")
+        return [self._child(v, f"{self.prefix}{key}[{i}].") for i, v in enumerate(value)]
+
+    def string(self, key: str, *, optional: bool = False) -> str | None:
+        """A non-empty string (``None`` when optional and absent or null)."""
+        if optional and not self.has(key):
+            return None
+        value = self.raw(key)
+        if not isinstance(value, str) or not value:
+            self.fail(key, f"must be a non-empty string, got {_describe(value)}")
+        return value
+
+    def strings(self, key: str) -> tuple[str, ...]:
+        """An optional list of strings (empty when absent)."""
+        if not self.has(key):
+            return ()
+        value = self.raw(key)
+        if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
+            self.fail(key, f"must be a list of strings, got {_describe(value)}")
+        return tuple(value)
+
+    def boolean(self, key: str) -> bool:
+        value = self.raw(key)
+        if not isinstance(value, bool):
+            self.fail(key, f"must be true or false, got {_describe(value)}")
+        return value
+
+    def _as_number(self, value: Any) -> float | None:
+        if isinstance(value, bool):
+            return None
+        if isinstance(value, int | float | np.integer | np.floating):
+            try:
+                return float(value)
+            except OverflowError:  # an integer beyond the float range: not finite
+                return math.inf if value > 0 else -math.inf
+        if self.numeric_strings and isinstance(value, str):
+            try:
+                return float(value)
+            except ValueError:
+                return None
+        return None
+
+    def number(self, key: str, *, minimum: float | None = None, positive: bool = False,
+               optional: bool = False, default: float | None = None) -> float | None:
+        """A finite number, optionally ``>= minimum`` or ``> 0``."""
+        if optional and not self.has(key):
+            return default
+        value = self.raw(key)
+        x = self._as_number(value)
+        if x is None:
+            self.fail(key, f"must be a number, got {_describe(value)}")
+        if not math.isfinite(x):
+            self.fail(key, f"must be finite, got {x}")
+        if positive and x <= 0:
+            self.fail(key, f"must be positive, got {x:g}")
+        if minimum is not None and x < minimum:
+            self.fail(key, f"must be at least {minimum:g}, got {x:g}")
+        return x
+
+    def integer(self, key: str, *, minimum: int | None = None, optional: bool = False,
+                default: int | None = None) -> int | None:
+        """A whole number (``640`` or ``640.0``), optionally ``>= minimum``."""
+        if optional and not self.has(key):
+            return default
+        value = self.raw(key)
+        x = self._as_number(value)
+        if x is None or not math.isfinite(x) or x != int(x):
+            self.fail(key, f"must be a whole number, got {_describe(value)}")
+        if minimum is not None and x < minimum:
+            self.fail(key, f"must be at least {minimum}, got {int(x)}")
+        return int(x)
+
+    def array(self, key: str, shape: Sequence[int]) -> np.ndarray:
+        """A finite float array of ``shape`` (``-1`` for any length) from nested lists."""
+        value = self.raw(key)
+        expect = "x".join("N" if n < 0 else str(n) for n in shape)
+        kind = "list" if len(shape) == 1 else "array"
+
+        def walk(v: Any, depth: int) -> Any:
+            if depth == len(shape):
+                x = self._as_number(v)
+                if x is None:
+                    raise ValueError(f"it holds {_describe(v)}")
+                return x
+            if isinstance(v, np.ndarray):
+                v = v.tolist()
+            if not isinstance(v, list | tuple) or (shape[depth] >= 0 and len(v) != shape[depth]):
+                raise ValueError(f"got {_describe(value)}")
+            return [walk(x, depth + 1) for x in v]
+
+        try:
+            arr = np.array(walk(value, 0), dtype=float)
+        except ValueError as exc:
+            self.fail(key, f"must be a {expect} {kind} of numbers, {exc}")
+        if not np.all(np.isfinite(arr)):
+            self.fail(key, "contains NaN or infinity")
+        return arr
+
+    def image_size(self, key: str) -> tuple[int, int]:
+        """``[width, height]``, both positive whole numbers."""
+        value = self.raw(key)
+        if (not isinstance(value, list | tuple) or len(value) != 2
+                or any(self._as_number(v) is None for v in value)):
+            self.fail(key, f"must be [width, height] in pixels, got {_describe(value)}")
+        w, h = (self._as_number(v) for v in value)
+        if not (math.isfinite(w) and math.isfinite(h) and w == int(w) and h == int(h)):
+            self.fail(key, f"must hold whole numbers of pixels, got {list(value)}")
+        if w <= 0 or h <= 0:
+            self.fail(key, f"must be positive, got {int(w)}x{int(h)}")
+        return int(w), int(h)
+
+    def camera_matrix(self, key: str) -> np.ndarray:
+        """A 3x3 ``[[fx, s, cx], [0, fy, cy], [0, 0, 1]]`` with positive focal lengths."""
+        return self.check_camera_matrix(key, self.array(key, (3, 3)))
+
+    def check_camera_matrix(self, key: str, K: np.ndarray) -> np.ndarray:
+        """Check that the 3x3 array ``K`` read from field ``key`` is a camera matrix."""
+        if np.any(np.abs(K[1:, :].ravel()[[0, 3, 4]]) > 1e-12) or abs(K[2, 2] - 1.0) > 1e-12:
+            self.fail(key, f"must have the form [[fx, s, cx], [0, fy, cy], [0, 0, 1]], got "
+                      f"{K.tolist()}")
+        if K[0, 0] <= 0 or K[1, 1] <= 0:
+            self.fail(key, f"must have positive focal lengths, got fx={K[0, 0]:g}, "
+                      f"fy={K[1, 1]:g}")
+        return K
+
+    def dist(self, key: str, *, sizes: Sequence[int] = (5,)) -> np.ndarray:
+        """Distortion ``[k1, k2, p1, p2, k3]``; longer vectors only with zero extra terms."""
+        return self.check_dist(key, self.array(key, (-1,)), sizes=sizes)
+
+    def check_dist(self, key: str, d: np.ndarray, *, sizes: Sequence[int] = (5,)) -> np.ndarray:
+        """Check a distortion vector read from field ``key``; return it as 5 terms."""
+        d = np.asarray(d, dtype=float).reshape(-1)
+        if d.size not in sizes:
+            if tuple(sizes) == (5,):
+                self.fail(key, f"must hold the 5 terms [k1, k2, p1, p2, k3], got {d.size}")
+            counts = ", ".join(map(str, sizes[:-1])) + f" or {sizes[-1]}"
+            self.fail(key, f"must hold {counts} distortion terms in OpenCV's order "
+                      f"(k1, k2, p1, p2, k3 ...), got {d.size}")
+        if d.size > 5 and np.any(d[5:] != 0):
+            self.fail(key, "has non-zero terms beyond k3 (a rational or thin-prism model); "
+                      "courtside supports [k1, k2, p1, p2, k3] only")
+        return np.concatenate([d, np.zeros(5)])[:5] if d.size < 5 else d[:5]
+
+    def rotation(self, key: str, *, tol: float = 1e-6) -> np.ndarray:
+        """A 3x3 rotation: orthonormal within ``tol`` with determinant +1."""
+        return self.check_rotation(key, self.array(key, (3, 3)))
+
+    def check_rotation(self, key: str, R: np.ndarray, *, tol: float = 1e-6) -> np.ndarray:
+        """Check that the array ``R`` read from field ``key`` is a rotation; return it."""
+        err = float(np.max(np.abs(R @ R.T - np.eye(3))))
+        if err > tol:
+            self.fail(key, f"is not a rotation: R @ R.T differs from the identity by {err:.2g}")
+        if np.linalg.det(R) < 0:
+            self.fail(key, "is a reflection (determinant -1), not a rotation")
+        return R
