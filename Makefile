@@ -36,7 +36,7 @@ $(STAMP): pyproject.toml setup.py | $(SYSSTAMP)
 	@touch $@
 
 demo: $(STAMP)
-	@if [ -n "$$DISPLAY" ] && $(PY) -c "import app.main" 2>/dev/null; then \
+	@if [ -n "$$DISPLAY" ] && $(PY) -c "import courtside.app.main" 2>/dev/null; then \
 	  $(VENV)/bin/courtside gui; \
 	else \
 	  $(VENV)/bin/courtside demo --out demo-out; \
@@ -56,8 +56,21 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
 	$(VENV)/bin/lint-imports
 
+# Every benchmark in turn (bench/_*.py are their shared modules); each writes
+# bench-out/NAME.json and ends with a line "RESULT NAME: ... PASS|FAIL". Stops at the first
+# benchmark that misses a target (or fails to run), after the results so far.
 bench: $(STAMP)
-	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	@mkdir -p bench-out; rm -f bench-out/results.txt; status=0; \
+	for b in bench/[!_]*.py; do \
+	  name=$$(basename $$b .py); echo "== $$b"; \
+	  PYTHONUNBUFFERED=1 $(PY) $$b 2>&1 | tee bench-out/$$name.log; rc=$${PIPESTATUS[0]}; \
+	  if ! grep '^RESULT ' bench-out/$$name.log >> bench-out/results.txt; then \
+	    echo "RESULT $$name: no result line (exit code $$rc) => FAIL" >> bench-out/results.txt; \
+	    rc=1; \
+	  fi; \
+	  if [ $$rc -ne 0 ]; then status=1; break; fi; \
+	done; \
+	echo "== results"; cat bench-out/results.txt; exit $$status
 
 clean:
 	rm -rf $(VENV) demo-out bench-out .pytest_cache

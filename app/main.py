@@ -96,7 +96,7 @@ def setup_logging() -> Path:
     import logging
     from logging.handlers import RotatingFileHandler
 
-    from .session_manager import data_dir
+    from .settings import data_dir
 
     folder = data_dir()
     folder.mkdir(parents=True, exist_ok=True)

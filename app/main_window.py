@@ -1,11 +1,18 @@
-"""The main window: workspaces down the side, menus, a status bar with progress and Cancel."""
+"""The main window: workspaces down the side, menus, a status bar with progress and Cancel.
+
+The window opens within the screen's available geometry and remembers its size, its place
+and its splitters per user (:func:`~courtside.app.settings.user_settings`). Every
+workspace fits a 1600x1000 screen; the smallest screen supported is
+:data:`SMALLEST_SCREEN` (1366x768, less a task bar), where each workspace still shows
+whole at its minimum size.
+"""
 
 from __future__ import annotations
 
 import logging
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Signal
+from PySide6.QtCore import QPoint, QRect, QSettings, QSize, Signal
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
     QApplication,
@@ -18,15 +25,24 @@ from PySide6.QtWidgets import (
     QMessageBox,
     QProgressBar,
     QPushButton,
+    QSplitter,
     QStackedWidget,
     QWidget,
 )
 
 from courtside.core import __version__
 
-from .worker import Worker, start
+from .appearance import app_icon, apply_appearance
+from .settings import APPLICATION, ORGANIZATION, user_settings
+from .task_runner import TaskRunner
+from .worker import Worker
 
 MAX_RECENT = 8
+DEFAULT_SIZE = QSize(1480, 900)   # bounded by the screen it opens on
+SMALLEST_SCREEN = QSize(1366, 768)
+# What a window manager adds around a window whose frame is not known yet (before it is
+# shown): a title bar and thin borders.
+FRAME_ALLOWANCE = QSize(12, 40)
 
 
 class MainWindow(QMainWindow):
@@ -37,7 +53,9 @@ class MainWindow(QMainWindow):
     def __init__(self, settings: QSettings | None = None) -> None:
         super().__init__()
         self.setWindowTitle("courtside")
-        self.settings = settings or QSettings("courtside", "courtside")
+        self.setWindowIcon(app_icon())
+        self.settings = settings if settings is not None else user_settings()
+        self.tasks = TaskRunner(self)
         self._worker: Worker | None = None
         central = QWidget()
         lay = QHBoxLayout(central)
@@ -55,10 +73,12 @@ class MainWindow(QMainWindow):
         self._build_menus()
         self.workspaces: list[QWidget] = []
         geometry = self.settings.value("window/geometry")
-        if geometry is not None:
-            self.restoreGeometry(geometry)
-        else:
-            self.resize(1280, 820)
+        restored = geometry is not None and self.restoreGeometry(geometry)
+        if not restored:
+            self.resize(DEFAULT_SIZE)
+            self.fit_to_screen(centre=True)
+        elif not self.available_geometry().contains(self.geometry()):
+            self.fit_to_screen()      # left on a bigger screen, or one that is gone
 
     # --- workspaces -----------------------------------------------------------------
     def add_workspace(self, name: str, widget: QWidget) -> None:
@@ -67,6 +87,57 @@ class MainWindow(QMainWindow):
         QListWidgetItem(name, self.sidebar)
         if self.sidebar.currentRow() < 0:
             self.sidebar.setCurrentRow(0)
+        self._restore_splitters(widget)
+
+    # --- size and place -------------------------------------------------------------
+    def available_geometry(self) -> QRect:
+        """The available geometry (less task bars and docks) of the window's screen."""
+        screen = self.screen() or QApplication.primaryScreen()
+        return screen.availableGeometry()
+
+    def fit_to_screen(self, available: QRect | None = None, *, centre: bool = False,
+                      allowance: QSize = FRAME_ALLOWANCE) -> None:
+        """Keep the window, frame included, within ``available`` (the screen's available
+        geometry by default): shrink it to fit (never below its minimum size) and move it
+        inside; with ``centre``, centre it there. ``allowance`` stands for the frame while
+        the window manager has not put one around the window yet."""
+        area = available if available is not None else self.available_geometry()
+        frame, inner = self.frameGeometry(), self.geometry()
+        extra = QSize(frame.width() - inner.width(), frame.height() - inner.height())
+        if extra.isNull() and not self.isVisible():
+            extra = allowance
+        room = QSize(max(area.width() - extra.width(), 1),
+                     max(area.height() - extra.height(), 1))
+        self.resize(self.size().boundedTo(room))
+        outer = self.size() + extra
+        if centre:
+            x = area.x() + (area.width() - outer.width()) // 2
+            y = area.y() + (area.height() - outer.height()) // 2
+        elif area.contains(QRect(frame.topLeft(), outer)):
+            return      # where it is (moving an unshown window would shift it by its frame)
+        else:
+            x, y = frame.x(), frame.y()
+        x = max(area.x(), min(x, area.x() + area.width() - outer.width()))
+        y = max(area.y(), min(y, area.y() + area.height() - outer.height()))
+        self.move(QPoint(x, y))
+
+    def splitters(self) -> dict[str, QSplitter]:
+        """The named splitters of the workspaces (their state is remembered)."""
+        return {s.objectName(): s for s in self.findChildren(QSplitter) if s.objectName()}
+
+    def _restore_splitters(self, widget: QWidget) -> None:
+        for splitter in widget.findChildren(QSplitter):
+            name = splitter.objectName()
+            state = self.settings.value(f"splitters/{name}") if name else None
+            if state is not None:
+                splitter.restoreState(state)
+
+    def save_layout(self) -> None:
+        """Remember the window's geometry and its splitters."""
+        self.settings.setValue("window/geometry", self.saveGeometry())
+        for name, splitter in self.splitters().items():
+            self.settings.setValue(f"splitters/{name}", splitter.saveState())
+        self.settings.sync()
 
     # --- long work ------------------------------------------------------------------
     def _build_status_bar(self) -> None:
@@ -126,7 +197,7 @@ class MainWindow(QMainWindow):
         w.signals.failed.connect(lambda m: finish("failed", m))
         w.signals.cancelled.connect(lambda: finish("cancelled"))
         self.busyChanged.emit(True)
-        return start(w)
+        return self.tasks.start(w, label=label)
 
     def _on_progress(self, fraction: float, message: str) -> None:
         self.progress.setValue(int(1000 * fraction))
@@ -262,23 +333,22 @@ class MainWindow(QMainWindow):
         QMessageBox.information(self, "Keyboard shortcuts", html)
 
     def closeEvent(self, event) -> None:
-        self.settings.setValue("window/geometry", self.saveGeometry())
+        self.save_layout()
         sessions = getattr(self, "sessions", None)
         if sessions is not None:
             sessions.close()
-        if self._worker is not None:
-            self._worker.cancel()
-            self._worker.done.wait(5.0)
+        self.tasks.shutdown(5.0)
         super().closeEvent(event)
 
 
 def application() -> QApplication:
-    """The QApplication, created once."""
+    """The QApplication, created once, with the courtside icon and style sheet."""
     app = QApplication.instance()
     if app is None:
         app = QApplication([])
-        app.setApplicationName("courtside")
-        app.setOrganizationName("courtside")
+        app.setApplicationName(APPLICATION)
+        app.setOrganizationName(ORGANIZATION)
+        apply_appearance(app)
     return app  # type: ignore[return-value]
 
 

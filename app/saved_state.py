@@ -162,15 +162,6 @@ def restore_beacons(ws, state: dict, folder: Path, locate: Locate) -> list[str]:
                            from_jsonable(sw["values"], where="beacons.sweep.values"),
                            int(sw["trials"]), sw["executor"], sw.get("dask"))
         outcomes = from_jsonable(sw["outcomes"], where="beacons.sweep.outcomes")
-        s = ws.model
-        s.begin_sweep(req)
-        s._pending = list(outcomes)
-        s.flush()
-        if sw.get("partial"):
-            s.partial = sw["partial"]
-            s.sweepFinished.emit("cancelled")
-        else:
-            s.partial = None
-            s.sweepFinished.emit("done")
+        ws.model.restore_sweep(req, outcomes, sw.get("partial") or None)
     ws.run_one()
     return []

@@ -32,19 +32,10 @@ from .saved_state import (
     restore_review,
     review_state,
 )
+from .settings import data_dir
 
 log = logging.getLogger("courtside.session")
 AUTOSAVE_S = 30.0
-
-
-def data_dir() -> Path:
-    """The user's data folder (autosaves of unsaved sessions, the log file)."""
-    env = os.environ.get("COURTSIDE_DATA_DIR")
-    if env:
-        return Path(env)
-    from platformdirs import user_data_dir
-
-    return Path(user_data_dir("courtside", "courtside"))
 
 
 class SessionManager(QObject):

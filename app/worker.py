@@ -1,9 +1,9 @@
-"""Long ``core`` calls on a ``QThreadPool``, with progress and cancellation as Qt signals.
+"""Long ``core`` calls on a worker thread, with progress and cancellation as Qt signals.
 
 The pattern of Orange's ``concurrent`` workers and napari's ``thread_worker``: the algorithm
 is a plain function taking ``progress`` and ``cancelled`` keyword arguments; only this module
 knows about threads. ``progress`` becomes a queued signal; ``cancelled`` reads a flag that
-the Cancel button sets.
+the Cancel button sets. A :class:`~courtside.app.task_runner.TaskRunner` runs the workers.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
-from PySide6.QtCore import QObject, QRunnable, QThreadPool, Signal
+from PySide6.QtCore import QObject, Signal
 
 from courtside.core.errors import CancelledError, CourtsideError
 
@@ -25,22 +25,26 @@ class WorkerSignals(QObject):
     cancelled = Signal()
 
 
-class Worker(QRunnable):
-    """Run ``fn(*args, progress=..., cancelled=..., **kwargs)`` on the pool.
+class Worker:
+    """``fn(*args, progress=..., cancelled=..., **kwargs)``, to run on a worker thread.
 
     Errors a user can cause (``CourtsideError``) arrive as ``failed(message)``; a bug arrives
-    as ``failed`` with the traceback, so it is visible rather than lost.
+    as ``failed`` with the traceback, so it is visible rather than lost. The signals are
+    made on the thread that makes the worker (the GUI thread), so their slots run there.
     """
 
     def __init__(self, fn: Callable[..., Any], *args: Any, pass_callbacks: bool = True,
                  **kwargs: Any) -> None:
-        super().__init__()
-        self.setAutoDelete(False)
         self.fn, self.args, self.kwargs = fn, args, kwargs
         self.pass_callbacks = pass_callbacks
         self.signals = WorkerSignals()
         self._cancel = threading.Event()
         self.done = threading.Event()
+
+    @property
+    def name(self) -> str:
+        """The function's name (what the task runner lists when no label is given)."""
+        return getattr(self.fn, "__name__", type(self.fn).__name__)
 
     def cancel(self) -> None:
         self._cancel.set()
@@ -50,6 +54,7 @@ class Worker(QRunnable):
         return self._cancel.is_set()
 
     def run(self) -> None:
+        """Call the function (on the worker thread) and report through the signals."""
         kwargs = dict(self.kwargs)
         if self.pass_callbacks:
             kwargs["progress"] = lambda f, m: self.signals.progress.emit(float(f), str(m))
@@ -69,9 +74,3 @@ class Worker(QRunnable):
                 self.signals.finished.emit(result)
         finally:
             self.done.set()
-
-
-def start(worker: Worker, pool: QThreadPool | None = None) -> Worker:
-    """Start a worker on ``pool`` (the global pool by default) and return it."""
-    (pool or QThreadPool.globalInstance()).start(worker)
-    return worker

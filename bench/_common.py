@@ -1,48 +1,177 @@
-"""Shared helpers for the benchmarks: ground-truth matching and OpenCV reference runs."""
+"""What every benchmark shares: its targets and their verdict, its figures file and its
+one-line result.
+
+A benchmark makes one :class:`Bench`, records the figures it measured
+(:meth:`Bench.figure`) and checks each of its targets (:meth:`Bench.target`), then ends
+with ``return bench.finish()``. ``finish`` writes ``bench-out/NAME.json`` (NAME is the
+script's stem; written atomically), prints the final line
+
+    RESULT NAME: key=figure unit (target <= limit) PASS; ... => PASS
+
+and returns the exit code: 0 when every target measured was met, 1 when one was missed or
+could not be measured (a NaN, no value). A target left out on purpose (an option such as
+``--skip-large``) is recorded as skipped, and neither passes nor fails.
+"""
 
 from __future__ import annotations
 
-import cv2
-import numpy as np
-from scipy.spatial import cKDTree
+import argparse
+import json
+import math
+import operator
+import platform
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from courtside.core.files.atomic import write_text_atomic
+
+OUT = Path(__file__).resolve().parents[1] / "bench-out"
+FORMAT = "courtside.bench/1"
+_OPS = {"<=": operator.le, ">=": operator.ge}
 
 
-def match_to_truth(detected: np.ndarray, truth: np.ndarray, tol_px: float = 8.0):
-    """Reorder ``truth`` to the detector's corner order (detectors may turn a symmetric board).
+@dataclass(frozen=True)
+class Target:
+    """One target of a benchmark and the figure measured for it.
 
-    Returns the reordered truth, shape (N, 2), or None when the corners do not match.
+    Attributes
+    ----------
+    key : str
+        Short name of the figure, as in the result line (``refined_s``).
+    what : str
+        What the figure is, in words.
+    value : float or None
+        The figure; None when it could not be measured, or was skipped.
+    op : {"<=", ">="}
+    limit : float
+    unit : str
+    status : {"PASS", "FAIL", "SKIP"}
     """
-    d, idx = cKDTree(truth).query(detected)
-    if np.max(d) > tol_px or len(set(idx.tolist())) != len(idx):
+
+    key: str
+    what: str
+    value: float | None
+    op: str
+    limit: float
+    unit: str
+    status: str
+
+    def line(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        head = (f"{self.key} not run" if self.status == "SKIP"
+                else f"{self.key}={_fmt(self.value)}{unit}")
+        return f"{head} (target {self.op} {_fmt(self.limit)}{unit}) {self.status}"
+
+
+def _fmt(v: float | None) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "none"
+    return f"{v:.4g}"
+
+
+def _plain(value):
+    """``value`` as JSON data: numpy scalars and arrays as numbers and lists, NaN and
+    infinities as null."""
+    if hasattr(value, "tolist"):
+        value = value.tolist()
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
         return None
-    return truth[idx]
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return str(value)
 
 
-def opencv_detect(gray: np.ndarray, pattern: tuple[int, int], how: str):
-    """OpenCV's own detections: ``"sb"``, or ``"classic5"`` / ``"classic11"`` (cornerSubPix
-    window 5x5 / 11x11)."""
-    if how == "sb":
-        flags = cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY
-        ok, c = cv2.findChessboardCornersSB(gray, pattern, flags=flags)
-        return c.reshape(-1, 2).astype(float) if ok else None
-    win = 5 if how == "classic5" else 11
-    ok, c = cv2.findChessboardCorners(
-        gray, pattern, flags=cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE)
-    if not ok:
-        return None
-    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-4)
-    c = cv2.cornerSubPix(gray, c, (win // 2, win // 2), (-1, -1), crit)
-    return c.reshape(-1, 2).astype(float)
+class Bench:
+    """The figures and targets of one benchmark run.
 
+    Parameters
+    ----------
+    script : str
+        The benchmark's ``__file__``; its stem names the result and the figures file.
+    options : argparse.Namespace, optional
+        The command-line options, recorded in the figures file.
+    """
 
-def opencv_calibrate(object_points: np.ndarray, corners: list[np.ndarray], size):
-    """``cv2.calibrateCamera`` with its default model (5 terms, no skew)."""
-    obj = [object_points.astype(np.float32)] * len(corners)
-    img = [c.astype(np.float32).reshape(-1, 1, 2) for c in corners]
-    _rms, K, D, rv, tv = cv2.calibrateCamera(obj, img, size, None, None)
-    return K, D.reshape(-1)[:5], [cv2.Rodrigues(r)[0] for r in rv], [t.reshape(3) for t in tv]
+    def __init__(self, script: str, options: argparse.Namespace | None = None) -> None:
+        self.name = Path(script).stem
+        self.options = dict(vars(options)) if options is not None else {}
+        self.figures: dict[str, object] = {}
+        self.targets: list[Target] = []
+        self._t0 = time.perf_counter()
 
+    def figure(self, key: str, value):
+        """Record a figure without a target (a reference's, a ratio, a count); returns it."""
+        self.figures[key] = value
+        return value
 
-def rms(e: np.ndarray) -> float:
-    e = np.asarray(e).reshape(-1, 2)
-    return float(np.sqrt(np.mean(np.sum(e * e, axis=1))))
+    def target(self, key: str, what: str, value: float | None, op: str, limit: float,
+               unit: str = "") -> bool:
+        """Check a figure against its target and record both.
+
+        Parameters
+        ----------
+        key : str
+            Short name (no spaces) for the result line and the figures file.
+        what : str
+            What the figure is, in words.
+        value : float or None
+            The figure; None or NaN (not measured) misses the target.
+        op : {"<=", ">="}
+            The figure must be at most (``<=``) or at least (``>=``) the limit.
+        limit : float
+        unit : str
+
+        Returns
+        -------
+        bool
+            Whether the target was met.
+        """
+        if op not in _OPS:
+            raise ValueError(f"target {key}: op must be one of {sorted(_OPS)}, not {op!r}")
+        v = None if value is None else float(value)
+        met = v is not None and math.isfinite(v) and bool(_OPS[op](v, limit))
+        self.targets.append(Target(key, what, v, op, float(limit), unit,
+                                   "PASS" if met else "FAIL"))
+        return met
+
+    def skip(self, key: str, what: str, op: str, limit: float, unit: str, why: str) -> None:
+        """Record a target that this run leaves out on purpose (``why``: the option)."""
+        self.targets.append(Target(key, f"{what} (not run: {why})", None, op, float(limit),
+                                   unit, "SKIP"))
+
+    @property
+    def passed(self) -> bool:
+        return all(t.status != "FAIL" for t in self.targets)
+
+    def result_line(self) -> str:
+        parts = "; ".join(t.line() for t in self.targets) or "no target"
+        return f"RESULT {self.name}: {parts} => {'PASS' if self.passed else 'FAIL'}"
+
+    def finish(self) -> int:
+        """Write ``bench-out/NAME.json``, print the targets and the result line.
+
+        Returns
+        -------
+        int
+            The exit code: 0 when no target was missed, else 1.
+        """
+        if not self.targets:
+            raise RuntimeError(f"benchmark {self.name} checked no target")
+        seconds = time.perf_counter() - self._t0
+        doc = {"format": FORMAT, "bench": self.name, "passed": self.passed,
+               "seconds": seconds, "options": self.options,
+               "targets": [asdict(t) for t in self.targets], "figures": self.figures,
+               "python": sys.version.split()[0], "machine": platform.machine()}
+        path = write_text_atomic(OUT / f"{self.name}.json",
+                                 json.dumps(_plain(doc), indent=1, allow_nan=False) + "\n")
+        print(f"\ntargets ({seconds:.0f} s; figures in {path.relative_to(OUT.parent)})")
+        for t in self.targets:
+            print(f"  {t.status}  {t.what}: {t.line()}")
+        print(self.result_line(), flush=True)
+        return 0 if self.passed else 1

@@ -16,10 +16,15 @@ event-loop stall during a 1,000-trial sweep (target 100 ms).
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import tempfile
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Bench
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
@@ -31,6 +36,8 @@ def _painted(app, widget) -> None:
 
 
 def main() -> int:
+    a = argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()
+    bench = Bench(__file__, a)
     import numpy as np
     import pyqtgraph as pg
     from PySide6.QtCore import QSettings, QTimer
@@ -128,7 +135,15 @@ def main() -> int:
           f"{worker_s:.1f} s   (target <= 100 ms)")
     print(f"  on the GUI thread (naive): the loop stalls for the whole {1000 * gui_s:.0f} ms")
     print(f"  ratio naive / worker stall: {gui_s / gaps.max():.0f} x")
-    return 0
+    bench.figure("redraw_ms", [1000 * t for t in ours])
+    bench.figure("naive_redraw_ms", 1000 * naive)
+    bench.figure("links", {"all": links, "drawn": view.links_shown})
+    bench.figure("trials", n_trials)
+    bench.figure("stall_p99_ms", 1000 * float(np.percentile(gaps, 99)))
+    bench.figure("naive_stall_ms", 1000 * gui_s)
+    bench.target("stall_ms", f"longest event-loop stall during a {n_trials}-trial sweep on the "
+                 "worker", 1000 * float(gaps.max()), "<=", 100.0, "ms")
+    return bench.finish()
 
 
 if __name__ == "__main__":

@@ -12,6 +12,10 @@
   against the local process pool of 2 workers: the time ratio, and whether the results
   are identical.
 
+Targets: the 100,000-node run in 30 s or less and 2 GB or less (left out with
+``--skip-large``); networkx and courtside localize the same nodes, their estimates within
+1e-6 m of each other; the Dask sweep's outcomes identical to the local pool's.
+
     .venv/bin/python bench/beacons_scale.py [--skip-large]
 """
 
@@ -19,11 +23,15 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing
-import resource
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Bench
+from _memory import peak_rss_mb
 
 from courtside.core.beacons import RunSpec, build_network, localize, run
 from courtside.core.beacons.experiments import sweep
@@ -34,7 +42,7 @@ def _large(_: int = 0) -> tuple[float, float, float, float]:
     t = time.perf_counter()
     r = run(RunSpec("dv-hop", 100_000, 1_000, 25.0, side=100 * np.sqrt(1000), seed=1))
     dt = time.perf_counter() - t
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak = peak_rss_mb()
     return dt, peak, r.mean_error_r, r.coverage
 
 
@@ -78,8 +86,14 @@ def main() -> int:
     ap.add_argument("--skip-large", action="store_true", help="skip the 100,000-node run")
     ap.add_argument("--trials", type=int, default=1000, help="Dask sweep trials")
     args = ap.parse_args()
+    bench = Bench(__file__, args)
 
-    if not args.skip_large:
+    if args.skip_large:
+        bench.skip("large_s", "DV-Hop end to end, 100,000 nodes", "<=", 30.0, "s",
+                   "--skip-large")
+        bench.skip("large_peak_mb", "peak RSS of the 100,000-node run", "<=", 2048.0, "MB",
+                   "--skip-large")
+    else:
         ctx = multiprocessing.get_context("spawn")
         with ctx.Pool(1) as pool:
             dt, peak, err, cov = pool.apply(_large, (0,))
@@ -89,6 +103,11 @@ def main() -> int:
         print(f"    memory {peak:6.0f} MB   target <= 2048 MB {'ok' if peak <= 2048 else 'NO'}"
               f"   (peak RSS of the process, imports included; {peak / 2048:.2f} of it)")
         print(f"    mean error {err:.3f} R, coverage {100 * cov:.1f} %")
+        bench.figure("large", {"seconds": dt, "peak_mb": peak, "mean_error_r": err,
+                               "coverage": cov})
+        bench.target("large_s", "DV-Hop end to end, 100,000 nodes", dt, "<=", 30.0, "s")
+        bench.target("large_peak_mb", "peak RSS of the 100,000-node run", peak, "<=", 2048.0,
+                     "MB")
 
     spec = RunSpec("dv-hop", 2000, 200, 25.0, side=100 * np.sqrt(20), seed=1)
     net = build_network(spec)
@@ -106,6 +125,13 @@ def main() -> int:
     print(f"    courtside {1000 * t_ours:8.1f} ms   networkx {1000 * t_nx:8.1f} ms   "
           f"speed ratio {t_nx / t_ours:6.1f} x")
     print(f"    same nodes localized: {same_set}; largest estimate difference {diff:.2e} m")
+    bench.figure("networkx", {"courtside_s": t_ours, "networkx_s": t_nx,
+                              "speed_ratio": t_nx / t_ours})
+    bench.target("networkx_other_nodes", "nodes localized by only one of networkx and "
+                 "courtside", int(np.sum(np.isfinite(ref).all(1)
+                                         != np.isfinite(ours.estimates).all(1))), "<=", 0)
+    bench.target("networkx_diff_m", "largest difference of the estimates from networkx's",
+                 diff, "<=", 1e-6, "m")
 
     from distributed import LocalCluster
 
@@ -126,7 +152,11 @@ def main() -> int:
     print(f"    Dask LocalCluster, 2 workers {t_dask:6.2f} s (+ {t_start:.1f} s to start it)"
           f"   Dask / local = {t_dask / t_local:.2f}")
     print(f"    identical results: {same}; mean error {local.rows[0].error[0]:.4f} R both")
-    return 0
+    bench.figure("dask", {"local_s": t_local, "dask_s": t_dask, "start_s": t_start,
+                          "dask_over_local": t_dask / t_local})
+    bench.target("dask_differs", "Dask sweep outcomes not identical to the local pool's",
+                 int(not same), "<=", 0)
+    return bench.finish()
 
 
 if __name__ == "__main__":

@@ -2,13 +2,25 @@
 leave-one-view-out prediction RMS and fx +- 3 sigma for courtside default, courtside refined
 and cv2.calibrateCamera (OpenCV's classic detector with 11x11 cornerSubPix, and its SB
 detector); then, for both stereo sets, the stereo RMS, epipolar error, baseline and rig
-verdict beside cv2.stereoCalibrate.
+verdict beside cv2.stereoCalibrate. Every OpenCV call is given explicit stopping criteria
+(1000 iterations or a step of 1e-12).
 
 Leave-one-out: each view in turn is left out, the method calibrates on the others, and the
 held-out view's corners are predicted (only its board pose is fitted, intrinsics frozen).
 "own corners" predicts each method's own corners of that view (the refined method re-locates
 them with the model trained without the view); "common corners" predicts the same OpenCV
 classic 11x11 corners for every method, so that better corners alone cannot win.
+
+Stereo: OpenCV is given what courtside is given. Each camera is calibrated on every view in
+which it shows the board, then cv2.stereoCalibrate (intrinsics held, as ours holds them)
+solves on the pairs the courtside method kept. Both rigs are then measured one way, on the
+corners our detector found: the RMS over both views with each pair's board pose fitted to
+the rig, and the mean symmetric epipolar distance, on the pairs kept and on every pair in
+which both views show the board.
+
+Targets: on every camera, courtside refined's leave-one-out RMS on common corners is no
+larger than OpenCV's best (a ratio of at most 1); on each stereo set, its epipolar error on
+the pairs it kept is no larger than cv2.stereoCalibrate's on the same pairs.
 
     .venv/bin/python bench/calibration_real.py [--jobs 2] [--sets opencv-left,stereo-wide,...]
 """
@@ -23,9 +35,11 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from scipy.optimize import least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import opencv_detect, rms
+from _calibration import OPENCV_CRITERIA, opencv_detect, rms
+from _common import Bench
 
 from courtside.core.board.detection import detect_views
 from courtside.core.board.spec import BoardSpec
@@ -35,6 +49,8 @@ from courtside.core.calibration.pipeline import calibrate
 from courtside.core.calibration.stereo import stereo_calibrate
 from courtside.core.files.images import read_images
 from courtside.core.geometry.camera import CameraModel
+from courtside.core.geometry.epipolar import fundamental_matrix, symmetric_epipolar_distance
+from courtside.core.geometry.rotations import rotation_from_rvec
 
 REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
 SETS = {  # name: (board, square, cameras)
@@ -42,7 +58,6 @@ SETS = {  # name: (board, square, cameras)
     "stereo-wide": ((9, 6), 0.024, ("left", "right")),
     "stereo-near": ((6, 9), 0.024, ("left", "right")),
 }
-FX_PUBLISHED = {"opencv-left": 532.8}
 
 
 def _predict(camera: CameraModel, board: BoardSpec, corners: np.ndarray) -> np.ndarray:
@@ -56,7 +71,7 @@ def _predict(camera: CameraModel, board: BoardSpec, corners: np.ndarray) -> np.n
 def _opencv(board, corners, size):
     obj = [board.object_points().astype(np.float32)] * len(corners)
     img = [c.astype(np.float32).reshape(-1, 1, 2) for c in corners]
-    out = cv2.calibrateCameraExtended(obj, img, size, None, None)
+    out = cv2.calibrateCameraExtended(obj, img, size, None, None, criteria=OPENCV_CRITERIA)
     rms_, K, D, _, _, std_intr = out[:6]
     return CameraModel.from_matrix(K, D.reshape(-1)[:5], size), float(rms_), \
         3 * float(std_intr.reshape(-1)[0])
@@ -116,42 +131,126 @@ def run_camera(job: tuple[str, str]) -> dict:
     return out
 
 
-def run_stereo(name: str) -> list[str]:
+def _board_pose(cam_l: CameraModel, cam_r: CameraModel, R: np.ndarray, t: np.ndarray,
+                obj: np.ndarray, uv_l: np.ndarray, uv_r: np.ndarray) -> np.ndarray:
+    """The residuals of one pair, shape (2N, 2), with the board pose that fits both views
+    best for the given rig (``x_r = R x_l + t``): PnP in the left view, then LM over both."""
+    _ok, rv, tv = cv2.solvePnP(obj, uv_l, cam_l.K, cam_l.dist)
+
+    def res(x):
+        Rb = rotation_from_rvec(x[:3])
+        return np.concatenate([cam_l.project(obj, Rb, x[3:]) - uv_l,
+                               cam_r.project(obj, R @ Rb, R @ x[3:] + t) - uv_r]).ravel()
+
+    fit = least_squares(res, np.concatenate([rv.ravel(), tv.ravel()]), method="lm")
+    return fit.fun.reshape(-1, 2)
+
+
+def rig_figures(rig: tuple, obj: np.ndarray, uv_l: list[np.ndarray], uv_r: list[np.ndarray]
+                ) -> dict:
+    """Stereo RMS and epipolar error of a rig on given pairs, measured one way for every
+    method: the RMS over the corners of both views with each pair's board pose fitted to
+    the rig, and the mean symmetric epipolar distance (undistorted pixels).
+
+    Parameters
+    ----------
+    rig : (CameraModel, CameraModel, ndarray (3, 3), ndarray (3,))
+        Left and right camera, and ``R, t`` with ``x_r = R x_l + t``.
+    obj : ndarray, shape (N, 3)
+    uv_l, uv_r : list of ndarray, shape (N, 2)
+        The corners of each pair in each view.
+    """
+    cam_l, cam_r, R, t = rig
+    res = np.concatenate([_board_pose(cam_l, cam_r, R, t, obj, a, b)
+                          for a, b in zip(uv_l, uv_r, strict=True)])
+    F = fundamental_matrix(cam_l, cam_r, R, t)
+    epi = np.concatenate([symmetric_epipolar_distance(F, cam_l.undistort_pixels(a),
+                                                      cam_r.undistort_pixels(b))
+                          for a, b in zip(uv_l, uv_r, strict=True)])
+    return {"pairs": len(uv_l), "rms_px": rms(res), "epipolar_px": float(epi.mean()),
+            "baseline_m": float(np.linalg.norm(t))}
+
+
+def _opencv_rig(obj, found_l, found_r, pairs, size) -> tuple:
+    """OpenCV given what courtside is given: each camera calibrated on every view in which
+    it found the board, then ``cv2.stereoCalibrate`` (intrinsics held, as ours holds them)
+    on ``pairs``; both with :data:`OPENCV_CRITERIA`."""
+    cams = []
+    for found in (found_l, found_r):
+        img = [c.astype(np.float32).reshape(-1, 1, 2) for c in found.values()]
+        _, K, D, _, _ = cv2.calibrateCamera([obj.astype(np.float32)] * len(img), img, size,
+                                            None, None, criteria=OPENCV_CRITERIA)
+        cams.append((K, D))
+    (K1, D1), (K2, D2) = cams
+    o = [obj.astype(np.float32)] * len(pairs)
+    pl = [found_l[i].astype(np.float32).reshape(-1, 1, 2) for i in pairs]
+    pr = [found_r[i].astype(np.float32).reshape(-1, 1, 2) for i in pairs]
+    _r, K1, D1, K2, D2, R, T, _E, _F = cv2.stereoCalibrate(
+        o, pl, pr, K1, D1, K2, D2, size, flags=cv2.CALIB_FIX_INTRINSIC,
+        criteria=OPENCV_CRITERIA)
+    return (CameraModel.from_matrix(K1, D1.reshape(-1)[:5], size),
+            CameraModel.from_matrix(K2, D2.reshape(-1)[:5], size), R, T.reshape(3))
+
+
+def run_stereo(name: str) -> dict:
+    """Both courtside methods and ``cv2.stereoCalibrate`` on one stereo set. Each
+    courtside method reports on the pairs it kept; OpenCV solves on those same pairs, and
+    both rigs are measured one way (:func:`rig_figures`) on those pairs and on every pair
+    in which our detector found the board in both views."""
     (cols, rows), square, _ = SETS[name]
     board = BoardSpec(cols, rows, square)
+    obj = board.object_points()
     lp, rp = sorted((REAL / name).glob("left*.jpg")), sorted((REAL / name).glob("right*.jpg"))
     li, ri = read_images(lp), read_images(rp)
     size = (li[0].shape[1], li[0].shape[0])
     ld = detect_views(li, board, [p.name for p in lp])
     rd = detect_views(ri, board, [p.name for p in rp])
-    lines = [f"\n{name}: stereo"]
-    lines.append(f"  {'method':<26}{'RMS px':>8}{'epipolar px':>13}{'baseline m':>12}"
-                 f"{'+-3sigma':>10}  verdict")
+    found_l = {i: d.corners for i, d in enumerate(ld) if d.found}
+    found_r = {i: d.corners for i, d in enumerate(rd) if d.found}
+    every = [i for i in found_l if i in found_r]
+    out = {"set": name, "pairs_found": len(every), "methods": {}}
     for method in ("default", "refined"):
         st = stereo_calibrate(ld, rd, board, size, size, method=method, left_images=li,
                               right_images=ri)
         s = st.rig.stereo
-        verdict = "rigid" if s.rigid else "NOT rigid, pairs flagged: " + ", ".join(
-            str(f.pair) for f in s.flagged_pairs)
-        lines.append(f"  courtside {method:<16}{s.rms_px:8.3f}{s.epipolar_px:13.3f}"
-                     f"{s.baseline_m:12.4f}{s.baseline_3sigma_m:10.4f}  {verdict}")
-    both = [i for i in range(len(ld)) if ld[i].found and rd[i].found]
-    obj = [board.object_points().astype(np.float32)] * len(both)
-    pl = [ld[i].corners.astype(np.float32) for i in both]
-    pr = [rd[i].corners.astype(np.float32) for i in both]
-    _, K1, D1, _, _ = cv2.calibrateCamera(obj, pl, size, None, None)
-    _, K2, D2, _, _ = cv2.calibrateCamera(obj, pr, size, None, None)
-    r, K1, D1, K2, D2, _R, T, _E, F = cv2.stereoCalibrate(
-        obj, pl, pr, K1, D1, K2, D2, size, flags=cv2.CALIB_FIX_INTRINSIC)
-    ul = np.concatenate([cv2.undistortPoints(p, K1, D1, P=K1).reshape(-1, 2) for p in pl])
-    ur = np.concatenate([cv2.undistortPoints(p, K2, D2, P=K2).reshape(-1, 2) for p in pr])
-    lr = cv2.computeCorrespondEpilines(ul.reshape(-1, 1, 2), 1, F).reshape(-1, 3)
-    ll = cv2.computeCorrespondEpilines(ur.reshape(-1, 1, 2), 2, F).reshape(-1, 3)
-    epi = 0.5 * (np.abs(np.sum(lr[:, :2] * ur, 1) + lr[:, 2])
-                 + np.abs(np.sum(ll[:, :2] * ul, 1) + ll[:, 2]))
-    lines.append(f"  {'cv2.stereoCalibrate':<26}{r:8.3f}{epi.mean():13.3f}"
-                 f"{np.linalg.norm(T):12.4f}{'':>10}  (no rigidity check)")
-    return lines
+        kept = [p.pair for p in st.pairs if not p.flagged]
+        ours = (st.rig.cameras[0].camera, st.rig.cameras[1].camera, st.R_right_left,
+                st.t_right_left)
+        ref = _opencv_rig(obj, found_l, found_r, kept, size)
+        measured = {}
+        for label, rig in (("courtside", ours), ("opencv", ref)):
+            for on, idx in (("kept", kept), ("all", every)):
+                measured[f"{label}_{on}"] = rig_figures(
+                    rig, obj, [found_l[i] for i in idx], [found_r[i] for i in idx])
+        out["methods"][method] = {
+            "own_report": {"rms_px": s.rms_px, "epipolar_px": s.epipolar_px,
+                           "baseline_m": s.baseline_m, "baseline_3sigma_m": s.baseline_3sigma_m,
+                           "pairs_used": s.pairs_used, "rigid": s.rigid,
+                           "flagged_pairs": [f.pair for f in s.flagged_pairs]},
+            "kept_pairs": kept, **measured}
+    return out
+
+
+def print_stereo(r: dict) -> None:
+    print(f"\n{r['set']}: stereo ({r['pairs_found']} pairs with the board found in both views)")
+    for method, m in r["methods"].items():
+        own = m["own_report"]
+        verdict = "rigid" if own["rigid"] else "NOT rigid, pairs flagged: " + ", ".join(
+            str(p) for p in own["flagged_pairs"])
+        print(f"  courtside {method}, as it reports itself: RMS {own['rms_px']:.3f} px, "
+              f"epipolar {own['epipolar_px']:.3f} px on its {own['pairs_used']} pairs, "
+              f"baseline {own['baseline_m']:.4f} ± {own['baseline_3sigma_m']:.4f} m (3 "
+              f"sigma); {verdict}")
+        print(f"    measured one way, detected corners{'':<9}{'pairs':>6}{'RMS px':>9}"
+              f"{'epipolar px':>13}{'baseline m':>12}")
+        for key, label in (("courtside_kept", f"courtside {method}, its pairs"),
+                           ("opencv_kept", "cv2.stereoCalibrate, the same pairs"),
+                           ("courtside_all", f"courtside {method}, every pair"),
+                           ("opencv_all", "cv2.stereoCalibrate, every pair")):
+            v = m[key]
+            print(f"    {label:<41}{v['pairs']:6d}{v['rms_px']:9.3f}{v['epipolar_px']:13.3f}"
+                  f"{v['baseline_m']:12.4f}")
+    print("  (cv2.stereoCalibrate has no rigidity check; it solves on courtside's pairs)")
 
 
 def main() -> int:
@@ -159,7 +258,11 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--sets", default=",".join(SETS))
     a = ap.parse_args()
+    bench = Bench(__file__, a)
     names = [n for n in a.sets.split(",") if n]
+    unknown = [n for n in names if n not in SETS]
+    if unknown:
+        ap.error(f"unknown set(s) {', '.join(unknown)}; the sets are {', '.join(SETS)}")
     missing = [n for n in names if not (REAL / n).is_dir()]
     if missing:
         print(f"real data sets not found: {', '.join(missing)} (expected under {REAL})")
@@ -178,18 +281,24 @@ def main() -> int:
             v = r[m]
             print(f"  {m:<22}{v['rms']:8.4f}{v['loo_own']:9.4f}{v['loo_common']:12.4f}"
                   f"{v['fx']:11.2f}{v['fx3']:10.2f}{v['time']:8.3f}  {v['model']}")
-        best = min(r[m]["loo_common"] for m in methods[2:])
-        print(f"  refined LOO / OpenCV's best LOO: own corners "
-              f"{r['refined']['loo_own'] / min(r[m]['loo_own'] for m in methods[2:]):.2f}, "
-              f"common corners {r['refined']['loo_common'] / best:.2f}")
-        if r["set"] in FX_PUBLISHED:
-            ref = FX_PUBLISHED[r["set"]]
-            print(f"  refined fx vs the published {ref}: "
-                  f"{100 * (r['refined']['fx'] - ref) / ref:+.2f}%")
-    for lines in stereo:
-        print("\n".join(lines))
+        own = r["refined"]["loo_own"] / min(r[m]["loo_own"] for m in methods[2:])
+        common = r["refined"]["loo_common"] / min(r[m]["loo_common"] for m in methods[2:])
+        print(f"  refined LOO / OpenCV's best LOO: own corners {own:.2f}, common corners "
+              f"{common:.2f}")
+        key = f"{r['set']}/{r['camera']}"
+        bench.figure(key, r)
+        bench.target(f"loo_ratio[{key}]", f"{key}: leave-one-out RMS on common corners, "
+                     "courtside refined over OpenCV's best", common, "<=", 1.0, "x")
+    for r in stereo:
+        print_stereo(r)
+        bench.figure(f"{r['set']}/stereo", r)
+        m = r["methods"]["refined"]
+        bench.target(f"epipolar_ratio[{r['set']}]", f"{r['set']}: epipolar error on the "
+                     "pairs it kept, courtside refined over cv2.stereoCalibrate on the same "
+                     "pairs", m["courtside_kept"]["epipolar_px"] / m["opencv_kept"]["epipolar_px"],
+                     "<=", 1.0, "x")
     print(f"\nin {time.perf_counter() - t0:.0f} s")
-    return 0
+    return bench.finish()
 
 
 if __name__ == "__main__":

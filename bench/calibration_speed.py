@@ -5,6 +5,9 @@
 - agreement: the default method's fx, fy, cx, cy against cv2.calibrateCamera's on the same
   corners with the same model (target 0.05 px), on rendered sets and the real sample set.
 
+cv2.calibrateCamera is given explicit stopping criteria (1000 iterations or a step of
+1e-12), so that both solvers run to convergence.
+
     .venv/bin/python bench/calibration_speed.py [--repeat 5]
 """
 
@@ -17,6 +20,10 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _calibration import OPENCV_CRITERIA
+from _common import Bench
 
 from courtside.core.board.detection import detect_views
 from courtside.core.board.spec import BoardSpec
@@ -32,7 +39,7 @@ def _cv(dets, size):
     obj = [BOARD.object_points().astype(np.float32)] * len(dets)
     img = [d.corners.astype(np.float32).reshape(-1, 1, 2) for d in dets]
     t0 = time.perf_counter()
-    _, K, *_ = cv2.calibrateCamera(obj, img, size, None, None)
+    _, K, *_ = cv2.calibrateCamera(obj, img, size, None, None, criteria=OPENCV_CRITERIA)
     return K, time.perf_counter() - t0
 
 
@@ -40,6 +47,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5)
     a = ap.parse_args()
+    bench = Bench(__file__, a)
     cam = default_paper_camera()
     cap = render_capture(cam, BOARD, 25, seed=25)
     imgs = [v.image for v in cap.views]
@@ -77,7 +85,15 @@ def main() -> int:
         dd = [d for d in detect_views(read_images(sorted(REAL.glob("*.jpg"))), BOARD) if d.found]
         worst = max(worst, _agree("real opencv-left", dd, (640, 480)))
     print(f"  worst difference {worst:.2e} px (target <= 0.05 px)")
-    return 0
+    bench.figure("default_s", float(np.median(t_def)))
+    bench.figure("opencv_s", float(np.median(t_cv)))
+    bench.target("refined_s", "courtside refined, 25 views of 54 corners (median)",
+                 float(np.median(t_ref)), "<=", 3.0, "s")
+    bench.target("default_over_opencv", "courtside default over cv2.calibrateCamera, time",
+                 float(ratio), "<=", 3.0, "x")
+    bench.target("agreement_px", "largest |fx, fy, cx, cy| difference of courtside default "
+                 "from cv2.calibrateCamera", worst, "<=", 0.05, "px")
+    return bench.finish()
 
 
 def _agree(label, dets, size) -> float:

@@ -9,15 +9,22 @@ the same calibration run on the GUI thread itself, the naive way, as the referen
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import tempfile
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Bench
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 
 def main() -> int:
+    a = argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()
+    bench = Bench(__file__, a)
     import numpy as np
     from PySide6.QtCore import QSettings, QTimer
     from PySide6.QtWidgets import QApplication
@@ -65,7 +72,12 @@ def main() -> int:
           f"{worker_s:.1f} s   (target <= 100 ms)")
     print(f"  on the GUI thread (naive): the loop stalls for the whole {1000 * naive:.0f} ms")
     print(f"  ratio naive / worker stall: {naive / gaps.max():.0f} x")
-    return 0
+    bench.figure("stall_p99_ms", 1000 * float(np.percentile(gaps, 99)))
+    bench.figure("worker_s", worker_s)
+    bench.figure("naive_stall_ms", 1000 * naive)
+    bench.target("stall_ms", "longest event-loop stall while 25 views calibrate on the worker",
+                 1000 * float(gaps.max()), "<=", 100.0, "ms")
+    return bench.finish()
 
 
 if __name__ == "__main__":

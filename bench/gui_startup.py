@@ -15,6 +15,10 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Bench
 
 CHILD = r"""
 import sys, time
@@ -23,7 +27,7 @@ from PySide6.QtCore import QEvent, QObject, QTimer
 from PySide6.QtWidgets import QApplication, QMainWindow
 app = QApplication([])
 if sys.argv[2] == "courtside":
-    from app.main import build_window
+    from courtside.app.main import build_window
     w = build_window(None, demo=False)
 else:
     w = QMainWindow()
@@ -56,6 +60,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5)
     a = ap.parse_args()
+    bench = Bench(__file__, a)
     ours = sorted(launch("courtside") for _ in range(a.repeat))
     bare = sorted(launch("bare") for _ in range(a.repeat))
     med_o, med_b = ours[len(ours) // 2], bare[len(bare) // 2]
@@ -64,7 +69,11 @@ def main() -> int:
     print(f"  courtside main window   {med_o:6.2f} s   (target <= 2 s)")
     print(f"  bare QMainWindow        {med_b:6.2f} s")
     print(f"  ratio                   {med_o / med_b:6.2f} x")
-    return 0
+    bench.figure("courtside_s", ours)
+    bench.figure("bare_s", bare)
+    bench.target("launch_s", "launch to the first painted main window (median)", med_o, "<=",
+                 2.0, "s")
+    return bench.finish()
 
 
 if __name__ == "__main__":

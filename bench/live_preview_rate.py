@@ -15,6 +15,10 @@ import os
 import sys
 import tempfile
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Bench
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
@@ -23,6 +27,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=6.0)
     a = ap.parse_args()
+    bench = Bench(__file__, a)
     import cv2
     import numpy as np
     from PySide6.QtCore import QSettings
@@ -95,7 +100,12 @@ def main() -> int:
           f"{dropped} frames dropped while detecting")
     print(f"  full SB detector      {full_rate:6.1f} fps   (a naive preview's rate)")
     print(f"  ratio                 {detected / full_rate:6.1f} x")
-    return 0
+    bench.figure("shown_fps", shown)
+    bench.figure("dropped", dropped)
+    bench.figure("full_sb_fps", full_rate)
+    bench.target("detections_fps", "live preview detections completed per second", detected,
+                 ">=", 15.0, "fps")
+    return bench.finish()
 
 
 if __name__ == "__main__":

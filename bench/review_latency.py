@@ -17,6 +17,10 @@ import os
 import sys
 import tempfile
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Bench
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
@@ -25,6 +29,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=60)
     a = ap.parse_args()
+    bench = Bench(__file__, a)
     import numpy as np
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
@@ -100,7 +105,15 @@ def main() -> int:
     print(f"  open the session -> first bounce shown: {first_bounce_s:.2f} s; candidates of "
           f"every frame in the background by {candidates_s:.1f} s (demo data ready in "
           f"{demo_s:.1f} s)")
-    return 0
+    bench.figure("step_ms", {"median": float(np.median(ours)),
+                             "p95": float(np.percentile(ours, 95)), "max": float(ours.max())})
+    bench.figure("naive_step_ms", {"median": float(np.median(naive)),
+                                   "p95": float(np.percentile(naive, 95))})
+    bench.figure("first_bounce_s", first_bounce_s)
+    bench.figure("candidates_s", candidates_s)
+    bench.target("step_median_ms", "one-frame step at 1280x720 with every overlay on, median",
+                 float(np.median(ours)), "<=", 30.0, "ms")
+    return bench.finish()
 
 
 if __name__ == "__main__":

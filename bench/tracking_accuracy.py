@@ -7,6 +7,13 @@ baseline, a singles sideline, or for serves the service line. Reported: the mean
 bounce-point error (mm), the call accuracy where the true |margin| exceeds 10 mm, the RMS
 error of the 3D points, and the detection recall and precision per camera.
 
+The rallies are tracked with the exact rig, the one they were rendered with: the figures
+leave out every calibration and court-registration error, so they are not end-to-end
+figures and are not to be set beside a line-calling system's published accuracy.
+
+Targets: every bounce located; bounce-point error mean <= 5 mm and max <= 10 mm; no wrong
+call where the true |margin| exceeds 10 mm; detection recall and precision >= 99 %.
+
     .venv/bin/python bench/tracking_accuracy.py [--rallies 30] [--jobs 2]
 """
 
@@ -16,8 +23,12 @@ import argparse
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Bench
 
 from courtside.core.court.model import (
     HALF_LENGTH_M,
@@ -119,11 +130,13 @@ def main() -> int:
     ap.add_argument("--rallies", type=int, default=30)
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args()
+    bench = Bench(__file__, a)
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as ex:
         rows = list(ex.map(run, range(a.rallies)))
     found = [r for r in rows if np.isfinite(r["err"])]
     err = np.array([r["err"] for r in found]) * 1000
+    err_mean, err_max = (float(err.mean()), float(err.max())) if len(err) else (np.nan, np.nan)
     decided = [r for r in found if abs(r["true_margin"]) > 0.010]
     correct = [r for r in decided if r["call"] == ("IN" if r["true_margin"] >= 0 else "OUT")]
     allc = [r for r in found if r["call"] == ("IN" if r["true_margin"] >= 0 else "OUT")]
@@ -131,14 +144,16 @@ def main() -> int:
           f"speeds {min(r['speed'] for r in rows):.0f}-{max(r['speed'] for r in rows):.0f} "
           f"m/s, |true margin| <= {1000 * max(abs(r['true_margin']) for r in rows):.0f} mm")
     print(f"  bounces located        {len(found)} of {len(rows)}")
-    print(f"  bounce-point error     mean {err.mean():.2f} mm, max {err.max():.2f} mm   "
-          "(targets 5 and 10 mm; tournament system 2.6-3.6 mm)")
+    print(f"  bounce-point error     mean {err_mean:.2f} mm, max {err_max:.2f} mm   "
+          "(targets 5 and 10 mm; exact rig: no calibration or registration error)")
     print(f"  call accuracy          {len(correct)} of {len(decided)} where |margin| > 10 mm "
           f"({100 * len(correct) / max(len(decided), 1):.1f}%), {len(allc)} of {len(found)} "
           "overall")
-    print(f"  3D point RMS error     {1000 * np.mean([r['rms3d'] for r in rows]):.2f} mm")
-    print(f"  detection recall       {100 * np.mean([r['recall'] for r in rows]):.2f}%, "
-          f"precision {100 * np.mean([r['precision'] for r in rows]):.2f}%  (targets 99%)")
+    rms3d = 1000 * float(np.mean([r["rms3d"] for r in rows]))
+    recall = 100 * float(np.mean([r["recall"] for r in rows]))
+    precision = 100 * float(np.mean([r["precision"] for r in rows]))
+    print(f"  3D point RMS error     {rms3d:.2f} mm")
+    print(f"  detection recall       {recall:.2f}%, precision {precision:.2f}%  (targets 99%)")
     worst = sorted(found, key=lambda r: -r["err"])[:3]
     for r in worst:
         print(f"    rally {r['k']:2d} ({r['line']}, {'topspin' if r['top'] else 'slice'}, "
@@ -146,7 +161,22 @@ def main() -> int:
               f"{1000 * r['true_margin']:+.1f} mm, called {r['call']} "
               f"({1000 * r['margin']:+.1f} ± {1000 * r['sigma']:.1f} mm)")
     print(f"in {time.perf_counter() - t0:.0f} s")
-    return 0
+    bench.figure("rallies", rows)
+    bench.figure("calls_right_decided", [len(correct), len(decided)])
+    bench.figure("calls_right_all", [len(allc), len(found)])
+    bench.figure("rms3d_mm", rms3d)
+    bench.target("bounces_missed", "rallies whose bounce was not located",
+                 len(rows) - len(found), "<=", 0)
+    bench.target("bounce_error_mean_mm", "bounce-point error, mean (exact rig)", err_mean,
+                 "<=", 5.0, "mm")
+    bench.target("bounce_error_max_mm", "bounce-point error, max (exact rig)", err_max,
+                 "<=", 10.0, "mm")
+    bench.target("wrong_calls", "wrong calls where the true |margin| > 10 mm",
+                 len(decided) - len(correct), "<=", 0)
+    bench.target("recall_pct", "detection recall, both cameras", recall, ">=", 99.0, "%")
+    bench.target("precision_pct", "detection precision, both cameras", precision, ">=", 99.0,
+                 "%")
+    return bench.finish()
 
 
 if __name__ == "__main__":

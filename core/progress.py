@@ -1,9 +1,8 @@
 """Progress and cancellation callbacks shared by long ``core`` functions.
 
 A long function takes ``progress(fraction, message)`` and ``cancelled()``; both are
-optional. :func:`check` raises :class:`~courtside.core.errors.CancelledError` when asked to stop,
-and
-:func:`sub_progress` maps a stage of the work onto a slice of the caller's bar.
+optional. :func:`check` raises :class:`~courtside.core.errors.CancelledError` when asked to
+stop, and :func:`sub_progress` maps a stage of the work onto a slice of the caller's bar.
 """
 
 from __future__ import annotations

@@ -4,9 +4,8 @@ A session holds each workspace's state as plain JSON (its settings, references t
 by paths *relative to the session file*, and every computed result, encoded by
 :mod:`courtside.core.io.codec`), so that reopening needs no recomputation.
 
-- Writes are atomic (:mod:`courtside.core.files.atomic`: temporary file, fsync, rename): an
-interrupted
-  save leaves the previous file intact.
+- Writes are atomic (:mod:`courtside.core.files.atomic`: temporary file, fsync, rename):
+  an interrupted save leaves the previous file intact.
 - ``schema`` is the layout's version. An older file is migrated forward one version at a
   time by :data:`MIGRATIONS`; a file from a newer courtside is refused, never rewritten.
 - Autosave goes to a sidecar beside the session (``name.autosave.json``), or to the user
@@ -26,7 +25,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import FormatError, InputFileError
-from .files.json_files import read_json, write_json
+from .files.json_writing import write_json
+from .files.reading import read_json
 
 FORMAT = "courtside.session/1"
 SCHEMA_VERSION = 1

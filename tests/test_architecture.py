@@ -79,3 +79,25 @@ def test_the_private_name_check_would_catch_one(tmp_path):
     f = tmp_path / "bad.py"
     f.write_text("from .image_view import _cosmetic_pen\n")
     assert _private_imports(f) == ["bad.py:1 _cosmetic_pen"]
+
+
+def test_core_packages_import_only_those_listed_before_them():
+    """The map in core/__init__.py lists the packages bottom-up; keep it true."""
+    import re
+
+    import grimp
+
+    import courtside.core
+
+    order = re.findall(r"^- (``\w+``(?:, ``\w+``)*):", courtside.core.__doc__, re.M)
+    names = [n for group in order for n in re.findall(r"``(\w+)``", group)]
+    on_disk = {p.stem if p.is_file() else p.name for p in CORE.iterdir()
+               if (p.suffix == ".py" and p.stem != "__init__") or (p / "__init__.py").is_file()}
+    assert set(names) == on_disk
+    graph = grimp.build_graph("courtside.core", cache_dir=None)
+    upward = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]
+              if graph.find_matching_direct_imports(
+                  import_expression=f"courtside.core.{a}.** -> courtside.core.{b}.**")
+              or graph.direct_import_exists(importer=f"courtside.core.{a}",
+                                            imported=f"courtside.core.{b}", as_packages=True)]
+    assert upward == []

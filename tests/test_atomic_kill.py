@@ -1,12 +1,12 @@
 """A writer killed with SIGKILL at a random moment never leaves a partial file.
 
 A child process writes a large JSON document again and again through
-:func:`courtside.core.files.json_files.write_json` (and so :mod:`courtside.core.files.atomic`); the
-test kills it
-with SIGKILL after a random delay and then reads the target. It must be absent (no write
-has finished yet) or a complete, valid document no older than the last one seen: one of
-the documents written, never half of one. Temporary files left by the kills are counted
-and then removed by :func:`courtside.core.files.atomic.remove_stale_temps`.
+:func:`courtside.core.files.json_writing.write_json` (and so
+:mod:`courtside.core.files.atomic`); the test kills it with SIGKILL after a random delay and
+then reads the target. It must be absent (no write has finished yet) or a complete, valid
+document no older than the last one seen: one of the documents written, never half of one.
+Temporary files left by the kills are counted and then removed by
+:func:`courtside.core.files.atomic.remove_stale_temps`.
 
 ``COURTSIDE_KILL_ITERATIONS`` sets the number of kills (60 by default).
 """
@@ -24,7 +24,7 @@ from pathlib import Path
 import pytest
 
 from courtside.core.files.atomic import STALE_TEMP_S, remove_stale_temps, write_text_atomic
-from courtside.core.files.json_files import write_json
+from courtside.core.files.json_writing import write_json
 
 ITERATIONS = int(os.environ.get("COURTSIDE_KILL_ITERATIONS", "60"))
 BLOB_BYTES = 4 << 20      # each document is about 4 MB: the write itself takes a while

@@ -1,4 +1,4 @@
-"""``courtside beacons run`` and ``sweep``: DESIGN.md's contract, exit codes 0 and 2."""
+"""``courtside beacons run`` and ``sweep``: the contract of docs/design.md, exit codes 0 and 2."""
 
 import csv
 import json

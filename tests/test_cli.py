@@ -1,4 +1,4 @@
-"""The command line: contracts of DESIGN.md, one-line errors with exit code 2, no output
+"""The command line: contracts of docs/design.md, one-line errors with exit code 2, no output
 written on failure."""
 
 import json

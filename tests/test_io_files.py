@@ -425,7 +425,7 @@ def test_stereo_round_trip_keeps_relative_pose(tmp_path, fmt, reader, frame):
 def test_ros_rig_writes_one_file_per_camera(tmp_path):
     rig = make_rig()
     paths = export_rig(rig, "ros", tmp_path / "ros")
-    assert paths == [tmp_path / "ros" / "left.yaml", tmp_path / "ros" / "right.yaml"]
+    assert paths.files == (tmp_path / "ros" / "left.yaml", tmp_path / "ros" / "right.yaml")
     for path, posed in zip(paths, rig.cameras, strict=True):
         assert_same_camera(import_ros_yaml(path), posed.camera)
         doc = yaml.safe_load(path.read_text())
@@ -441,7 +441,7 @@ def test_ros_rig_writes_one_file_per_camera(tmp_path):
 
 def test_ros_rig_with_a_file_name_uses_it_as_stem(tmp_path):
     paths = export_rig(make_rig(), "ros", tmp_path / "calib.yaml")
-    assert paths == [tmp_path / "calib_left.yaml", tmp_path / "calib_right.yaml"]
+    assert paths.files == (tmp_path / "calib_left.yaml", tmp_path / "calib_right.yaml")
 
 
 def test_colmap_rig_round_trip_and_header(tmp_path):
@@ -502,19 +502,13 @@ def test_opencv_reads_the_opencv_sample_layout(tmp_path):
     np.testing.assert_array_equal(cam.dist, [-0.28, 0.09, 0.001, -0.0002, 0.1])
 
 
+@pytest.mark.parametrize("camera", [CameraModel(800.0, 800.0, 320.0, 240.0, 1.5, np.zeros(5)),
+                                    FULL])  # FULL has k3 too, which both could take
 @pytest.mark.parametrize("fmt", ["kalibr", "colmap"])
-def test_k3_is_refused_where_the_model_has_none(tmp_path, fmt):
-    cam = FULL.with_dist(FULL.dist)  # k3 != 0 and skew != 0
-    with pytest.raises(FormatError, match="k3"):
-        export_camera(cam, fmt, tmp_path / "out")
-    assert list(tmp_path.iterdir()) == []
-
-
-@pytest.mark.parametrize("fmt", ["kalibr", "colmap"])
-def test_skew_is_refused_where_the_model_has_none(tmp_path, fmt):
-    cam = CameraModel(800.0, 800.0, 320.0, 240.0, 1.5, np.zeros(5))
+def test_skew_is_refused_where_the_model_has_none(tmp_path, fmt, camera):
     with pytest.raises(FormatError, match="skew"):
-        export_camera(cam, fmt, tmp_path / "out")
+        export_camera(camera, fmt, tmp_path / "out")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_unknown_export_format(tmp_path):

@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
+from courtside.core.court.model import court_lines
 from courtside.core.errors import CourtsideError, FormatError, ImageError, InputFileError
 from courtside.core.io import save_rig
 from courtside.core.io.track_file import load_track, save_track, track_to_dict
@@ -324,6 +325,66 @@ def test_closeup_too_close_rule_and_the_called_line():
     sure = replace(b, call=replace(b.call, margin_m=0.05, sigma_m=0.002))
     close = replace(b, call=replace(b.call, margin_m=0.003, sigma_m=0.002))
     assert not bounce_closeup(sure).too_close and bounce_closeup(close).too_close
+
+
+def bounce_at(xy, *, serve_box=None, radius=0.02):
+    cov = np.diag([4e-6, 1e-6])
+    lc = call_bounce(np.asarray(xy, float), cov, normal_speed_mps=5.0, serve_box=serve_box,
+                     contact_radius_m=radius)
+    return BounceCall(0.05, np.asarray(xy, float), np.sqrt(np.diag(cov)), lc, cov, 90.0, 60.0)
+
+
+def outside_edge(line_name, normal):
+    """The painted line's side away from the court (the side ``-normal`` points to)."""
+    line = next(c for c in court_lines() if c.name == line_name)
+    axis = int(np.flatnonzero(normal)[0])
+    lo, hi = ((line.x0, line.x1), (line.y0, line.y1))[axis]
+    return axis, (lo if normal[axis] > 0 else hi), ((line.y0, line.y1), (line.x0, line.x1))[axis]
+
+
+@pytest.mark.parametrize("xy, serve_box, line, call", [
+    ((-11.89, 0.3), None, "near_baseline", "IN"),             # on the baseline
+    ((-11.93, -2.0), None, "near_baseline", "OUT"),           # just behind it
+    ((11.70, 1.0), None, "far_baseline", "IN"),               # inside, near the far one
+    ((3.0, 4.16), None, "left_singles_sideline", "OUT"),      # wide, to the left
+    ((-4.0, -4.10), None, "right_singles_sideline", "IN"),    # on the right sideline
+    ((-6.41, 1.5), "near_left", "near_service_line", "IN"),   # a serve on the service line
+    ((-3.0, -0.03), "near_left", "centre_service_line", "IN"),   # touching the centre line
+    ((-3.0, -0.07), "near_left", "centre_service_line", "OUT"),  # beyond it, to the right
+    ((-3.0, 0.03), "near_right", "centre_service_line", "IN"),
+    ((4.0, 0.03), "far_right", "centre_service_line", "IN"),
+])
+def test_closeup_edge_is_the_lines_outside_edge_and_the_margin_runs_along_its_normal(
+        xy, serve_box, line, call):
+    b = bounce_at(xy, serve_box=serve_box)
+    c = bounce_closeup(b)
+    assert (c.line, c.call) == (line, call)
+    n, e = c.edge_normal, c.edge_point_m
+    assert np.linalg.norm(n) == pytest.approx(1.0) and np.count_nonzero(n) == 1
+    axis, outside, (along_lo, along_hi) = outside_edge(line, n)
+    assert e[axis] == pytest.approx(outside, abs=1e-12)           # on the outside edge ...
+    assert along_lo <= e[1 - axis] <= along_hi                    # ... of the painted line
+    assert e[1 - axis] == pytest.approx(c.xy[1 - axis])           # the foot of the centre
+    # the normal points into the court: from the edge, across the painted line
+    line_rect = next(x for x in court_lines() if x.name == line)
+    centre = np.array([(line_rect.x0 + line_rect.x1) / 2, (line_rect.y0 + line_rect.y1) / 2])
+    assert (centre - e) @ n > 0
+    # the margin is the signed distance from the footprint to the edge along the normal
+    along = 1000.0 * ((c.xy - e) @ n + c.footprint_radius_m)
+    assert c.margin_mm == pytest.approx(along, abs=1e-9)
+
+
+def test_closeup_edge_of_a_serve_into_the_net_side_and_of_an_unknown_line():
+    b = bounce_at((-0.4, 2.0), serve_box="far_left")      # landed on the server's side
+    c = bounce_closeup(b)
+    assert c.line == "net" and c.call == "OUT"
+    assert c.edge_point_m.tolist() == [0.0, 2.0] and c.edge_normal.tolist() == [1.0, 0.0]
+    assert c.margin_mm == pytest.approx(1000.0 * ((c.xy - c.edge_point_m) @ c.edge_normal
+                                                  + c.footprint_radius_m))
+    from dataclasses import replace
+    odd = replace(b, call=replace(b.call, line="tramline"))  # a track written elsewhere
+    c = bounce_closeup(odd)
+    assert c.edge_point_m is None and c.edge_normal is None
 
 
 # --- health ----------------------------------------------------------------------------

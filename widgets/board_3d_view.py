@@ -18,25 +18,26 @@ from collections.abc import Sequence
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
-from PySide6.QtGui import (
-    QColor,
-    QFont,
-    QImage,
-)
-from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+from PySide6.QtGui import QColor
+from PySide6.QtWidgets import QLabel, QWidget
 
-from .gl_fallback import FALLBACK_NOTE, opengl_available, render_with_gl, style_projection_plot
-from .residual_plot import (
+from .frustum import frustum_lines
+from .gl_fallback import FALLBACK_NOTE
+from .style import (
     LABEL_FONT_PT,
+    PALETTE,
     TICK_FONT_PT,
-    TITLE_FONT_PT,
-    short_view_labels,
-    style_plot_item,
+    font,
+    label_style,
     view_colour,
 )
+from .view_3d import View3D
+from .view_labels import short_view_labels
 
-CAMERA_COLOUR = "#303030"
+CAMERA_COLOUR = PALETTE.camera
 AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")  # camera x, y, z
+
+
 def camera_to_display(points: np.ndarray) -> np.ndarray:
     """Camera frame (x right, y down, z forward) to the z-up display frame ``(x, z, -y)``.
 
@@ -51,32 +52,6 @@ def camera_to_display(points: np.ndarray) -> np.ndarray:
     """
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     return np.column_stack([p[:, 0], p[:, 2], -p[:, 1]])
-
-
-def frustum_lines(size: float, aspect: float) -> np.ndarray:
-    """The camera's frustum as line segments in the camera frame.
-
-    Parameters
-    ----------
-    size : float
-        Depth of the far rectangle (m).
-    aspect : float
-        Image width over height.
-
-    Returns
-    -------
-    ndarray, shape (2 * S, 3)
-        Segment end points, pairwise: the four edges from the centre, the far rectangle
-        and a small triangle on its top (image up, camera -y) edge.
-    """
-    hh = 0.375 * size
-    hw = hh * aspect
-    c = np.array([[-hw, -hh, size], [hw, -hh, size], [hw, hh, size], [-hw, hh, size]])
-    o = np.zeros(3)
-    segments = [(o, p) for p in c] + [(c[k], c[(k + 1) % 4]) for k in range(4)]
-    tip = np.array([0.0, -hh - 0.45 * hh, size])
-    segments += [(c[0] * [0.35, 1, 1], tip), (tip, c[1] * [0.35, 1, 1])]
-    return np.array([p for seg in segments for p in seg])
 
 
 def board_outline(points: np.ndarray, board_shape: tuple[int, int] | None = None
@@ -127,7 +102,7 @@ def board_outline(points: np.ndarray, board_shape: tuple[int, int] | None = None
     return np.array(lower[:-1] + upper[:-1])
 
 
-class Board3DView(QWidget):
+class Board3DView(View3D):
     """Boards posed around a camera, in 3D with OpenGL or in two projections without.
 
     Parameters
@@ -138,65 +113,34 @@ class Board3DView(QWidget):
     """
 
     def __init__(self, parent: QWidget | None = None, *, prefer_3d: bool = True) -> None:
-        super().__init__(parent)
-        self._is_3d = bool(prefer_3d) and opengl_available()
-        self.title_label = QLabel("Boards in the camera frame", self)
-        self.title_label.setAlignment(Qt.AlignmentFlag.AlignCenter)
-        self.title_label.setFont(_font(TITLE_FONT_PT))
-        self.note_label = QLabel(FALLBACK_NOTE, self)
-        self.note_label.setAlignment(Qt.AlignmentFlag.AlignCenter)
-        self.note_label.setFont(_font(TICK_FONT_PT, italic=True))
-        self.note_label.setVisible(not self._is_3d)
-        for label in (self.title_label, self.note_label):
-            label.setStyleSheet("QLabel { background: white; color: black; padding: 4px; }")
-        self.note_label.setStyleSheet("QLabel { background: white; color: #8a4b00; "
-                                      "padding: 0px 4px 4px 4px; }")
-        layout = QVBoxLayout(self)
-        layout.setContentsMargins(0, 0, 0, 0)
-        layout.setSpacing(0)
-        layout.addWidget(self.title_label)
-        layout.addWidget(self.note_label)
-        self.gl_view = None
+        super().__init__(parent, prefer_3d=prefer_3d, title="Boards in the camera frame")
         self.top_plot: pg.PlotItem | None = None
         self.side_plot: pg.PlotItem | None = None
-        if self._is_3d:
-            import pyqtgraph.opengl as gl
-
-            self.gl_view = gl.GLViewWidget(self)
-            self.gl_view.setBackgroundColor("w")
-            self.gl_view.setMinimumSize(200, 150)
-            layout.addWidget(self.gl_view, 1)
+        if self.opengl_wanted():
+            self.add_gl_view(PALETTE.background)
             self.caption_label = QLabel(self)
             self.caption_label.setAlignment(Qt.AlignmentFlag.AlignCenter)
-            self.caption_label.setFont(_font(TICK_FONT_PT))
-            self.caption_label.setStyleSheet("QLabel { background: white; color: #404040; "
-                                             "padding: 2px 4px 4px 4px; }")
-            layout.addWidget(self.caption_label)
+            self.caption_label.setFont(font(TICK_FONT_PT))
+            self.caption_label.setStyleSheet(label_style(PALETTE.caption_text,
+                                                         "2px 4px 4px 4px"))
+            self.add_footer(self.caption_label)
         else:
-            self.graphics = pg.GraphicsLayoutWidget(self)
-            self.graphics.setBackground("w")
-            self.graphics.setAntialiasing(True)
-            self.top_plot = self.graphics.addPlot(row=0, col=0)
-            self.side_plot = self.graphics.addPlot(row=0, col=1)
-            style_plot_item(self.top_plot, title="Top view", x_label="x, right (m)",
-                            y_label="z, forward (m)")
-            style_plot_item(self.side_plot, title="Side view", x_label="z, forward (m)",
-                            y_label="y, down (m)")
+            self.add_graphics()
+            self.top_plot = self.add_projection(0, 0, title="Top view",
+                                                x_label="x, right (m)",
+                                                y_label="z, forward (m)")
+            self.side_plot = self.add_projection(0, 1, title="Side view",
+                                                 x_label="z, forward (m)",
+                                                 y_label="y, down (m)")
             self.side_plot.invertY(True)
-            for plot in (self.top_plot, self.side_plot):
-                style_projection_plot(plot)
-            layout.addWidget(self.graphics, 1)
+        self.show_3d(self.gl_view is not None)
+        self.set_note("" if self.is_3d else FALLBACK_NOTE)
         self._boards: list[np.ndarray] = []
         self._names: list[str] = []
         self._frustum_size = 0.1
         self._aspect = 4.0 / 3.0
         self._board_shape: tuple[int, int] | None = None
         self._draw()
-
-    @property
-    def is_3d(self) -> bool:
-        """True when the OpenGL 3D view is shown, False for the 2D projections."""
-        return self._is_3d
 
     # ------------------------------------------------------------------ data
     def set_data(self, boards: Sequence[np.ndarray], names: Sequence[str],
@@ -239,18 +183,8 @@ class Board3DView(QWidget):
         if image_size is not None:
             self._aspect = float(image_size[0]) / float(image_size[1])
         if title is not None:
-            self.title_label.setText(title)
+            self.set_title(title)
         self._draw()
-
-    def render_image(self) -> QImage:
-        """The widget as an image, with the OpenGL scene read from its framebuffer.
-
-        Returns
-        -------
-        QImage
-            (``QWidget.grab`` alone may leave the OpenGL area black.)
-        """
-        return render_with_gl(self, self.gl_view)
 
     def reset_camera(self) -> None:
         """Look at all the boards and the camera from behind and above the camera."""
@@ -307,10 +241,10 @@ class Board3DView(QWidget):
                                            glOptions="translucent"))
             view.addItem(gl.GLTextItem(pos=seg[1] * 1.12, text=name,
                                        color=pg.mkColor(AXIS_COLOURS[k]),
-                                       font=_font(LABEL_FONT_PT, bold=True)))
+                                       font=font(LABEL_FONT_PT, bold=True)))
         view.addItem(gl.GLTextItem(pos=np.array([0.0, 0.0, -0.45 * self._frustum_size]),
                                    text="camera", color=pg.mkColor(CAMERA_COLOUR),
-                                   font=_font(TICK_FONT_PT)))
+                                   font=font(TICK_FONT_PT)))
         for k, (board, label, outline) in enumerate(zip(self._boards, labels, outlines,
                                                          strict=True)):
             if not len(board):
@@ -332,7 +266,7 @@ class Board3DView(QWidget):
                                               pxMode=True, glOptions="translucent"))
             top = disp[outline][np.argmax(disp[outline][:, 2])]
             view.addItem(gl.GLTextItem(pos=top, text=label, color=colour.darker(150),
-                                       font=_font(TICK_FONT_PT, bold=True)))
+                                       font=font(TICK_FONT_PT, bold=True)))
         self.reset_camera()
 
     def _draw_2d(self, labels: list[str], outlines: list[np.ndarray],
@@ -344,7 +278,7 @@ class Board3DView(QWidget):
                                          pen=pg.mkPen(CAMERA_COLOUR, width=1.5),
                                          antialias=True))
             cam = pg.TextItem("camera", color=CAMERA_COLOUR, anchor=(0.5, 0.0))
-            cam.setFont(_font(TICK_FONT_PT))
+            cam.setFont(font(TICK_FONT_PT))
             cam.setPos(0.0, -0.08 * self._frustum_size if v == 2 else
                        0.55 * self._frustum_size)
             plot.addItem(cam, ignoreBounds=True)
@@ -360,7 +294,7 @@ class Board3DView(QWidget):
                 plot.addItem(pg.ScatterPlotItem(board[:, h], board[:, v], size=3,
                                                 pen=None, brush=colour.darker(125)))
                 tag = pg.TextItem(label, color=colour.darker(150), anchor=(0.5, 1.0))
-                tag.setFont(_font(TICK_FONT_PT, bold=True))
+                tag.setFont(font(TICK_FONT_PT, bold=True))
                 centre = board[outline].mean(axis=0)
                 top = board[outline][:, v].min() if v == 1 else board[outline][:, v].max()
                 tag.setPos(centre[h], top)
@@ -376,20 +310,5 @@ def _nice_step(x: float) -> float:
     return float(next(m * e for m in (1, 2, 5, 10) if m * e >= x))
 
 
-def _font(points: int, *, bold: bool = False, italic: bool = False) -> QFont:
-    font = QFont()
-    font.setPointSize(points)
-    font.setBold(bold)
-    font.setItalic(italic)
-    return font
-
-
-__all__ = [
-    "FALLBACK_NOTE",
-    "Board3DView",
-    "board_outline",
-    "camera_to_display",
-    "frustum_lines",
-    "opengl_available",
-]
+__all__ = ["FALLBACK_NOTE", "Board3DView", "board_outline", "camera_to_display"]
 

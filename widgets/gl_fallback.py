@@ -1,16 +1,15 @@
-"""What the OpenGL views share: whether OpenGL works here, the note shown when it does not,
-the look of their 2D projections, and a screenshot that includes the GL scene.
+"""Whether OpenGL works here, the note shown when it does not, and a screenshot that
+includes an OpenGL scene.
 
-:class:`~.board_3d_view.Board3DView`, :class:`~.court_3d_view.Court3DView` and
-:class:`~.network_view.NetworkView` draw in 3D with ``pyqtgraph.opengl`` where a context
-can be made, and otherwise in 2D projections with :data:`FALLBACK_NOTE` above them.
+The views derived from :class:`~.view_3d.View3D` draw in 3D with ``pyqtgraph.opengl``
+where a context can be made, and otherwise in 2D projections with :data:`FALLBACK_NOTE`
+(or a note of their own) above them.
 """
 
 from __future__ import annotations
 
 from functools import cache
 
-import pyqtgraph as pg
 from PySide6.QtCore import QPoint, QRect
 from PySide6.QtGui import QGuiApplication, QImage, QOffscreenSurface, QOpenGLContext, QPainter
 from PySide6.QtWidgets import QWidget
@@ -55,14 +54,6 @@ def opengl_available() -> bool:
     return _gl_context_works()
 
 
-def style_projection_plot(plot: pg.PlotItem, grid_alpha: float = 0.15) -> None:
-    """A 2D projection of a 3D scene: equal aspect, a light grid, no context menu."""
-    plot.setAspectLocked(True, ratio=1.0)
-    plot.setMenuEnabled(False)
-    plot.hideButtons()
-    plot.showGrid(x=True, y=True, alpha=grid_alpha)
-
-
 def render_with_gl(widget: QWidget, gl_view: QWidget | None) -> QImage:
     """``widget`` as an image with the OpenGL scene of ``gl_view`` read from its
     framebuffer (``QWidget.grab`` alone may leave the OpenGL area black).
@@ -76,3 +67,6 @@ def render_with_gl(widget: QWidget, gl_view: QWidget | None) -> QImage:
         painter.drawImage(QRect(gl_view.mapTo(widget, QPoint(0, 0)), gl_view.size()), scene)
         painter.end()
     return image
+
+
+__all__ = ["FALLBACK_NOTE", "NO_GL_PLATFORMS", "opengl_available", "render_with_gl"]

@@ -16,11 +16,13 @@ from PySide6.QtCore import QEvent, QPointF, QRect, QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QColor, QHelpEvent, QImage, QMouseEvent, QPainter, QPen, QPolygonF
 from PySide6.QtWidgets import QSizePolicy, QToolTip, QWidget
 
+from .style import PALETTE
+
 #: Status code -> (colour, what it means).
 LEGEND: dict[int, tuple[str, str]] = {
     0: ("#2ca02c", "tracked"),
     1: ("#d4d4d4", "no ball"),
-    2: ("#ffb000", "one camera lost the ball"),
+    2: (PALETTE.warning, "one camera lost the ball"),
     3: ("#e8491d", "high reprojection error"),
     4: ("#8e44ad", "dropped frame"),
 }

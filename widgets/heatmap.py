@@ -14,16 +14,23 @@ from collections.abc import Sequence
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QRectF, Qt
-from PySide6.QtGui import QFont
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
-from .residual_plot import LABEL_FONT_PT, TICK_FONT_PT, TITLE_FONT_PT, style_plot_item
+from .style import (
+    PALETTE,
+    TICK_FONT_PT,
+    TITLE_FONT_PT,
+    axis_label_style,
+    font,
+    label_style,
+    style_plot_item,
+)
 
-VALUE_COLOUR_MAP = "magma"
+VALUE_COLOUR_MAP = PALETTE.difference_map   # as the report's split-halves figure
 COUNT_COLOUR_MAP = "viridis"
 MASK_COLOURS = ((0.93, 0.93, 0.93), (0.16, 0.55, 0.45))  # not covered, covered
 CONTOUR_COLOUR = "#ffffff"
-LIMIT_COLOUR = "#2a9d2a"
+LIMIT_COLOUR = PALETTE.limit
 
 
 def _grid_rect(u: np.ndarray, v: np.ndarray) -> QRectF:
@@ -31,12 +38,6 @@ def _grid_rect(u: np.ndarray, v: np.ndarray) -> QRectF:
     du = (u[-1] - u[0]) / (len(u) - 1) if len(u) > 1 else 1.0
     dv = (v[-1] - v[0]) / (len(v) - 1) if len(v) > 1 else 1.0
     return QRectF(u[0] - du / 2, v[0] - dv / 2, du * len(u), dv * len(v))
-
-
-def _font(points: int) -> QFont:
-    font = QFont()
-    font.setPointSize(points)
-    return font
 
 
 def _check_grid(u: np.ndarray, v: np.ndarray, values: np.ndarray) -> None:
@@ -61,9 +62,8 @@ class HeatmapView(QWidget):
         self.title_label = QLabel(self)
         self.title_label.setWordWrap(True)
         self.title_label.setAlignment(Qt.AlignmentFlag.AlignCenter)
-        self.title_label.setFont(_font(TITLE_FONT_PT))
-        self.title_label.setStyleSheet("QLabel { background: white; color: black; "
-                                       "padding: 6px 8px 2px 8px; }")
+        self.title_label.setFont(font(TITLE_FONT_PT))
+        self.title_label.setStyleSheet(label_style(PALETTE.text, "6px 8px 2px 8px"))
         self.graphics = pg.GraphicsLayoutWidget(self)
         self.graphics.setBackground("w")
         self.graphics.setAntialiasing(True)
@@ -80,11 +80,11 @@ class HeatmapView(QWidget):
                                           interactive=False, width=18, colorMapMenu=False,
                                           label="value")
         self.colour_bar.setImageItem(self.image_item, insert_in=self.plot_item)
-        tick_font = _font(TICK_FONT_PT)
+        tick_font = font(TICK_FONT_PT)
         for side in ("left", "right", "top", "bottom"):
             axis = self.colour_bar.getAxis(side)
-            axis.setPen(pg.mkPen("k"))
-            axis.setTextPen(pg.mkPen("k"))
+            axis.setPen(pg.mkPen(PALETTE.text))
+            axis.setTextPen(pg.mkPen(PALETTE.text))
             axis.setTickFont(tick_font)
             axis.enableAutoSIPrefix(False)
         self._contour: pg.IsocurveItem | None = None
@@ -207,7 +207,7 @@ class HeatmapView(QWidget):
         self.image_item.setRect(_grid_rect(u, v))
         self.colour_bar.setLevels(levels)
         bar_axis = self.colour_bar.getAxis("left")
-        bar_axis.setLabel(bar_label, **{"color": "#000000", "font-size": f"{LABEL_FONT_PT}pt"})
+        bar_axis.setLabel(bar_label, **axis_label_style())
         bar_axis.resizeEvent()  # pyqtgraph centres a new label only when the axis resizes
         rect = _grid_rect(u, v)
         if image_size is not None:  # the image itself, cells beyond its border clipped
@@ -237,7 +237,7 @@ class HeatmapView(QWidget):
             box = self.image_item.mapRectToParent(curve.mapRectToParent(curve.boundingRect()))
             tag = pg.TextItem(f"{level:g} {units}".strip(), color=CONTOUR_COLOUR,
                               anchor=(0.5, 1.0), fill=pg.mkBrush(0, 0, 0, 110))
-            tag.setFont(_font(TICK_FONT_PT))
+            tag.setFont(font(TICK_FONT_PT))
             tag.setPos(box.center().x(), box.top())
             self.plot_item.addItem(tag, ignoreBounds=True)
             self._contour_tag = tag

@@ -9,17 +9,12 @@ keep a constant screen size.
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtCore import QLineF, QPointF, QRectF, Qt, Signal
+from PySide6.QtCore import QPointF, QRectF, Qt, Signal
 from PySide6.QtGui import (
     QColor,
-    QFont,
-    QFontMetricsF,
-    QImage,
     QKeyEvent,
     QMouseEvent,
     QPainter,
-    QPainterPath,
-    QPen,
     QPixmap,
     QPolygonF,
     QResizeEvent,
@@ -28,15 +23,25 @@ from PySide6.QtGui import (
 from PySide6.QtWidgets import (
     QApplication,
     QGraphicsItem,
-    QGraphicsPathItem,
     QGraphicsPixmapItem,
     QGraphicsPolygonItem,
     QGraphicsScene,
     QGraphicsView,
     QLabel,
-    QStyleOptionGraphicsItem,
     QWidget,
 )
+
+from .overlay_items import (
+    LabelItem,
+    MarkerItem,
+    SegmentsItem,
+    as_points,
+    clip_line,
+    cosmetic_pen,
+    polyline_segments,
+)
+from .qt_images import numpy_to_qimage
+from .style import PALETTE
 
 #: Row colours of OpenCV's ``drawChessboardCorners`` (converted from BGR), cycled per row.
 ROW_COLOURS = ("#ff0000", "#ff8000", "#c8c800", "#00ff00", "#00c8c8", "#0000ff", "#ff00ff")
@@ -44,187 +49,6 @@ ROW_COLOURS = ("#ff0000", "#ff8000", "#c8c800", "#00ff00", "#00c8c8", "#0000ff",
 _Z = {"hlines": 1, "polygon": 2, "lines": 3, "corners": 4, "residuals": 5, "points": 6}
 _CLICK_RADIUS_PX = 8.0
 _MIN_ZOOM, _MAX_ZOOM = 0.02, 64.0
-
-
-def _cosmetic_pen(colour: str | QColor, width: float = 1.5,
-                  style: Qt.PenStyle = Qt.PenStyle.SolidLine) -> QPen:
-    pen = QPen(QColor(colour), width, style)
-    pen.setCosmetic(True)
-    pen.setCapStyle(Qt.PenCapStyle.SquareCap)   # round caps are ~30x slower to rasterize
-    return pen
-
-
-def _as_points(uv: np.ndarray, name: str = "uv") -> np.ndarray:
-    points = np.asarray(uv, dtype=float)
-    if points.ndim != 2 or points.shape[1] != 2:
-        raise ValueError(f"{name} must have shape (N, 2), got {points.shape}")
-    return points
-
-
-def numpy_to_qimage(image: np.ndarray) -> QImage:
-    """Copy a uint8 image, shape (H, W) grey or (H, W, 3) RGB, into a QImage.
-
-    Parameters
-    ----------
-    image : ndarray, uint8, shape (H, W) or (H, W, 3)
-        Grey levels or RGB (not BGR) pixels.
-
-    Returns
-    -------
-    QImage
-        An independent copy (safe to use after ``image`` changes, and off the GUI thread).
-    """
-    array = np.asarray(image)
-    if array.dtype != np.uint8:
-        raise ValueError(f"image must be uint8, got {array.dtype}")
-    if array.ndim == 2:
-        fmt = QImage.Format.Format_Grayscale8
-    elif array.ndim == 3 and array.shape[2] == 3:
-        fmt = QImage.Format.Format_RGB888
-    else:
-        raise ValueError(f"image must have shape (H, W) or (H, W, 3), got {array.shape}")
-    array = np.ascontiguousarray(array)
-    height, width = array.shape[:2]
-    return QImage(array.data, width, height, array.strides[0], fmt).copy()
-
-
-def clip_line(line: np.ndarray, width: int, height: int) -> tuple[QPointF, QPointF] | None:
-    """Clip the infinite line ``a u + b v + c = 0`` to an image's area.
-
-    Parameters
-    ----------
-    line : array_like, shape (3,)
-        Coefficients ``a, b, c``.
-    width, height : int
-        Image size in pixels; the area is ``[-0.5, width - 0.5] x [-0.5, height - 0.5]``.
-
-    Returns
-    -------
-    tuple of QPointF or None
-        The two end points of the visible segment, or None when the line misses the image.
-    """
-    a, b, c = (float(x) for x in line)
-    u0, u1, v0, v1 = -0.5, width - 0.5, -0.5, height - 0.5
-    eps = 1e-9
-    hits: list[tuple[float, float]] = []
-    if abs(b) > eps:
-        hits += [(u, -(a * u + c) / b) for u in (u0, u1)]
-    if abs(a) > eps:
-        hits += [(-(b * v + c) / a, v) for v in (v0, v1)]
-    inside = [(u, v) for u, v in hits
-              if u0 - 1e-6 <= u <= u1 + 1e-6 and v0 - 1e-6 <= v <= v1 + 1e-6]
-    if len(inside) < 2:
-        return None
-    pts = np.array(inside)
-    d = np.linalg.norm(pts[:, None] - pts[None], axis=2)
-    i, j = np.unravel_index(np.argmax(d), d.shape)
-    if d[i, j] < eps:
-        return None
-    return QPointF(*pts[i]), QPointF(*pts[j])
-
-
-class _MarkerItem(QGraphicsItem):
-    """Markers of constant screen size (crosses, x-crosses or rings) at many points."""
-
-    def __init__(self, points: np.ndarray, colour: str | QColor, shape: str,
-                 size_px: float = 4.0, width: float = 1.5) -> None:
-        super().__init__()
-        self._points = points
-        self._pen = _cosmetic_pen(colour, width)
-        self._shape = shape
-        self._size = size_px
-        self._scene_per_px = 1.0
-        lo, hi = points.min(axis=0), points.max(axis=0)
-        self._bounds = QRectF(lo[0], lo[1], hi[0] - lo[0], hi[1] - lo[1])
-
-    def set_scene_per_px(self, scene_per_px: float) -> None:
-        self.prepareGeometryChange()
-        self._scene_per_px = scene_per_px
-
-    def boundingRect(self) -> QRectF:
-        m = (self._size + 2.0) * self._scene_per_px
-        return self._bounds.adjusted(-m, -m, m, m)
-
-    def paint(self, painter: QPainter, option: QStyleOptionGraphicsItem,
-              widget: QWidget | None = None) -> None:
-        t = painter.worldTransform()
-        u, v = self._points[:, 0], self._points[:, 1]
-        xs = t.m11() * u + t.m21() * v + t.dx()
-        ys = t.m12() * u + t.m22() * v + t.dy()
-        s = self._size
-        painter.save()
-        painter.resetTransform()
-        painter.setPen(self._pen)
-        painter.setBrush(Qt.BrushStyle.NoBrush)
-        if self._shape == "ring":
-            for x, y in zip(xs, ys, strict=True):
-                painter.drawEllipse(QPointF(x, y), s, s)
-        else:
-            lines = []
-            for x, y in zip(xs, ys, strict=True):
-                if self._shape == "x":
-                    lines += [QLineF(x - s, y - s, x + s, y + s),
-                              QLineF(x - s, y + s, x + s, y - s)]
-                else:
-                    lines += [QLineF(x - s, y, x + s, y), QLineF(x, y - s, x, y + s)]
-            painter.drawLines(lines)
-        painter.restore()
-
-
-class _SegmentsItem(QGraphicsPathItem):
-    """Straight segments in one path item, painted as separate lines.
-
-    ``drawLines`` strokes each segment on its own, which stays fast for wide antialiased
-    cosmetic pens even when the segments cross (stroking the joined path does not); square
-    caps keep consecutive segments looking joined. ``path()`` holds the same segments.
-    """
-
-    def __init__(self, segments: np.ndarray, pen: QPen) -> None:
-        path = QPainterPath()
-        for u0, v0, u1, v1 in segments:
-            path.moveTo(u0, v0)
-            path.lineTo(u1, v1)
-        super().__init__(path)
-        self.setPen(pen)
-        self._lines = [QLineF(*seg) for seg in segments.tolist()]
-
-    def paint(self, painter: QPainter, option: QStyleOptionGraphicsItem,
-              widget: QWidget | None = None) -> None:
-        painter.setPen(self.pen())
-        painter.drawLines(self._lines)
-
-
-def _polyline_segments(points: np.ndarray) -> np.ndarray:
-    return np.concatenate([points[:-1], points[1:]], axis=1)
-
-
-class _LabelItem(QGraphicsItem):
-    """A short text on a dark rounded box, constant size on screen, offset from its anchor."""
-
-    def __init__(self, text: str, colour: str | QColor, offset: tuple[float, float] = (7, -7),
-                 anchor: str = "bottom-left") -> None:
-        super().__init__()
-        self.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
-        self._text = text
-        self._colour = QColor(colour)
-        self._font = QFont()
-        self._font.setBold(True)
-        fm = QFontMetricsF(self._font)
-        w, h = fm.horizontalAdvance(text) + 8.0, fm.height() + 2.0
-        top = offset[1] - h if anchor == "bottom-left" else offset[1]
-        self._rect = QRectF(offset[0], top, w, h)
-
-    def boundingRect(self) -> QRectF:
-        return self._rect.adjusted(-1, -1, 1, 1)
-
-    def paint(self, painter: QPainter, option: QStyleOptionGraphicsItem,
-              widget: QWidget | None = None) -> None:
-        painter.setPen(Qt.PenStyle.NoPen)
-        painter.setBrush(QColor(0, 0, 0, 180))
-        painter.drawRoundedRect(self._rect, 3, 3)
-        painter.setFont(self._font)
-        painter.setPen(self._colour)
-        painter.drawText(self._rect, Qt.AlignmentFlag.AlignCenter, self._text)
 
 
 class ImageView(QGraphicsView):
@@ -349,7 +173,7 @@ class ImageView(QGraphicsView):
         self._pixmap_item.setTransformationMode(mode)
         for items in self._overlays.values():
             for item in items:
-                if isinstance(item, _MarkerItem):
+                if isinstance(item, MarkerItem):
                     item.set_scene_per_px(1.0 / zoom)
 
     # --------------------------------------------------------------- overlays
@@ -369,7 +193,7 @@ class ImageView(QGraphicsView):
         zoom = self.zoom()
         for item in items:
             item.setZValue(_Z[name])
-            if isinstance(item, _MarkerItem):
+            if isinstance(item, MarkerItem):
                 item.set_scene_per_px(1.0 / zoom)
             self.scene().addItem(item)
         self._overlays[name] = items
@@ -390,7 +214,7 @@ class ImageView(QGraphicsView):
             self._corners = None
             self._replace("corners", [])
             return
-        points = _as_points(uv)
+        points = as_points(uv)
         cols = max(1, int(cols))
         self._corners = points
         n_rows = -(-len(points) // cols)
@@ -398,23 +222,23 @@ class ImageView(QGraphicsView):
         items: list[QGraphicsItem] = []
         for k, colour in enumerate(ROW_COLOURS[:n_rows]):
             rows = [points[r * cols:(r + 1) * cols] for r in range(k, n_rows, n_colours)]
-            solid = np.concatenate([_polyline_segments(row) for row in rows])
+            solid = np.concatenate([polyline_segments(row) for row in rows])
             joins = np.array([[*points[r * cols - 1], *points[r * cols]]
                               for r in range(max(k, 1), n_rows, n_colours)]).reshape(-1, 4)
             if len(solid):
-                items.append(_SegmentsItem(solid, _cosmetic_pen(colour, 1.5)))
+                items.append(SegmentsItem(solid, cosmetic_pen(colour, 1.5)))
             if len(joins):
-                items.append(_SegmentsItem(joins, _cosmetic_pen(colour, 1.0,
+                items.append(SegmentsItem(joins, cosmetic_pen(colour, 1.0,
                                                                 Qt.PenStyle.DashLine)))
-            items.append(_MarkerItem(np.concatenate(rows), colour, "x", 4.0))
+            items.append(MarkerItem(np.concatenate(rows), colour, "x", 4.0))
         first = points[:1]
-        items.append(_MarkerItem(first, "white", "ring", 9.0, 2.5))
-        items.append(_MarkerItem(first, ROW_COLOURS[0], "ring", 9.0, 1.2))
-        label = _LabelItem("0", "white", (8, -8))
+        items.append(MarkerItem(first, "white", "ring", 9.0, 2.5))
+        items.append(MarkerItem(first, ROW_COLOURS[0], "ring", 9.0, 1.2))
+        label = LabelItem("0", "white", (8, -8))
         label.setPos(*first[0])
         items.append(label)
         if len(points) > 1:
-            last = _LabelItem(str(len(points) - 1), "white", (8, 8), anchor="top-left")
+            last = LabelItem(str(len(points) - 1), "white", (8, 8), anchor="top-left")
             last.setPos(*points[-1])
             items.append(last)
         self._replace("corners", items)
@@ -437,10 +261,10 @@ class ImageView(QGraphicsView):
         if uv is None or len(uv) == 0:
             self._replace("residuals", [])
             return
-        start = _as_points(uv)
+        start = as_points(uv)
         if residual is None:
             raise ValueError("residual is required with uv")
-        vec = _as_points(residual, "residual") * float(magnify)
+        vec = as_points(residual, "residual") * float(magnify)
         if vec.shape != start.shape:
             raise ValueError(f"residual shape {vec.shape} does not match uv {start.shape}")
         end = start + vec
@@ -458,8 +282,8 @@ class ImageView(QGraphicsView):
         segments = np.concatenate([np.hstack([start, end]),
                                    np.hstack([hl, end])[has_head],
                                    np.hstack([hr, end])[has_head]])
-        arrows = _SegmentsItem(segments, _cosmetic_pen(colour, 1.5))
-        legend = _LabelItem(f"residual × {magnify:g}", colour, (6, 6), anchor="top-left")
+        arrows = SegmentsItem(segments, cosmetic_pen(colour, 1.5))
+        legend = LabelItem(f"residual × {magnify:g}", colour, (6, 6), anchor="top-left")
         legend.setPos(self.image_rect().topLeft())
         self._replace("residuals", [arrows, legend])
 
@@ -482,7 +306,7 @@ class ImageView(QGraphicsView):
         array, colour = self._lines
         ends = [clip_line(line, *size) for line in array]
         segments = np.array([[p.x(), p.y(), q.x(), q.y()] for p, q in filter(None, ends)])
-        item = _SegmentsItem(segments.reshape(-1, 4), _cosmetic_pen(colour, 1.5))
+        item = SegmentsItem(segments.reshape(-1, 4), cosmetic_pen(colour, 1.5))
         self._replace("lines", [item])
 
     def set_points(self, uv: np.ndarray | None, colour: str = "#ffe600") -> None:
@@ -490,18 +314,18 @@ class ImageView(QGraphicsView):
         if uv is None or len(uv) == 0:
             self._replace("points", [])
             return
-        points = _as_points(uv)
-        self._replace("points", [_MarkerItem(points, "black", "ring", 6.0, 3.5),
-                                 _MarkerItem(points, colour, "ring", 6.0, 2.0)])
+        points = as_points(uv)
+        self._replace("points", [MarkerItem(points, "black", "ring", 6.0, 3.5),
+                                 MarkerItem(points, colour, "ring", 6.0, 2.0)])
 
-    def set_polygon(self, uv: np.ndarray | None, colour: str = "#ffb000") -> None:
+    def set_polygon(self, uv: np.ndarray | None, colour: str = PALETTE.warning) -> None:
         """Outline a closed polygon (shape (N, 2), e.g. a suggested board pose), or clear it."""
         if uv is None or len(uv) < 2:
             self._replace("polygon", [])
             return
-        points = _as_points(uv)
+        points = as_points(uv)
         item = QGraphicsPolygonItem(QPolygonF([QPointF(u, v) for u, v in points.tolist()]))
-        item.setPen(_cosmetic_pen(colour, 2.0, Qt.PenStyle.DashLine))
+        item.setPen(cosmetic_pen(colour, 2.0, Qt.PenStyle.DashLine))
         fill = QColor(colour)
         fill.setAlpha(40)
         item.setBrush(fill)
@@ -525,7 +349,7 @@ class ImageView(QGraphicsView):
                             axis=1)
         pen_colour = QColor(colour)
         pen_colour.setAlpha(170)
-        item = _SegmentsItem(segments, _cosmetic_pen(pen_colour, 1.0, Qt.PenStyle.DashLine))
+        item = SegmentsItem(segments, cosmetic_pen(pen_colour, 1.0, Qt.PenStyle.DashLine))
         self._replace("hlines", [item])
 
     def set_message(self, text: str | None) -> None:
@@ -607,4 +431,4 @@ class ImageView(QGraphicsView):
         return i if d[i] <= _CLICK_RADIUS_PX else None
 
 
-__all__ = ["ROW_COLOURS", "ImageView", "clip_line", "numpy_to_qimage"]
+__all__ = ["ROW_COLOURS", "ImageView"]

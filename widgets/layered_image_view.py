@@ -14,7 +14,14 @@ import numpy as np
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QGraphicsItem, QWidget
 
-from .image_view import ImageView, _as_points, _cosmetic_pen, _MarkerItem, _SegmentsItem
+from .image_view import ImageView
+from .overlay_items import (
+    MarkerItem,
+    SegmentsItem,
+    as_points,
+    cosmetic_pen,
+    polyline_segments,
+)
 
 _LAYER_Z0 = 10.0
 
@@ -70,20 +77,20 @@ class LayeredImageView(ImageView):
         segments = [s for s in segments if len(s)]
         if segments:
             style_pen = Qt.PenStyle.DashLine if st.dashed else Qt.PenStyle.SolidLine
-            items.append(_SegmentsItem(np.concatenate(segments),
-                                       _cosmetic_pen(st.colour, st.width, style_pen)))
+            items.append(SegmentsItem(np.concatenate(segments),
+                                       cosmetic_pen(st.colour, st.width, style_pen)))
         if points is not None and len(points):
-            pts = _as_points(points)
+            pts = as_points(points)
             pts = pts[np.all(np.isfinite(pts), axis=1)]
             if len(pts):
                 if st.marker == "ring":
-                    items.append(_MarkerItem(pts, "black", "ring", st.size, st.width + 2.0))
-                items.append(_MarkerItem(pts, st.colour, st.marker, st.size, st.width))
+                    items.append(MarkerItem(pts, "black", "ring", st.size, st.width + 2.0))
+                items.append(MarkerItem(pts, st.colour, st.marker, st.size, st.width))
         z = _LAYER_Z0 + self._order.index(name)
         zoom = self.zoom()
         for item in items:
             item.setZValue(z)
-            if isinstance(item, _MarkerItem):
+            if isinstance(item, MarkerItem):
                 item.set_scene_per_px(1.0 / zoom)
             item.setVisible(self._visible[name])
             self.scene().addItem(item)
@@ -115,7 +122,7 @@ class LayeredImageView(ImageView):
         zoom = self.zoom()
         for items in getattr(self, "_layers", {}).values():
             for item in items:
-                if isinstance(item, _MarkerItem):
+                if isinstance(item, MarkerItem):
                     item.set_scene_per_px(1.0 / zoom)
 
 
@@ -123,7 +130,7 @@ def _segments(polyline: np.ndarray) -> np.ndarray:
     """Segments ``(u0, v0, u1, v1)`` between consecutive finite points, shape (S, 4)."""
     if polyline.ndim != 2 or polyline.shape[1] != 2 or len(polyline) < 2:
         return np.empty((0, 4))
-    seg = np.concatenate([polyline[:-1], polyline[1:]], axis=1)
+    seg = polyline_segments(polyline)
     return seg[np.all(np.isfinite(seg), axis=1)]
 
 

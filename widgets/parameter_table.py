@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from PySide6.QtCore import QSize, Qt
-from PySide6.QtGui import QBrush, QColor, QFontDatabase, QGuiApplication, QKeyEvent, QKeySequence
+from PySide6.QtGui import QBrush, QColor, QGuiApplication, QKeyEvent, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QHeaderView,
@@ -13,6 +13,8 @@ from PySide6.QtWidgets import (
     QTableWidgetItem,
     QWidget,
 )
+
+from .style import mono_font
 
 #: Background and text of highlighted rows: a soft amber, readable in light and dark themes.
 HIGHLIGHT_BACKGROUND = QColor(255, 226, 150)
@@ -39,7 +41,7 @@ class ParameterTable(QTableWidget):
         self.horizontalHeader().setDefaultAlignment(Qt.AlignmentFlag.AlignCenter)
         self.setWordWrap(False)
         self.setStyleSheet("QTableWidget::item { padding: 2px 8px; }")
-        self._mono = QFontDatabase.systemFont(QFontDatabase.SystemFont.FixedFont)
+        self._mono = mono_font()
         self._highlight: list[bool] = []
 
     def set_rows(self, headers: Sequence[str], rows: Sequence[Sequence[str]],

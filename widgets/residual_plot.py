@@ -2,11 +2,9 @@
 
 :class:`ResidualScatter` plots residual x against residual y (pixels), one colour per view,
 on equal axes with a crosshair at zero. It takes the residuals ``core`` computed and emits
-:attr:`ResidualScatter.pointClicked` with the view and corner under the mouse.
-
-This module also holds what the plot widgets share so that a view has the same colour and
-the same short label everywhere: :data:`VIEW_COLOURS`, :func:`view_colour`,
-:func:`short_view_labels` and :func:`style_plot_item`.
+:attr:`ResidualScatter.pointClicked` with the view and corner under the mouse. A view has
+the colour of :func:`~.style.view_colour` and the label of
+:func:`~.view_labels.short_view_labels`, as in every other widget and in the report.
 """
 
 from __future__ import annotations
@@ -16,110 +14,20 @@ from collections.abc import Sequence
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, Qt, Signal
-from PySide6.QtGui import QColor, QFont
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
-# matplotlib's tab20, the palette of the HTML report's figures (core.report_figures), so a
-# view has the same colour in the application and in the report.
-VIEW_COLOURS: tuple[str, ...] = (
-    "#1f77b4", "#aec7e8", "#ff7f0e", "#ffbb78", "#2ca02c", "#98df8a", "#d62728", "#ff9896",
-    "#9467bd", "#c5b0d5", "#8c564b", "#c49c94", "#e377c2", "#f7b6d2", "#7f7f7f", "#c7c7c7",
-    "#bcbd22", "#dbdb8d", "#17becf", "#9edae5",
+from .style import (
+    LABEL_FONT_PT,
+    PALETTE,
+    TICK_FONT_PT,
+    set_plot_title,
+    style_plot_item,
+    view_colour,
 )
-TICK_FONT_PT = 10
-LABEL_FONT_PT = 11
-TITLE_FONT_PT = 12
+from .view_labels import short_view_labels
+
 CROSSHAIR_COLOUR = "#9a9a9a"
 SELECTION_COLOUR = "#000000"
-
-
-def view_colour(index: int) -> QColor:
-    """The colour of view ``index`` (tab20, cycling after 20 views).
-
-    Parameters
-    ----------
-    index : int
-        The view's position in the list of views.
-
-    Returns
-    -------
-    QColor
-    """
-    return QColor(VIEW_COLOURS[index % len(VIEW_COLOURS)])
-
-
-def _common_prefix(strings: Sequence[str]) -> str:
-    """The longest string all of ``strings`` start with (character by character)."""
-    first, last = min(strings), max(strings)  # the two that differ soonest
-    n = 0
-    while n < len(first) and first[n] == last[n]:
-        n += 1
-    return first[:n]
-
-
-def short_view_labels(names: Sequence[str]) -> tuple[list[str], str]:
-    """Labels for ticks and legends: the names without what they all share.
-
-    ``["left01.jpg", "left02.jpg"]`` gives ``["01", "02"]`` and the pattern
-    ``"left*.jpg"``; names that share nothing, or a single name, are kept whole.
-
-    Parameters
-    ----------
-    names : sequence of str
-        The views' names (image file names, usually).
-
-    Returns
-    -------
-    labels : list of str
-        One label per name, in order.
-    pattern : str
-        ``prefix + "*" + suffix`` when something was cut, else ``""``.
-    """
-    names = [str(n) for n in names]
-    if len(names) < 2:
-        return names, ""
-    prefix = _common_prefix(names)
-    suffix = _common_prefix([n[::-1] for n in names])[::-1]
-    # Keep digits whole ("left09", "left10" share "left" and not "left0" / "left1").
-    while prefix and prefix[-1].isdigit():
-        prefix = prefix[:-1]
-    while suffix and suffix[0].isdigit():
-        suffix = suffix[1:]
-    shortest = min(len(n) for n in names)
-    if len(prefix) + len(suffix) >= shortest:
-        suffix = ""
-    if len(prefix) >= shortest:
-        prefix = ""
-    labels = [n[len(prefix):len(n) - len(suffix)] for n in names]
-    if not (prefix or suffix) or any(not lab for lab in labels):
-        return names, ""
-    return labels, f"{prefix}*{suffix}"
-
-
-def style_plot_item(plot: pg.PlotItem, *, title: str = "", x_label: str = "",
-                    y_label: str = "") -> None:
-    """Black axes, readable fonts and labels on one plot (per plot, not global options).
-
-    Parameters
-    ----------
-    plot : pyqtgraph.PlotItem
-    title, x_label, y_label : str
-        The title and the axis labels; put the units in the label, "residual x (px)".
-    """
-    tick_font = QFont()
-    tick_font.setPointSize(TICK_FONT_PT)
-    for side in ("left", "bottom", "right", "top"):
-        axis = plot.getAxis(side)
-        axis.setPen(pg.mkPen("k", width=1))
-        axis.setTextPen(pg.mkPen("k"))
-        axis.setTickFont(tick_font)
-        axis.enableAutoSIPrefix(False)
-    label_style = {"color": "#000000", "font-size": f"{LABEL_FONT_PT}pt"}
-    if x_label:
-        plot.setLabel("bottom", x_label, **label_style)
-    if y_label:
-        plot.setLabel("left", y_label, **label_style)
-    plot.setTitle(title, color="#000000", size=f"{TITLE_FONT_PT}pt")
 
 
 def _finite_rows(r: np.ndarray) -> np.ndarray:
@@ -163,11 +71,12 @@ class ResidualScatter(QWidget):
         # keeps its room (a legend inside a layout cell is resized badly by pyqtgraph).
         self._key_room = pg.GraphicsWidget()
         self.graphics.addItem(self._key_room, row=0, col=1)
-        self._legend_title = pg.LabelItem("view", color="#000000", size=f"{LABEL_FONT_PT}pt",
-                                          justify="left")
+        self._legend_title = pg.LabelItem("view", color=PALETTE.text,
+                                          size=f"{LABEL_FONT_PT}pt", justify="left")
         self._legend_title.setParentItem(self.plot_item)
         self._legend_title.anchor(itemPos=(0, 0), parentPos=(1, 0), offset=(14, 6))
-        self._legend = pg.LegendItem(labelTextColor="k", labelTextSize=f"{TICK_FONT_PT}pt",
+        self._legend = pg.LegendItem(labelTextColor=PALETTE.text,
+                                     labelTextSize=f"{TICK_FONT_PT}pt",
                                      verSpacing=-6, horSpacing=8, offset=None)
         self._legend.setParentItem(self.plot_item)
         self._legend.anchor(itemPos=(0, 0), parentPos=(1, 0), offset=(10, 34))
@@ -213,7 +122,7 @@ class ResidualScatter(QWidget):
             arrays.append(a)
         self._residuals = arrays
         self._names = [str(n) for n in view_names]
-        self.plot_item.setTitle(title, color="#000000", size=f"{TITLE_FONT_PT}pt")
+        set_plot_title(self.plot_item, title)
         self._rebuild()
 
     def set_limits(self, r: float | None) -> None:
@@ -295,7 +204,7 @@ class ResidualScatter(QWidget):
         self._legend.updateSize = lambda: None
         labels, pattern = short_view_labels(self._names)
         self._legend_title.setText(f"view ({pattern})" if pattern else "view",
-                                   color="#000000", size=f"{LABEL_FONT_PT}pt")
+                                   color=PALETTE.text, size=f"{LABEL_FONT_PT}pt")
         for k, (name, label, r) in enumerate(zip(self._names, labels, self._residuals,
                                                  strict=True)):
             rows = _finite_rows(r)
@@ -353,10 +262,4 @@ class ResidualScatter(QWidget):
         self.pointClicked.emit(view_index, corner_index)
 
 
-__all__ = [
-    "VIEW_COLOURS",
-    "ResidualScatter",
-    "short_view_labels",
-    "style_plot_item",
-    "view_colour",
-]
+__all__ = ["ResidualScatter"]

@@ -14,20 +14,21 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, Qt, Signal
-from PySide6.QtGui import QFont
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
-from .residual_plot import (
-    LABEL_FONT_PT,
+from .style import (
+    PALETTE,
     TICK_FONT_PT,
-    TITLE_FONT_PT,
-    short_view_labels,
+    axis_label_style,
+    font,
+    set_plot_title,
     style_plot_item,
 )
+from .view_labels import short_view_labels
 
-# The HTML report's method colours (core.report_figures), and their warning shades.
-METHOD_COLOURS = {"default": "#7f9fbf", "refined": "#1f4e79"}
-WARNING_COLOURS = {"default": "#f08080", "refined": "#c00000"}
+# The methods' colours and their warning shades, as in the HTML report's figures.
+METHOD_COLOURS = PALETTE.methods
+WARNING_COLOURS = PALETTE.methods_flagged
 OTHER_COLOURS = (("#8fbc8f", "#e9967a"), ("#2e6b30", "#b22222"))
 THRESHOLD_COLOUR = "#d97800"
 NOT_USED_COLOUR = "#555555"
@@ -66,7 +67,7 @@ class ViewRmsBars(QWidget):
         self.plot_item.setContentsMargins(4, 4, 10, 8)
         style_plot_item(self.plot_item, title="Reprojection error of each view",
                         x_label="view", y_label="RMS reprojection error (px)")
-        self._legend = self.plot_item.addLegend(offset=(-8, 8), labelTextColor="k",
+        self._legend = self.plot_item.addLegend(offset=(-8, 8), labelTextColor=PALETTE.text,
                                                 labelTextSize=f"{TICK_FONT_PT}pt",
                                                 brush=pg.mkBrush(255, 255, 255, 220),
                                                 pen=pg.mkPen("#c8c8c8"))
@@ -78,7 +79,7 @@ class ViewRmsBars(QWidget):
             label="threshold {value:.2f} px", labelOpts={
                 "position": 0.02, "anchors": [(0, 1), (0, 1)], "color": THRESHOLD_COLOUR,
                 "fill": pg.mkBrush(255, 255, 255, 200), "movable": True})
-        self._line.label.setFont(_font(TICK_FONT_PT))
+        self._line.label.setFont(font(TICK_FONT_PT))
         self._line.setZValue(10)
         self._line.sigPositionChanged.connect(self._on_line_moved)
         self._names: list[str] = []
@@ -121,7 +122,7 @@ class ViewRmsBars(QWidget):
                                   for v in values]
         self._names = names
         self._series = clean
-        self.plot_item.setTitle(title, color="#000000", size=f"{TITLE_FONT_PT}pt")
+        set_plot_title(self.plot_item, title)
         self._rebuild()
 
     def threshold(self) -> float:
@@ -225,7 +226,7 @@ class ViewRmsBars(QWidget):
         labels, pattern = short_view_labels(self._names)
         self.plot_item.getAxis("bottom").setTicks([list(enumerate(labels)), []])
         self.plot_item.setLabel("bottom", f"view ({pattern})" if pattern else "view",
-                                **{"color": "#000000", "font-size": f"{LABEL_FONT_PT}pt"})
+                                **axis_label_style())
         self.plot_item.getAxis("bottom").resizeEvent()  # re-centre the new label
         self._legend.setColumnCount(2 if len(self._series) == 2 else 1)
         self._recolour()
@@ -281,12 +282,6 @@ class ViewRmsBars(QWidget):
             lines.append(f"{method}: " + ("not used" if v is None else f"{v:.3f} px"))
         # Qt shows it when the mouse rests, as for the scatter's points.
         self.plot_item.getViewBox().setToolTip("\n".join(lines))
-
-
-def _font(points: int) -> QFont:
-    font = QFont()
-    font.setPointSize(points)
-    return font
 
 
 __all__ = ["ViewRmsBars"]

@@ -20,8 +20,7 @@ from __future__ import annotations
 import csv
 import io
 import os
-import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +29,8 @@ import pyqtgraph.exporters
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
-from .residual_plot import LABEL_FONT_PT, TICK_FONT_PT, style_plot_item
+from .atomic_file import write_atomic
+from .style import PALETTE, TICK_FONT_PT, axis_label_style, set_plot_title, style_plot_item
 
 SERIES_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
                   "#17becf")
@@ -42,38 +42,6 @@ EXPORT_SCALE = 2  # PNG exports at twice the on-screen size (print resolution)
 def series_colour(index: int) -> str:
     """The colour of series ``index`` (the same in every plot)."""
     return SERIES_COLOURS[index % len(SERIES_COLOURS)]
-
-
-def write_atomic(path: str | os.PathLike, write: Callable[[str], object]) -> Path:
-    """Call ``write(temporary_path)``, then move the file onto ``path``.
-
-    The temporary file sits beside ``path`` with the same suffix (exporters choose the
-    format from it), so a crash never leaves a half-written file under the final name.
-
-    Parameters
-    ----------
-    path : path-like
-    write : callable
-        Writes the file at the path it is given.
-
-    Returns
-    -------
-    Path
-    """
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}",
-                               dir=target.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        if not os.path.exists(tmp) or os.path.getsize(tmp) == 0:
-            raise OSError(f"nothing was written for {target}")
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    return target
 
 
 class _ExportablePlot(QWidget):
@@ -91,11 +59,11 @@ class _ExportablePlot(QWidget):
         self.plot_item.showGrid(x=True, y=True, alpha=0.15)
         self._title, self._x_label, self._y_label = title, x_label, y_label
         style_plot_item(self.plot_item, title=title, x_label=x_label, y_label=y_label)
-        self.legend = self.plot_item.addLegend(offset=(-10, 10), labelTextColor="k",
+        self.legend = self.plot_item.addLegend(offset=(-10, 10), labelTextColor=PALETTE.text,
                                                labelTextSize=f"{TICK_FONT_PT}pt",
                                                brush=pg.mkBrush(255, 255, 255, 220),
                                                pen=pg.mkPen("#b0b0b0"))
-        self.caption = pg.LabelItem("", color="#303030", size=f"{TICK_FONT_PT}pt",
+        self.caption = pg.LabelItem("", color=PALETTE.caption_text, size=f"{TICK_FONT_PT}pt",
                                     justify="left")
         self.graphics.addItem(self.caption, row=1, col=0)
         layout = QVBoxLayout(self)
@@ -128,15 +96,12 @@ class _ExportablePlot(QWidget):
         self._retitle()
 
     def _retitle(self) -> None:
-        from .residual_plot import TITLE_FONT_PT
-
         if self._partial is None:
-            self.plot_item.setTitle(self._title, color="#000000", size=f"{TITLE_FONT_PT}pt")
+            set_plot_title(self.plot_item, self._title)
         else:
-            self.plot_item.setTitle(
-                f"{self._title}<br><span style='color:{PARTIAL_COLOUR}; font-weight:bold'>"
-                f"PARTIAL: {self._partial}</span>", color="#000000",
-                size=f"{TITLE_FONT_PT}pt")
+            set_plot_title(self.plot_item, f"{self._title}<br><span style='color:"
+                           f"{PARTIAL_COLOUR}; font-weight:bold'>PARTIAL: {self._partial}"
+                           "</span>")
 
     # ------------------------------------------------------------------ export
     def export_png(self, path: str | os.PathLike) -> Path:
@@ -239,8 +204,7 @@ class StatsVsParameterPlot(_ExportablePlot):
         if title is not None:
             self._title = title
         self._retitle()
-        self.plot_item.setLabel("bottom", x_label, color="#000000",
-                                **{"font-size": f"{LABEL_FONT_PT}pt"})
+        self.plot_item.setLabel("bottom", x_label, **axis_label_style())
         self._x_label = x_label
         self.plot_item.getAxis("bottom").setTicks(
             [[(float(v), f"{v:g}") for v in self._values]])
@@ -423,4 +387,4 @@ class CdfPlot(_ExportablePlot):
         return buf.getvalue()
 
 
-__all__ = ["CdfPlot", "StatsVsParameterPlot", "series_colour", "write_atomic"]
+__all__ = ["CdfPlot", "StatsVsParameterPlot", "series_colour"]

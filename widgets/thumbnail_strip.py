@@ -38,7 +38,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from courtside.widgets.image_view import numpy_to_qimage
+from .qt_images import numpy_to_qimage
 
 Loader = Callable[[int], np.ndarray]
 ModelIndex = QModelIndex | QPersistentModelIndex
@@ -95,12 +95,18 @@ class _ThumbnailJob(QRunnable):
 
 
 class ThumbnailModel(QAbstractListModel):
-    """Captions, status badges and lazily made thumbnails of a list of images."""
+    """Captions, status badges and lazily made thumbnails of a list of images.
 
-    def __init__(self, parent: QObject | None = None) -> None:
+    ``pool`` is the thread pool that makes the thumbnails (the application's thumbnail
+    lane); without one the model makes a small pool of its own.
+    """
+
+    def __init__(self, parent: QObject | None = None, pool: QThreadPool | None = None) -> None:
         super().__init__(parent)
-        self._pool = QThreadPool(self)
-        self._pool.setMaxThreadCount(2)
+        if pool is None:
+            pool = QThreadPool(self)
+            pool.setMaxThreadCount(2)
+        self._pool = pool
         self._names: list[str] = []
         self._captions: list[str] = []
         self._loader: Loader | None = None
@@ -286,9 +292,10 @@ class ThumbnailStrip(QListView):
 
     currentChanged = Signal(int)
 
-    def __init__(self, parent: QWidget | None = None) -> None:
+    def __init__(self, parent: QWidget | None = None, *, pool: QThreadPool | None = None
+                 ) -> None:
         super().__init__(parent)
-        self._model = ThumbnailModel(self)
+        self._model = ThumbnailModel(self, pool)
         self.setModel(self._model)
         self._delegate = _ThumbnailDelegate(self)
         self.setItemDelegate(self._delegate)

@@ -101,6 +101,10 @@ class ParameterPanel(QWidget):
         self.preset = QComboBox()
         self.preset.addItem("Presets: the paper's comparisons, the literature ...")
         self.preset.addItems(list(PRESETS))
+        # as wide as the panel, not as its longest preset (the list shows them whole)
+        self.preset.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.preset.setMinimumContentsLength(24)
         self.preset.setToolTip("apply the settings of one of the paper's figures, or of the "
                                "literature's reference experiment")
         self.preset.activated.connect(self._preset_chosen)

@@ -233,6 +233,26 @@ class BeaconModel(QObject):
         self.partial = None
         self.sweepFinished.emit("done")
 
+    def restore_sweep(self, request: SweepRequest, outcomes: Sequence[TrialOutcome],
+                      partial: str | None = None) -> None:
+        """Put a stored sweep back (a reopened session): its request, its trials (core's
+        statistics summarize them, as when they streamed in) and, for a sweep that was
+        cancelled or failed, what it missed.
+
+        Parameters
+        ----------
+        request : SweepRequest
+        outcomes : sequence of TrialOutcome
+            The trials that had finished.
+        partial : str, optional
+            What the sweep missed (``"12 of 30 trials (cancelled)"``); None when complete.
+        """
+        self.begin_sweep(request)
+        self._pending = list(outcomes)
+        self.flush()
+        self.partial = partial or None
+        self.sweepFinished.emit("cancelled" if self.partial else "done")
+
     def stop_sweep(self, how: str, reason: str = "") -> None:
         """The sweep was cancelled or failed: keep the finished trials, marked partial."""
         self.flush()

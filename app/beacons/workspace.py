@@ -94,6 +94,10 @@ class BeaconWorkspace(QWidget):
         scroll = QScrollArea()
         scroll.setWidgetResizable(True)
         scroll.setWidget(self.panel)
+        # the panel scrolls down, never sideways: the pane is as wide as the panel needs
+        scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        scroll.setMinimumWidth(self.panel.minimumSizeHint().width() + 2 * scroll.frameWidth()
+                               + scroll.verticalScrollBar().sizeHint().width())
         ll.addWidget(scroll, 1)
         buttons = QHBoxLayout()
         buttons.addWidget(self.run_button)
@@ -140,10 +144,13 @@ class BeaconWorkspace(QWidget):
         rl.addWidget(self.tabs, 1)
         rl.addWidget(self.status)
         split = QSplitter()
+        split.setObjectName("beaconsSplitter")    # its state is remembered per user
+        split.setChildrenCollapsible(False)
         split.addWidget(left)
         split.addWidget(right)
         split.setStretchFactor(1, 1)
         split.setSizes([410, 1000])
+        self.splitter = split
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         lay.addWidget(split)

@@ -1,15 +1,15 @@
 """Step 2: capture, for one camera or a stereo pair, from a folder of images, a video file
-(frames sampled) or a live camera, with a live preview that detects the board on a worker,
-captures by itself when the board is steady in a new pose, maps the coverage and says where
-to hold the board next."""
+(frames sampled) or a live camera, with a live preview that detects the board on a worker
+(:mod:`.live_preview`), captures by itself when the board is steady in a new pose, maps the
+coverage (:mod:`.coverage_panel`) and says where to hold the board next (:mod:`.guidance`,
+computed on the worker after each capture)."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
-from PySide6.QtCore import QObject, QTimer, Signal
+from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import (
     QButtonGroup,
     QCheckBox,
@@ -26,100 +26,21 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from courtside.core.board.detection import detect_corners_fast
+from courtside.core.board.detection import Detection
+from courtside.core.capture.guidance import Guidance
 from courtside.core.errors import CourtsideError
 from courtside.core.files.images import expand_image_paths
-from courtside.widgets.heatmap import HeatmapView
 from courtside.widgets.image_view import ImageView
 
-from ..worker import Worker, start
+from .coverage_panel import CoveragePanel
+from .guidance import GuidanceRunner, NextView
+from .live_preview import LivePreview
 from .view_model import detect_all
 
 
-class LivePreview(QObject):
-    """Pulls frames from a source at the display rate, detects the board on a worker (one
-    at a time: frames that arrive meanwhile are dropped, never queued), and feeds the
-    auto-capture state machine."""
-
-    frame = Signal(object, object)        # image, Detection or None
-    captured = Signal(object, object)     # image, corners
-    stopped = Signal(str)                 # reason
-    advice = Signal(str)
-
-    def __init__(self, board, source, *, interval_ms: int = 33) -> None:
-        super().__init__()
-        self.board = board
-        self.source = source
-        self.auto = None  # made at the first frame, when the image size is known
-        self.timer = QTimer(self)
-        self.timer.setInterval(interval_ms)
-        self.timer.timeout.connect(self._tick)
-        self._busy = False
-        self._last = None
-        self.auto_capture = True
-        self.frames_shown = 0
-        self.detections_done = 0
-        self.frames_dropped = 0
-        self.t0 = time.monotonic()
-
-    def start(self) -> None:
-        self.t0 = time.monotonic()
-        self.timer.start()
-
-    def stop(self, reason: str = "stopped") -> None:
-        if self.timer.isActive():
-            self.timer.stop()
-            try:
-                self.source.close()
-            finally:
-                self.stopped.emit(reason)
-
-    def _tick(self) -> None:
-        try:
-            img = self.source.read()
-        except CourtsideError as exc:
-            self.stop(str(exc))
-            return
-        if img is None:
-            self.stop("the source ended or was unplugged")
-            return
-        self.frames_shown += 1
-        self.frame.emit(img, self._last)
-        if self._busy:
-            self.frames_dropped += 1
-            return
-        self._busy = True
-        w = Worker(detect_corners_fast, img, self.board, pass_callbacks=False)
-        w.signals.finished.connect(lambda det, img=img: self._detected(img, det))
-        w.signals.failed.connect(lambda _m: self._free())
-        self._worker = w
-        start(w)
-
-    def _free(self) -> None:
-        self._busy = False
-
-    def _detected(self, img, det) -> None:
-        self._busy = False
-        self.detections_done += 1
-        self._last = det
-        if not self.timer.isActive():
-            return
-        if self.auto is None:
-            from courtside.core.capture.auto_capture import AutoCapture
-
-            self.auto = AutoCapture(self.board, (img.shape[1], img.shape[0]))
-        decision = self.auto.feed(time.monotonic(), det.corners if det.found else None)
-        self.advice.emit(decision.reason)
-        if self.auto_capture and decision.capture and det.found:
-            self.captured.emit(img, det.corners)
-
-    def rates(self) -> tuple[float, float]:
-        """Frames shown and detections done per second since the start."""
-        dt = max(time.monotonic() - self.t0, 1e-6)
-        return self.frames_shown / dt, self.detections_done / dt
-
-
 class CapturePage(QWidget):
+    """The capture step: cameras, sources, the preview with its guidance, the counts."""
+
     def __init__(self, workspace) -> None:
         super().__init__()
         self.ws = workspace
@@ -151,13 +72,11 @@ class CapturePage(QWidget):
         self.counts = QLabel()
         self.preview = ImageView()
         self.preview.set_message("No preview: choose a source")
-        self.coverage = HeatmapView()
-        self.advice = QLabel()
-        self.advice.setWordWrap(True)
-        self.advice.setStyleSheet("font-size: 13px; padding: 4px; background: #eef5ff;")
-        self.rate = QLabel()
-        self.tilts = QLabel()
-        self.tilts.setWordWrap(True)
+        self.panel = CoveragePanel()
+        self.guidance: Guidance | None = None     # core's ranking, once computed
+        self.guidance_runner = GuidanceRunner(workspace.window.tasks, self)
+        self.guidance_runner.ready.connect(self._show_guidance)
+        self.guidance_runner.failed.connect(self.panel.advice.setText)
         box_cam = QGroupBox("Cameras")
         lc = QHBoxLayout(box_cam)
         lc.addWidget(self.mono)
@@ -177,16 +96,9 @@ class CapturePage(QWidget):
         gs.addWidget(self.live_video, 2, 1)
         gs.addWidget(self.capture_now, 2, 2)
         gs.addWidget(self.auto, 3, 0, 1, 3)
-        right = QVBoxLayout()
-        right.addWidget(QLabel("<b>Coverage</b>: corners captured per image cell"))
-        right.addWidget(self.coverage, 1)
-        right.addWidget(self.tilts)
-        right.addWidget(QLabel("<b>Where to hold the board next</b>"))
-        right.addWidget(self.advice)
-        right.addWidget(self.rate)
         mid = QHBoxLayout()
         mid.addWidget(self.preview, 3)
-        mid.addLayout(right, 2)
+        mid.addWidget(self.panel, 2)
         bottom = QHBoxLayout()
         bottom.addWidget(self.counts, 1)
         bottom.addWidget(self.clear)
@@ -347,12 +259,12 @@ class CapturePage(QWidget):
     def start_live(self, source) -> LivePreview:
         if self.live is not None:
             self.live.stop("replaced")
-        self.live = LivePreview(self.model.board, source)
+        self.live = LivePreview(self.model.board, source, self.ws.window.tasks)
         self.live.auto_capture = self.auto.isChecked()
         self.live.frame.connect(self._show_frame)
         self.live.captured.connect(self._captured)
         self.live.stopped.connect(self._live_stopped)
-        self.live.advice.connect(lambda r: self.rate.setToolTip(r))
+        self.live.advice.connect(lambda r: self.panel.rate.setToolTip(r))
         self.live_button.setText("Stop live preview")
         self.live_button.setEnabled(True)
         self.live.start()
@@ -367,8 +279,6 @@ class CapturePage(QWidget):
                                  self.model.board.cols)
 
     def _captured(self, img, corners) -> None:
-        from courtside.core.board.detection import Detection
-
         cam = self.model.camera(self.target.currentText() or "left")
         i = cam.add(f"capture{len(cam) + 1:03d}", img.copy())
         if corners is not None:
@@ -400,7 +310,7 @@ class CapturePage(QWidget):
     def _show_rate(self) -> None:
         if self.live is not None:
             shown, detected = self.live.rates()
-            self.rate.setText(f"preview {shown:.0f} fps, detection {detected:.0f} fps, "
+            self.panel.rate.setText(f"preview {shown:.0f} fps, detection {detected:.0f} fps, "
                               f"{self.live.frames_dropped} frames dropped while detecting")
 
     # detection and guidance ---------------------------------------------------------
@@ -422,65 +332,28 @@ class CapturePage(QWidget):
                 "the inner-corner counts in the Board step (9x6 for a 10x7-square board).")
         self.update_guidance()
 
-    def update_coverage(self) -> None:
-        from courtside.core.capture.coverage import coverage_map
+    def _guided_camera(self):
+        return self.model.camera(self.target.currentText() or self.model.cameras[0].name)
 
-        cam = self.model.camera(self.target.currentText() or self.model.cameras[0].name)
-        size = cam.size or (640, 480)
+    def update_coverage(self) -> None:
+        cam = self._guided_camera()
         corners = [d.corners for d in cam.detections if d is not None and d.found]
-        cov = coverage_map(corners, size)
-        w, h = size
-        gx, gy = cov.grid
-        u = (np.arange(gx) + 0.5) * w / gx
-        v = (np.arange(gy) + 0.5) * h / gy
-        self.coverage.set_mask(cov.counts, f"{100 * cov.fraction_covered:.0f}% of the image "
-                               "covered", u=u, v=v, label="corners", units="count",
-                               image_size=size)
+        self.panel.show_coverage(corners, cam.size or (640, 480))
 
     def update_guidance(self) -> None:
-        """Advice from the engine on the next pose that most reduces the uncertainty of fx
-        and cx (a quick default calibration of the views so far gives the estimate)."""
-        from courtside.core.calibration.pipeline import calibrate
-        from courtside.core.capture.guidance import suggest_next_view
-        from courtside.core.errors import CalibrationError
-
-        cam = self.model.camera(self.target.currentText() or self.model.cameras[0].name)
-        size = cam.size or (640, 480)
+        """Ask for advice on the next pose that most reduces the uncertainty of fx and cx
+        (a quick default calibration of the views so far gives the estimate). It runs on
+        the worker; :meth:`_show_guidance` shows it when it is ready."""
+        cam = self._guided_camera()
         found = [d for d in cam.detections if d is not None and d.found]
-        kwargs: dict = {"corners": [d.corners for d in found]}
-        if len(found) >= 3:
-            try:
-                res = calibrate(found, self.model.board, size, method="default")
-                kwargs = dict(camera=res.camera, corners=list(res.corners),
-                              R_cam_board=list(res.R_cam_board),
-                              t_cam_board=list(res.t_cam_board),
-                              sigma_px=float(np.std(np.concatenate(res.residuals))))
-            except CalibrationError:
-                kwargs = dict(corners=[d.corners for d in found])
-        try:
-            g = suggest_next_view(self.model.board, size, **kwargs)
-        except CourtsideError as exc:
-            self.advice.setText(str(exc))
-            return
+        self.guidance_runner.request(self.model.board, cam.size or (640, 480), found)
+
+    def _show_guidance(self, result: NextView) -> None:
+        g = result.guidance
         self.guidance = g
-        self.advice.setText(g.advice)
-        self.show_tilts(kwargs.get("R_cam_board"))
+        self.panel.advice.setText(g.advice)
+        self.panel.show_tilts(result.R_cam_board)
         self.preview.set_polygon(g.best.outline if g.best is not None else None)
-
-    def show_tilts(self, R_cam_board) -> None:
-        """Which tilt directions the views cover, from the engine's poses."""
-        from courtside.core.capture.coverage import TILT_BINS, tilt_coverage
-
-        if not R_cam_board:
-            self.tilts.setText("<b>Tilts</b>: known once 3 views are calibrated")
-            return
-        tc = tilt_coverage(R_cam_board)
-        parts = [f"{b} {tc.counts[b]}" + (f" (up to {tc.max_angle_deg[b]:.0f}°)"
-                                          if b != "flat" and tc.counts[b] else "")
-                 for b in TILT_BINS]
-        missing = (f"; <span style='color:#b00'>missing: {', '.join(tc.missing)}</span>"
-                   if tc.missing else "")
-        self.tilts.setText("<b>Tilts</b>: " + ", ".join(parts) + missing)
 
     def _clear(self) -> None:
         if self.live is not None:

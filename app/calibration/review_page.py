@@ -29,7 +29,7 @@ class ReviewPage(QWidget):
         self.ws = workspace
         self.model = workspace.model
         self.camera = QComboBox()
-        self.strip = ThumbnailStrip()
+        self.strip = ThumbnailStrip(pool=workspace.window.tasks.pool("thumbnails"))
         self.strip.setFixedHeight(128)
         self.view = ImageView()
         self.status = QLabel()

@@ -4,13 +4,14 @@ frames around it from both cameras, and its speeds."""
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QPixmap
+from PySide6.QtCore import QRect, QSize, Qt, Signal
+from PySide6.QtGui import QColor, QPainter, QPen, QPixmap
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QGridLayout,
     QHeaderView,
     QLabel,
+    QSizePolicy,
     QTableWidget,
     QTableWidgetItem,
     QVBoxLayout,
@@ -18,7 +19,7 @@ from PySide6.QtWidgets import (
 )
 
 from courtside.widgets.bounce_closeup import BounceCloseupView
-from courtside.widgets.image_view import numpy_to_qimage
+from courtside.widgets.qt_images import numpy_to_qimage
 
 from .view_model import ReviewModel
 
@@ -26,7 +27,10 @@ COLUMNS = ("t (s)", "call", "line", "margin (mm)", "± σ (mm)", "confidence",
            "in / out (km/h)")
 AROUND = 3          # raw frames shown either side of the bounce
 CROP_PX = 128       # side of each raw-frame crop around the ball
-THUMB_PX = 112
+THUMB_PX = 112      # side of a crop on screen, at most
+MIN_THUMB_PX = 56   # ... and at least, when the panel is narrow or short
+LIST_ROWS = 3       # the bounce list is as tall as this many rows (scrolling beyond) ...
+LIST_MAX_PX = 150   # ... and never taller
 
 
 class BounceList(QTableWidget):
@@ -45,6 +49,14 @@ class BounceList(QTableWidget):
         self.horizontalHeader().setStretchLastSection(True)
         self.itemSelectionChanged.connect(self._selected)
 
+    def minimumSizeHint(self) -> QSize:
+        """Wide enough for every column's contents: the table never hides a column."""
+        header = self.horizontalHeader()
+        columns = sum(max(header.sectionSizeHint(c), self.sizeHintForColumn(c))
+                      for c in range(self.columnCount()))
+        width = columns + 2 * self.frameWidth() + self.verticalScrollBar().sizeHint().width()
+        return QSize(width, super().minimumSizeHint().height())
+
     def set_rows(self, rows: list[tuple[str, ...]], too_close: list[bool]) -> None:
         self.blockSignals(True)
         self.setRowCount(len(rows))
@@ -60,6 +72,10 @@ class BounceList(QTableWidget):
                     item.setToolTip("too close to call: |margin| is under 2 sigma")
                 self.setItem(r, c, item)
         self.blockSignals(False)
+        rows_px = self.verticalHeader().defaultSectionSize() * max(len(rows), LIST_ROWS)
+        self.setMaximumHeight(min(LIST_MAX_PX, self.horizontalHeader().sizeHint().height()
+                                  + rows_px + 2 * self.frameWidth()))
+        self.updateGeometry()
 
     def select(self, index: int) -> None:
         if 0 <= index < self.rowCount() and self.currentRow() != index:
@@ -73,16 +89,81 @@ class BounceList(QTableWidget):
             self.bounceChosen.emit(min(rows))
 
 
+class CropCell(QWidget):
+    """One raw-frame crop: a square as large as its cell allows (``MIN_THUMB_PX`` to
+    ``THUMB_PX``), framed in yellow at the bounce, grey otherwise."""
+
+    def __init__(self, crop: np.ndarray | None, highlighted: bool,
+                 parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.pixmap = (None if crop is None else
+                       QPixmap.fromImage(numpy_to_qimage(crop[:, :, ::-1].copy())))
+        self.highlighted = highlighted
+        self.setMinimumSize(MIN_THUMB_PX, MIN_THUMB_PX)
+        self.setMaximumSize(THUMB_PX, THUMB_PX)
+        self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Preferred)
+        if crop is None:
+            self.setToolTip("this camera dropped the frame")
+
+    def sizeHint(self) -> QSize:
+        return QSize(THUMB_PX, THUMB_PX)
+
+    def minimumSizeHint(self) -> QSize:
+        return QSize(MIN_THUMB_PX, MIN_THUMB_PX)
+
+    def square(self) -> QRect:
+        """Where the crop is drawn, border included."""
+        side = min(self.width(), self.height())
+        return QRect((self.width() - side) // 2, (self.height() - side) // 2, side, side)
+
+    def paintEvent(self, event) -> None:
+        painter = QPainter(self)
+        painter.setRenderHint(QPainter.RenderHint.SmoothPixmapTransform)
+        box = self.square()
+        inner = box.adjusted(2, 2, -2, -2)
+        if self.pixmap is None:
+            painter.fillRect(inner, QColor("#555555"))
+            painter.setPen(QColor("white"))
+            painter.drawText(inner, Qt.AlignmentFlag.AlignCenter, "dropped")
+        else:
+            painter.drawPixmap(inner, self.pixmap)
+        painter.setPen(QPen(QColor("#ffe600" if self.highlighted else "#333333"), 2))
+        painter.setBrush(Qt.BrushStyle.NoBrush)
+        painter.drawRect(box.adjusted(1, 1, -1, -1))
+        painter.end()
+
+
 class RawFrames(QWidget):
     """The raw frames around a bounce, cropped around the ball, both cameras side by side
-    (one row per camera, one column per frame)."""
+    (one row per camera, one column per frame). The crops are as large as the width
+    allows, and the rows take no more height than the crops need."""
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.grid = QGridLayout(self)
         self.grid.setSpacing(2)
         self.grid.setContentsMargins(0, 0, 0, 0)
-        self.cells: list[QLabel] = []
+        self.cells: list[CropCell] = []
+        self._labels: tuple[list[QLabel], list[QLabel]] = ([], [])   # frame heads, names
+
+    def sizeHint(self) -> QSize:
+        """As wide as the crops at full size, as tall as the crops at this width need (so
+        that a narrow panel leaves no gaps between the rows)."""
+        hint = super().sizeHint()
+        heads, names = self._labels
+        if not self.cells or not heads or not names:
+            return hint
+        gap = self.grid.spacing()
+        name_w = max(n.sizeHint().width() for n in names)
+        side = (self.width() - name_w - gap * len(heads)) // len(heads)
+        side = max(MIN_THUMB_PX, min(THUMB_PX, side))
+        head_h = max(h.sizeHint().height() for h in heads)
+        return QSize(hint.width(), head_h + len(names) * (side + gap))
+
+    def resizeEvent(self, event) -> None:
+        super().resizeEvent(event)
+        if event.size().width() != event.oldSize().width():
+            self.updateGeometry()     # the height it asks for follows its width
 
     def show_frames(self, crops: list[list[np.ndarray | None]], frames: list[int],
                     names: tuple[str, str], bounce_frame: int) -> None:
@@ -91,30 +172,22 @@ class RawFrames(QWidget):
             if w is not None:
                 w.deleteLater()
         self.cells = []
+        head_labels, name_labels = self._labels = ([], [])
         for c, f in enumerate(frames):
             head = QLabel(f"{f - bounce_frame:+d}" if f != bounce_frame else "bounce")
             head.setAlignment(Qt.AlignmentFlag.AlignCenter)
             head.setStyleSheet("font-weight: bold;" if f == bounce_frame else "")
             self.grid.addWidget(head, 0, c + 1)
+            head_labels.append(head)
         for r, row in enumerate(crops):
             name = QLabel(names[r])
             self.grid.addWidget(name, r + 1, 0)
+            name_labels.append(name)
             for c, crop in enumerate(row):
-                cell = QLabel()
-                cell.setFixedSize(THUMB_PX, THUMB_PX)
-                cell.setAlignment(Qt.AlignmentFlag.AlignCenter)
-                if crop is None:
-                    cell.setText("dropped")
-                    cell.setStyleSheet("background: #555; color: white;")
-                else:
-                    pix = QPixmap.fromImage(numpy_to_qimage(crop[:, :, ::-1].copy()))
-                    cell.setPixmap(pix.scaled(THUMB_PX, THUMB_PX,
-                                              Qt.AspectRatioMode.KeepAspectRatio,
-                                              Qt.TransformationMode.SmoothTransformation))
-                border = "#ffe600" if frames[c] == bounce_frame else "#333"
-                cell.setStyleSheet(cell.styleSheet() + f"border: 2px solid {border};")
+                cell = CropCell(crop, frames[c] == bounce_frame)
                 self.grid.addWidget(cell, r + 1, c + 1)
                 self.cells.append(cell)
+        self.updateGeometry()
 
 
 class BouncePanel(QWidget):
@@ -126,14 +199,13 @@ class BouncePanel(QWidget):
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         self.list = BounceList()
-        self.list.setMaximumHeight(150)
+        self.list.setMaximumHeight(LIST_MAX_PX)
         self.list.bounceChosen.connect(self._chosen)
         lay.addWidget(self.list)
         self.review = QWidget()   # what "export review image" saves
         rl = QVBoxLayout(self.review)
         rl.setContentsMargins(0, 0, 0, 0)
         self.closeup = BounceCloseupView()
-        self.closeup.setMinimumSize(480, 360)
         rl.addWidget(self.closeup, 1)
         self.speeds = QLabel()
         self.speeds.setStyleSheet("font-size: 13pt;")
@@ -174,7 +246,8 @@ class BouncePanel(QWidget):
             confidence=c.confidence, too_close=c.too_close,
             footprint_radius_m=c.footprint_radius_m, ellipse_axes_m=c.ellipse_axes_m,
             ellipse_angle_rad=c.ellipse_angle_rad, line_polygons=list(polygons),
-            window_m=c.window_m, speed_in_kmh=c.speed_in_kmh, speed_out_kmh=c.speed_out_kmh)
+            window_m=c.window_m, speed_in_kmh=c.speed_in_kmh, speed_out_kmh=c.speed_out_kmh,
+            edge_point_m=c.edge_point_m, edge_normal=c.edge_normal)
         self.speeds.setText(f"speed before the bounce <b>{c.speed_in_kmh:.0f} km/h</b>, "
                             f"after <b>{c.speed_out_kmh:.0f} km/h</b>")
         self._show_raw(index)

@@ -4,6 +4,10 @@ tool.
 Overlays are layers of :class:`~courtside.widgets.layered_image_view.LayeredImageView`: the court
 lines and the reprojected track are set once per review, only the ball markers change
 from frame to frame, so a step costs two pixmaps and two small layers.
+
+The two views stand side by side or one above the other, whichever shows more of the
+footage in the pane they share (:func:`~.view_arrangement.stack_views`): wide 16:9 footage in a pane
+narrower than 16:9 is stacked, so that each view is not mostly black.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import cv2
 import numpy as np
 from PySide6.QtCore import QEvent, Qt, QTimer, Signal
 from PySide6.QtWidgets import (
+    QBoxLayout,
     QCheckBox,
     QComboBox,
     QHBoxLayout,
@@ -26,6 +31,7 @@ from courtside.core.review.overlays import epipolar_curve, epipolar_distance_px
 from courtside.widgets.health_strip import HealthStrip
 from courtside.widgets.layered_image_view import LayeredImageView, LayerStyle
 
+from .view_arrangement import stack_views
 from .view_model import ReviewModel
 
 OVERLAYS = (("candidates", "Candidates"), ("ball", "Chosen ball"), ("track", "3D track"),
@@ -89,14 +95,17 @@ class PlayerPanel(QWidget):
         bar.addWidget(self.rectified)
         bar.addStretch(1)
         lay.addLayout(bar)
-        row = QHBoxLayout()
+        self.pair = QWidget()      # the pane the two views share
+        self.pair_layout = QBoxLayout(QBoxLayout.Direction.LeftToRight, self.pair)
+        self.pair_layout.setContentsMargins(0, 0, 0, 0)
         for title, view in zip(self.titles, self.views, strict=True):
             col = QVBoxLayout()
             title.setStyleSheet("font-weight: bold;")
             col.addWidget(title)
             col.addWidget(view, 1)
-            row.addLayout(col, 1)
-        lay.addLayout(row, 1)
+            self.pair_layout.addLayout(col, 1)
+        self.pair.installEventFilter(self)
+        lay.addWidget(self.pair, 1)
         self.banner = QLabel()
         self.banner.setStyleSheet("QLabel { background: #ffb000; color: black; padding: 3px 8px;"
                                   " font-weight: bold; border-radius: 3px; }")
@@ -151,7 +160,11 @@ class PlayerPanel(QWidget):
 
     def eventFilter(self, obj, event) -> bool:
         """The transport keys work wherever the focus is in the player (an image view
-        would otherwise scroll on the arrow keys)."""
+        would otherwise scroll on the arrow keys); a resized pane may re-arrange the
+        views."""
+        if obj is self.pair and event.type() == QEvent.Type.Resize:
+            self.arrange_views()
+            return False
         if event.type() == QEvent.Type.KeyPress and event.key() in self._keys:
             self._keys[event.key()]()
             return True
@@ -163,9 +176,34 @@ class PlayerPanel(QWidget):
         else:
             super().keyPressEvent(event)
 
+    # ------------------------------------------------------------------ arrangement
+    @property
+    def stacked(self) -> bool:
+        """Whether the views stand one above the other."""
+        return self.pair_layout.direction() == QBoxLayout.Direction.TopToBottom
+
+    def footage_size(self) -> tuple[int, int] | None:
+        """``(width, height)`` of the left camera's frames, once a review is open."""
+        inputs = self.model.inputs
+        return None if inputs is None else tuple(inputs.left.size)
+
+    def arrange_views(self) -> None:
+        """Side by side or one above the other, whichever shows more of the footage."""
+        footage = self.footage_size()
+        if footage is None:
+            return
+        pane = self.pair.size()
+        stacked = stack_views((pane.width(), pane.height()), footage, stacked=self.stacked,
+                              title_px=self.titles[0].sizeHint().height(),
+                              spacing_px=self.pair_layout.spacing())
+        if stacked != self.stacked:
+            self.pair_layout.setDirection(QBoxLayout.Direction.TopToBottom if stacked
+                                          else QBoxLayout.Direction.LeftToRight)
+
     # ------------------------------------------------------------------ review
     def _on_loaded(self) -> None:
         s = self.model
+        self.arrange_views()
         self._rect = self._rect_maps = None
         self._click = None
         for view, cam in zip(self.views, s.views, strict=True):

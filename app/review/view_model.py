@@ -2,13 +2,13 @@
 and everything derived from them once (by ``core``) for the views to draw.
 
 Frames come from the inputs' :class:`~courtside.core.review.frames.FrameReader` s, which cache
-recent
-frames and are safe to share between the player (GUI thread) and the read-ahead threads.
+recent frames and are safe to share between the player (GUI thread) and the read-ahead,
+which runs on the ``prefetch`` lane of the application's
+:class:`~courtside.app.task_runner.TaskRunner`.
 """
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +19,8 @@ from courtside.core.review.detections import FrameCandidates
 from courtside.core.review.health import TRACKED, frame_status, health_stretches
 from courtside.core.review.inputs import ReviewInputs
 from courtside.core.review.overlays import court_polylines_px, point_speeds, track_px
+
+from ..task_runner import TaskRunner
 
 PREFETCH = 6   # frames read ahead of the one shown, in the direction of travel
 COURT_STEP_M = 0.25   # sampling of the court lines: lens curvature is smooth at this scale
@@ -34,15 +36,26 @@ class CameraView:
 
 
 class ReviewModel(QObject):
-    """State of one review: inputs, derived overlays, the current frame and bounce."""
+    """State of one review: inputs, derived overlays, the current frame and bounce.
+
+    Parameters
+    ----------
+    parent : QObject, optional
+    tasks : TaskRunner, optional
+        Whose ``prefetch`` lane reads frames ahead (the main window's; without one the
+        model has a runner of its own).
+    """
 
     loaded = Signal()
     frameChanged = Signal(int)
     candidatesChanged = Signal()
     bounceSelected = Signal(int)
 
-    def __init__(self, parent: QObject | None = None) -> None:
+    def __init__(self, parent: QObject | None = None, *, tasks: TaskRunner | None = None
+                 ) -> None:
         super().__init__(parent)
+        self.tasks = tasks if tasks is not None else TaskRunner(self)
+        self._closed = False
         self.inputs: ReviewInputs | None = None
         self.frame = 0
         self.n_frames = 0
@@ -57,8 +70,6 @@ class ReviewModel(QObject):
         self.xyz = np.zeros((0, 3))
         self.speeds = np.zeros(0)
         self._point_of: dict[int, int] = {}
-        # one reader thread per camera: decoding releases the GIL, so both decode at once
-        self._pool = ThreadPoolExecutor(2, thread_name_prefix="courtside-prefetch")
         self._direction = 1
 
     # ------------------------------------------------------------------ loading
@@ -139,13 +150,15 @@ class ReviewModel(QObject):
 
     def _prefetch(self, frame: int) -> None:
         """Read the next frames in the direction of travel into the readers' caches."""
-        if self.inputs is None:
+        if self.inputs is None or self._closed:
             return
         ahead = [frame + self._direction * k for k in range(1, PREFETCH + 1)]
         for reader in (self.inputs.left, self.inputs.right):
             todo = [f for f in ahead if 0 <= f < self.n_frames and not reader.is_cached(f)]
             if todo:
-                self._pool.submit(lambda r=reader, todo=todo: [r.read(f) for f in todo])
+                # one job per camera: decoding releases the GIL, so both decode at once
+                self.tasks.submit(lambda r=reader, todo=todo: [r.read(f) for f in todo],
+                                  lane="prefetch", label=f"read ahead {reader.path.name}")
 
     # ------------------------------------------------------------------ track
     def point_index(self, frame: int | None = None) -> int | None:
@@ -185,4 +198,6 @@ class ReviewModel(QObject):
             self.set_frame(frames[k])
 
     def close(self) -> None:
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        """Stop reading ahead (reads already running finish)."""
+        self._closed = True
+        self.tasks.drop_queued("prefetch")

@@ -86,7 +86,7 @@ class ReviewWorkspace(QWidget):
     def __init__(self, window, model: ReviewModel | None = None) -> None:
         super().__init__()
         self.window = window
-        self.model = model or ReviewModel(self)
+        self.model = model or ReviewModel(self, tasks=window.tasks)
         self.player = PlayerPanel(self.model)
         self.bounces = BouncePanel(self.model)
         self.scene3d = Court3DView()
@@ -119,6 +119,8 @@ class ReviewWorkspace(QWidget):
         bar.addWidget(self.message, 2)
         lay.addLayout(bar)
         split = QSplitter(Qt.Orientation.Horizontal)
+        split.setObjectName("reviewSplitter")     # its state is remembered per user
+        split.setChildrenCollapsible(False)
         split.addWidget(self.player)
         self.tabs = QTabWidget()
         self.tabs.addTab(self.bounces, "Bounce review")
@@ -139,6 +141,7 @@ class ReviewWorkspace(QWidget):
         split.setStretchFactor(0, 3)
         split.setStretchFactor(1, 2)
         split.setSizes([1000, 600])
+        self.splitter = split
         lay.addWidget(split, 1)
         self.model.loaded.connect(self._on_loaded)
         self.model.frameChanged.connect(self._on_frame)

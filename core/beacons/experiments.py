@@ -34,7 +34,8 @@ import numpy as np
 
 from ..errors import CancelledError, CourtsideError
 from ..files.atomic import write_text_atomic
-from ..files.json_files import format_tag, write_json
+from ..files.json_writing import write_json
+from ..files.reading import format_tag
 from ..progress import Cancelled, Progress, check, report
 from .checks import BeaconInputError, positive_int
 from .spec import RunSpec

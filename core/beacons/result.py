@@ -15,7 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files.json_files import Fields, format_tag, read_json, write_json
+from ..files.fields import Fields
+from ..files.json_writing import write_json
+from ..files.reading import format_tag, read_json
 
 
 @dataclass(frozen=True, eq=False)

@@ -4,11 +4,11 @@ OpenCV's detectors (``findChessboardCornersSB``, and the classic ``findChessboar
 with ``cornerSubPix``) find the inner corners, but may return them mirrored or rotated by
 half a turn. :func:`canonical_order` fixes that from the image itself: the grid is made
 right-handed (board x to the image right, y down, seen from the front), and corner 0 is the
-one whose outside diagonal square is black (see :class:`~courtside.core.board.spec.BoardSpec`). For
-a
-colour-symmetric board (``cols + rows`` even) the colours cannot tell; then corner 0 is the
-one that puts the board's x axis towards the image right, and a view with the board turned
-near 90 degrees is rejected as ambiguous.
+one whose outside diagonal square is black (see
+:class:`~courtside.core.board.spec.BoardSpec`). For a colour-symmetric board (``cols +
+rows`` even) the colours cannot tell; then corner 0 is the one that puts the board's x axis
+towards the image right, and a view with the board turned near 90 degrees is rejected as
+ambiguous.
 """
 
 from __future__ import annotations

@@ -3,15 +3,9 @@ on where to hold the board next, automatic capture of steady new poses, frame so
 (folders, video files, cameras) and printable boards."""
 
 from .auto_capture import AutoCapture, AutoCaptureConfig, CaptureDecision
+from .candidates import REGION_NAMES, TILT_DIRECTIONS, Candidate
 from .coverage import TILT_BINS, CoverageMap, TiltCoverage, coverage_map, tilt_angles, tilt_coverage
-from .guidance import (
-    REGION_NAMES,
-    TILT_DIRECTIONS,
-    Candidate,
-    Guidance,
-    guidance_from_calibration,
-    suggest_next_view,
-)
+from .guidance import Guidance, guidance_from_calibration, suggest_next_view
 from .printable_board import PAPER_SIZES_MM, board_image, save_board_pdf, save_board_png
 from .sources import (
     CameraSource,

@@ -2,12 +2,12 @@
 uncertainty of fx and cx.
 
 The method is the linearized (Gauss-Newton) covariance the refinement reports
-(:mod:`courtside.core.calibration.bundle_adjust`), evaluated before the view is taken. With the
-current
-estimate of the camera and of every view's pose, the Jacobian ``J`` of the reprojection
-residual is assembled analytically (each corner depends on the free intrinsics and on the
-six pose terms of its own view). The six pose terms of every view are marginalized with a
-Schur complement, which leaves the information matrix of the intrinsics alone,
+(:mod:`courtside.core.calibration.bundle_adjust`), evaluated before the view is taken. With
+the current estimate of the camera and of every view's pose, the Jacobian ``J`` of the
+reprojection residual is assembled analytically (each corner depends on the free intrinsics
+and on the six pose terms of its own view; :mod:`.view_information`). The six pose terms of
+every view are marginalized with a Schur complement, which leaves the information matrix of
+the intrinsics alone,
 
     S = J_i^T J_i - sum_v  W_v  V_v^-1  W_v^T,    W_v = J_i,v^T J_p,v,   V_v = J_p,v^T J_p,v.
 
@@ -27,11 +27,9 @@ Score (smaller is better):
 the relative variances of the focal length and of the principal point (as a fraction of
 the image width). Candidates are ranked by ``improvement = 1 - score_after / score_now``.
 
-Candidates: the board centred in each cell of a 3 x 3 grid over the image, flat or tilted
-by ``tilt_deg`` (30 degrees) to the left, right, up or down (see :mod:`.coverage` for the
-convention), its longer side about ``fill`` of the image width; a board that does not fit
-whole, with a one-square white border, is moved towards the image centre (staying in its
-cell) or shrunk, and dropped if it still does not fit.
+Candidates (:mod:`.candidates`): the board centred in each cell of a 3 x 3 grid over the image,
+flat or tilted by ``tilt_deg`` (30 degrees) to the left, right, up or down, its longer side about
+``fill`` of the image width.
 
 Before three views exist nothing can be predicted: the guidance is then a fixed
 sequence (flat in the centre, then tilted in the corners), placed with the given camera or
@@ -50,84 +48,17 @@ from ..board.spec import BoardSpec
 from ..calibration.bundle_adjust import FULL_MODEL, INTRINSIC_NAMES
 from ..calibration.result import CalibrationResult
 from ..errors import CourtsideError
-from ..geometry.camera import (
-    CameraModel,
-    distort,
-    distort_jacobians,
-    intrinsics_jacobian,
-    perspective_jacobian,
-)
+from ..geometry.camera import CameraModel
 from ..geometry.rotations import rotation_from_rvec
+from .candidates import REGION_NAMES, TILT_DIRECTIONS, Candidate, candidate_poses, make_candidates
+from .view_information import covariances_from_information, reduced_information, view_jacobians
 
-REGION_NAMES = (("top left", "top", "top right"),
-                ("left", "centre", "right"),
-                ("bottom left", "bottom", "bottom right"))
-TILT_DIRECTIONS = ("flat", "left", "right", "up", "down")
-#: (sign about the camera x axis, sign about its y axis) of each tilt direction.
-_TILT_SIGNS = {"flat": (0, 0), "left": (0, 1), "right": (0, -1), "up": (-1, 0), "down": (1, 0)}
 #: The fixed starting sequence: (region, tilt direction).
 BOOTSTRAP_SEQUENCE = (("centre", "flat"), ("top left", "left"), ("bottom right", "down"),
                       ("top right", "right"), ("bottom left", "up"))
 MIN_VIEWS = 3
 DEFAULT_SIGMA_PX = 0.1
-_SHRINK = (1.0, 0.8, 0.64)
-_IMAGE_MARGIN_PX = 10.0
-_QUIET_SQUARES = 1.0
-_OUTLINE_POINTS_PER_SIDE = 12
 _MIN_CORNERS_PER_VIEW = 4
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """One place to hold the board next, and what it would do to the uncertainty.
-
-    Attributes
-    ----------
-    region : str
-        Where the board's centre is, in a 3 x 3 grid: ``"top left"``, ``"centre"`` ...
-    tilt : str
-        ``"flat"`` or ``"tilted left 30°"``, ``"tilted up 30°"`` ...
-    direction : str
-        The tilt's direction alone: one of :data:`TILT_DIRECTIONS`.
-    tilt_deg : float
-        The tilt's angle, degrees (0 for flat).
-    R_cam_board : ndarray, shape (3, 3)
-    t_cam_board : ndarray, shape (3,)
-        The pose, in the frame of the camera estimate the guidance was computed with.
-    outline : ndarray, shape (4, 2)
-        Predicted pixels of the outer corners of the checkered area (board corners
-        ``(-s, -s)``, ``(cols s, -s)``, ``(cols s, rows s)``, ``(-s, rows s)``), for
-        drawing the target.
-    corners : ndarray, shape (N, 2)
-        Predicted pixels of the inner corners.
-    sigma3_fx, sigma3_cx : float
-        Predicted 3-sigma uncertainty of fx and cx once this view is added, pixels (NaN
-        before three views exist; 0 for a term held fixed).
-    improvement : float
-        ``1 - score_after / score_now`` (see the module notes), in [0, 1]; NaN before three
-        views exist.
-    """
-
-    region: str
-    tilt: str
-    direction: str
-    tilt_deg: float
-    R_cam_board: np.ndarray
-    t_cam_board: np.ndarray
-    outline: np.ndarray
-    corners: np.ndarray
-    sigma3_fx: float
-    sigma3_cx: float
-    improvement: float
-
-    @property
-    def improvement_pct(self) -> float:
-        return 100.0 * self.improvement
-
-    @property
-    def label(self) -> str:
-        """``"top left, tilted left 30°"``."""
-        return f"{self.region}, {self.tilt}"
 
 
 @dataclass(frozen=True)
@@ -165,164 +96,6 @@ class Guidance:
     @property
     def best(self) -> Candidate | None:
         return self.candidates[0] if self.candidates else None
-
-
-# --- geometry of the candidates -------------------------------------------------------------
-def _tilt_label(direction: str, tilt_deg: float) -> str:
-    return "flat" if direction == "flat" else f"tilted {direction} {tilt_deg:.0f}°"
-
-
-def _outline_points(board: BoardSpec, margin_squares: float) -> np.ndarray:
-    """Points along the edge of the board's white border, shape (4 n, 3)."""
-    s = board.square_m
-    q = margin_squares * s
-    x0, x1, y0, y1 = -s - q, board.cols * s + q, -s - q, board.rows * s + q
-    a = np.linspace(0.0, 1.0, _OUTLINE_POINTS_PER_SIDE, endpoint=False)
-    n = len(a)
-    xs = np.concatenate([x0 + a * (x1 - x0), np.full(n, x1), x1 - a * (x1 - x0), np.full(n, x0)])
-    ys = np.concatenate([np.full(n, y0), y0 + a * (y1 - y0), np.full(n, y1), y1 - a * (y1 - y0)])
-    return np.column_stack([xs, ys, np.zeros(4 * n)])
-
-
-def _outer_corners(board: BoardSpec) -> np.ndarray:
-    s = board.square_m
-    return np.array([[-s, -s, 0.0], [board.cols * s, -s, 0.0],
-                     [board.cols * s, board.rows * s, 0.0], [-s, board.rows * s, 0.0]])
-
-
-def _project_many(camera: CameraModel, X: np.ndarray, R: np.ndarray, t: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Project points ``X`` (P, 3) with C poses: pixels (C, P, 2), normalized (C, P, 2) and
-    depth (C, P)."""
-    Xc = X @ np.swapaxes(R, 1, 2) + t[:, None, :]
-    Z = Xc[..., 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xn = Xc[..., :2] / Z[..., None]
-    flat = xn.reshape(-1, 2)
-    uv = camera.normalized_to_pixels(distort(np.nan_to_num(flat), camera.dist))
-    return uv.reshape(xn.shape), xn, Z
-
-
-def _place(camera: CameraModel, board: BoardSpec, R: np.ndarray, target: np.ndarray,
-           Z: np.ndarray, cell_lo: np.ndarray, cell_hi: np.ndarray
-           ) -> tuple[np.ndarray, np.ndarray]:
-    """Translate each board so its centre projects near ``target`` (C, 2), inside the image.
-
-    Returns
-    -------
-    t : ndarray, shape (C, 3)
-    ok : ndarray of bool, shape (C,)
-        The whole board and its border are in view, inside the usable field of the lens, and
-        the board's centre is still in its cell.
-    """
-    width, height = camera.image_size
-    m = _IMAGE_MARGIN_PX
-    sq = board.square_m
-    centre = np.array([(board.cols - 1) * sq / 2, (board.rows - 1) * sq / 2, 0.0])
-    outline = _outline_points(board, _QUIET_SQUARES)
-    target = target.astype(float).copy()
-    for _ in range(4):
-        xn = camera.undistort_normalized(target)
-        t = Z[:, None] * np.column_stack([xn, np.ones(len(xn))]) - R @ centre
-        uv, _, depth = _project_many(camera, outline, R, t)
-        lo, hi = uv.min(axis=1), uv.max(axis=1)
-        shift = np.maximum(m - lo, 0.0) - np.maximum(hi - (np.array([width, height]) - 1 - m), 0.0)
-        if np.all(np.abs(shift) < 0.25):
-            break
-        target = np.clip(target + shift, cell_lo, cell_hi)
-    xn = camera.undistort_normalized(target)
-    t = Z[:, None] * np.column_stack([xn, np.ones(len(xn))]) - R @ centre
-    uv, xn_out, depth = _project_many(camera, outline, R, t)
-    size = np.array([width, height]) - 1 - m
-    inside = np.all((uv >= m) & (uv <= size), axis=(1, 2)) & np.all(depth > 1e-3, axis=1)
-    # The round trip through the distortion catches rays that fold back into the image.
-    back = camera.undistort_normalized(uv.reshape(-1, 2)).reshape(uv.shape)
-    invertible = np.max(np.abs(back - xn_out), axis=(1, 2)) < 1e-6
-    c_uv = _project_many(camera, centre[None], R, t)[0][:, 0]
-    in_cell = np.all((c_uv >= cell_lo - 1.0) & (c_uv <= cell_hi + 1.0), axis=1)
-    return t, inside & invertible & in_cell
-
-
-def _candidate_poses(camera: CameraModel, board: BoardSpec, wanted: Sequence[tuple[str, str]],
-                     tilt_deg: float, fill: float) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
-    """Place each wanted (region, direction), at the largest size of ``fill * _SHRINK`` that
-    fits; those that fit at no size are left out."""
-    width, height = camera.image_size
-    cells = {name: (r, c) for r, row in enumerate(REGION_NAMES) for c, name in enumerate(row)}
-    theta = np.radians(tilt_deg)
-    longest_m = (max(board.cols, board.rows) + 1) * board.square_m
-    n = len(wanted)
-    R = np.empty((n, 3, 3))
-    lo = np.empty((n, 2))
-    hi = np.empty((n, 2))
-    for k, (region, direction) in enumerate(wanted):
-        sx, sy = _TILT_SIGNS[direction]
-        R[k] = rotation_from_rvec(np.array([sx * theta, sy * theta, 0.0]))
-        r, c = cells[region]
-        lo[k] = (c * width / 3.0 - 0.5, r * height / 3.0 - 0.5)
-        hi[k] = ((c + 1) * width / 3.0 - 0.5, (r + 1) * height / 3.0 - 0.5)
-    target = 0.5 * (lo + hi)
-    # Every size at once: rows [k * n, (k + 1) * n) hold size _SHRINK[k].
-    m = len(_SHRINK)
-    Z = np.repeat(camera.fx * longest_m / (fill * np.array(_SHRINK) * width), n)
-    t, ok = _place(camera, board, np.tile(R, (m, 1, 1)), np.tile(target, (m, 1)), Z,
-                   np.tile(lo, (m, 1)), np.tile(hi, (m, 1)))
-    t, ok = t.reshape(m, n, 3), ok.reshape(m, n)
-    first = np.argmax(ok, axis=0)  # the largest size that fits
-    chosen_t = np.where(ok.any(axis=0)[:, None], t[first, np.arange(n)], np.nan)
-    return [(region, direction, R[k], chosen_t[k])
-            for k, (region, direction) in enumerate(wanted) if np.isfinite(chosen_t[k, 0])]
-
-
-# --- the information of views ---------------------------------------------------------------
-def _jacobians(camera: CameraModel, free_idx: np.ndarray, R: np.ndarray, t: np.ndarray,
-               X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Jacobian of the pixels of board points ``X`` (N, 3) seen from V poses.
-
-    Returns
-    -------
-    J_intr : ndarray, shape (V, 2 N, F)
-        With respect to the free intrinsics.
-    J_pose : ndarray, shape (V, 2 N, 6)
-        With respect to a small rotation on the left of each pose, then its translation.
-    """
-    V, N = len(R), len(X)
-    Xc = (X @ np.swapaxes(R, 1, 2) + t[:, None, :]).reshape(-1, 3)
-    Z = Xc[:, 2]
-    xn = Xc[:, :2] / Z[:, None]
-    fx, fy, s = camera.fx, camera.fy, camera.skew
-    xd, d_xn, d_dist = distort_jacobians(xn, camera.dist)
-    A = np.array([[fx, s], [0.0, fy]])
-    d_xc = perspective_jacobian(Xc)
-    d_uv_xc = A @ (d_xn @ d_xc)
-    # d(exp([w]) Xc) / dw at w = 0 is -[Xc]_x.
-    x, y, z = Xc[:, 0], Xc[:, 1], Xc[:, 2]
-    zero = np.zeros_like(x)
-    neg_skew = np.stack([np.stack([zero, z, -y], -1), np.stack([-z, zero, x], -1),
-                         np.stack([y, -x, zero], -1)], axis=1)
-    d_uv_w = d_uv_xc @ neg_skew
-    d_intr = intrinsics_jacobian(xd, d_dist, A)
-    J_intr = d_intr[:, :, free_idx].reshape(V, 2 * N, len(free_idx))
-    J_pose = np.concatenate([d_uv_w, d_uv_xc], axis=2).reshape(V, 2 * N, 6)
-    return J_intr, J_pose
-
-
-def _reduced_information(J_intr: np.ndarray, J_pose: np.ndarray) -> np.ndarray:
-    """Per view, the Schur complement of its pose block: shape (V, F, F)."""
-    Jt = np.swapaxes(J_intr, 1, 2)
-    H = Jt @ J_intr
-    W = Jt @ J_pose
-    P = np.swapaxes(J_pose, 1, 2) @ J_pose
-    return H - W @ np.linalg.solve(P, np.swapaxes(W, 1, 2))
-
-
-def _covariances(S: np.ndarray) -> np.ndarray:
-    """Inverses of information matrices (C, F, F), Jacobi-scaled and lightly regularized so
-    an undetermined parameter gets a huge variance instead of an error."""
-    d = np.sqrt(np.maximum(np.einsum("cii->ci", S), 1e-300))
-    M = S / (d[:, :, None] * d[:, None, :])
-    M = M + 1e-12 * np.eye(S.shape[1])
-    return np.linalg.inv(M) / (d[:, :, None] * d[:, None, :])
 
 
 # --- the guidance ---------------------------------------------------------------------------
@@ -396,38 +169,19 @@ def _poses_from_corners(camera: CameraModel, board: BoardSpec, corners: Sequence
     return Rs, ts
 
 
-def _make_candidates(camera: CameraModel, board: BoardSpec, placed, order, tilt_deg: float,
-                     s3fx: np.ndarray, s3cx: np.ndarray, gain: np.ndarray
-                     ) -> tuple[Candidate, ...]:
-    """Candidates ``placed[k]`` for ``k`` in ``order``, their outlines and corners projected
-    together."""
-    R = np.array([p[2] for p in placed])
-    t = np.array([p[3] for p in placed])
-    outline = _project_many(camera, _outer_corners(board), R, t)[0]
-    corners = _project_many(camera, board.object_points(), R, t)[0]
-    out = []
-    for k in order:
-        region, direction = placed[k][0], placed[k][1]
-        angle = 0.0 if direction == "flat" else float(tilt_deg)
-        out.append(Candidate(region, _tilt_label(direction, tilt_deg), direction, angle,
-                             R[k], t[k], outline[k], corners[k], float(s3fx[k]),
-                             float(s3cx[k]), float(gain[k])))
-    return tuple(out)
-
-
 def _bootstrap(camera: CameraModel | None, board: BoardSpec, image_size: tuple[int, int],
                n_views: int, tilt_deg: float, fill: float) -> Guidance:
     cam = camera if camera is not None else _nominal_camera(image_size)
     k = n_views % len(BOOTSTRAP_SEQUENCE)
     wanted = list(BOOTSTRAP_SEQUENCE[k:] + BOOTSTRAP_SEQUENCE[:k])
-    placed = _candidate_poses(cam, board, wanted, tilt_deg, fill)
+    placed = candidate_poses(cam, board, wanted, tilt_deg, fill)
     if not placed:
         raise CourtsideError(
             f"a {board.cols}x{board.rows} board does not fit whole in a {image_size[0]}x"
             f"{image_size[1]} image at any suggested size; check the board and image size")
     nan = float("nan")
     none = np.full(len(placed), nan)
-    cands = _make_candidates(cam, board, placed, range(len(placed)), tilt_deg, none, none, none)
+    cands = make_candidates(cam, board, placed, range(len(placed)), tilt_deg, none, none, none)
     first = cands[0]
     advice = (f"View {n_views + 1}: hold the board {_where(first.region)}, "
               f"{_how(first.direction, tilt_deg)}. At least {MIN_VIEWS} views are needed "
@@ -520,21 +274,21 @@ def suggest_next_view(
     else:
         masks = np.ones((len(R0), board.n_corners), bool)
     usable = masks.sum(axis=1) >= _MIN_CORNERS_PER_VIEW
-    J_i, J_p = _jacobians(camera, free_idx, R0[usable], t0[usable], obj)
+    J_i, J_p = view_jacobians(camera, free_idx, R0[usable], t0[usable], obj)
     rows = np.repeat(masks[usable], 2, axis=1)[:, :, None]
-    S0 = _reduced_information(J_i * rows, J_p * rows).sum(axis=0)
+    S0 = reduced_information(J_i * rows, J_p * rows).sum(axis=0)
 
     wanted = [(region, d) for row in REGION_NAMES for region in row for d in TILT_DIRECTIONS]
     planner, note = _planning_camera(camera)
-    placed = _candidate_poses(planner, board, wanted, tilt_deg, fill)
+    placed = candidate_poses(planner, board, wanted, tilt_deg, fill)
     if not placed:
         raise CourtsideError(f"the {board.cols}x{board.rows} board fits whole nowhere in the "
                              f"{size[0]}x{size[1]} image; use a smaller board")
     Rc = np.array([p[2] for p in placed])
     tc = np.array([p[3] for p in placed])
-    Jc_i, Jc_p = _jacobians(planner, free_idx, Rc, tc, obj)
-    S = np.concatenate([S0[None], S0[None] + _reduced_information(Jc_i, Jc_p)])
-    cov = _covariances(S)
+    Jc_i, Jc_p = view_jacobians(planner, free_idx, Rc, tc, obj)
+    S = np.concatenate([S0[None], S0[None] + reduced_information(Jc_i, Jc_p)])
+    cov = covariances_from_information(S)
     sigma = DEFAULT_SIGMA_PX if sigma_px is None or not np.isfinite(sigma_px) else float(sigma_px)
     var_fx = cov[:, i_fx, i_fx] * sigma**2 if "fx" in names else np.zeros(len(S))
     var_cx = cov[:, i_cx, i_cx] * sigma**2 if "cx" in names else np.zeros(len(S))
@@ -543,7 +297,7 @@ def suggest_next_view(
         len(placed))
     s3fx, s3cx = 3.0 * np.sqrt(np.maximum(var_fx, 0)), 3.0 * np.sqrt(np.maximum(var_cx, 0))
     order = np.argsort(-gain, kind="stable")
-    cands = _make_candidates(planner, board, placed, order, tilt_deg, s3fx[1:], s3cx[1:], gain)
+    cands = make_candidates(planner, board, placed, order, tilt_deg, s3fx[1:], s3cx[1:], gain)
     best = cands[0]
     advice = (f"Hold the board {_where(best.region)}, {_how(best.direction, tilt_deg)}: "
               f"fx ±{_px(s3fx[0])} → ±{_px(best.sigma3_fx)} px, "

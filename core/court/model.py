@@ -1,6 +1,6 @@
 """ITF tennis court geometry in the court frame, and the line-call margin.
 
-The court frame (DESIGN.md): origin on the ground at the centre of the net, ``x`` along the
+The court frame (docs/design.md): origin on the ground at the centre of the net, ``x`` along the
 court towards the far baseline, ``y`` across, ``z`` up, metres. The frame is right-handed,
 so ``y`` points to the *left* of a person standing behind the near baseline and looking
 down the court. Hence:

@@ -37,7 +37,7 @@ from scipy.optimize import least_squares
 
 from ..calibration.stereo import FLAG_CHI2
 from ..errors import CourtsideError, FormatError
-from ..files.json_files import read_text
+from ..files.reading import read_json
 from ..geometry.rig import PosedCamera, Rig
 from ..geometry.rotations import rotation_angle, rotation_from_rvec, rvec_from_rotation
 from .model import KEYPOINTS
@@ -340,22 +340,12 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
                         relative_pose_moved_sigmas=moved_sigmas, warnings=tuple(warnings))
 
 
-def _refuse_constant(name: str) -> float:
-    raise ValueError(f"non-finite number {name}")
-
-
-def _finite(text: str) -> float:
-    v = float(text)
-    if not math.isfinite(v):
-        raise ValueError(f"non-finite number {text}")
-    return v
-
-
 def load_points(path: str | os.PathLike) -> dict[str, dict[str, tuple[float, float]]]:
-    """Read clicked court keypoints (POINTS.json of DESIGN.md).
+    """Read clicked court keypoints (POINTS.json of docs/design.md).
 
     The file is ``{"left": {"KEYPOINT": [u, v], ...}, "right": {...}}`` in distorted pixels;
-    an optional ``"format": "courtside.points/1"`` is accepted.
+    an optional ``"format": "courtside.points/1"`` is accepted. It is parsed by
+    :func:`courtside.core.files.reading.read_json`, as every courtside JSON file is.
 
     Parameters
     ----------
@@ -372,31 +362,17 @@ def load_points(path: str | os.PathLike) -> dict[str, dict[str, tuple[float, flo
     InputFileError
         The file is missing or unreadable.
     FormatError
-        Not JSON, not an object of objects, a value that is not two finite numbers.
+        Not JSON, a repeated key, a ``"format"`` other than ``courtside.points/1``, not an
+        object of objects, a value that is not two finite numbers.
     """
     p = Path(path)
-    text = read_text(p, "a POINTS.json file of clicked court keypoints")
-    hint = ('expected {"left": {"near_baseline_singles_left": [u, v], ...}, "right": {...}}')
+    shape = '{"left": {"near_baseline_singles_left": [u, v], ...}, "right": {...}}'
+    hint = f"expected {shape}"
     try:
-        doc = json.loads(text, parse_constant=_refuse_constant, parse_float=_finite)
-    except json.JSONDecodeError as exc:
-        raise FormatError(f"{p} is not valid JSON ({exc.msg} at line {exc.lineno}, column "
-                          f"{exc.colno}); {hint}") from exc
-    except ValueError as exc:
-        if "non-finite" in str(exc):
-            raise FormatError(f"{p} contains a {exc}; pixel coordinates must be "
-                              "finite") from exc
-        raise FormatError(f"{p} holds a number too long to read ({exc}); pixel "
-                          f"coordinates are short numbers: {hint}") from exc
-    except RecursionError as exc:
-        raise FormatError(f"{p} nests lists or objects too deeply; {hint}") from exc
-    if not isinstance(doc, dict):
-        raise FormatError(f"{p}: expected a JSON object, got a JSON {type(doc).__name__}; "
-                          f"{hint}")
-    fmt = doc.pop("format", None)
-    if fmt is not None and fmt != "courtside.points/1":
-        raise FormatError(f"{p}: \"format\" is {fmt!r}; a POINTS.json file has no format or "
-                          "\"courtside.points/1\"")
+        doc = read_json(p, "points", format_required=False)
+    except FormatError as exc:
+        raise FormatError(f"{exc} (a POINTS.json file is {shape})") from exc
+    doc.pop("format", None)
     if not doc:
         raise FormatError(f"{p} holds no cameras; {hint}")
     out: dict[str, dict[str, tuple[float, float]]] = {}

@@ -18,7 +18,7 @@ import platformdirs
 from .. import synth
 from ..errors import CourtsideError
 from ..files.images import read_images
-from ..files.json_files import read_json
+from ..files.reading import read_json
 from ..progress import Cancelled, Progress, check, report
 from .scene import CAMERAS, DemoScene
 

@@ -176,14 +176,13 @@ def _closeup_png(r: RallyDemo, loaded: _Loaded) -> bytes:
     ax.add_patch(Ellipse((0, 0), 2 * c.ellipse_axes_m[0] * mm, 2 * c.ellipse_axes_m[1] * mm,
                          angle=np.degrees(c.ellipse_angle_rad), fill=False, lw=1.8,
                          edgecolor="#c00000", label="95 % ellipse of the bounce point"))
-    # The gap between the footprint and the deciding line's outside edge, along its normal
-    # (y for the sidelines, x for the others), drawn below the footprint.
-    if c.line in c.line_names and r.margin_mm < 0:
-        n = np.array([0.0, 1.0]) if "sideline" in r.line else np.array([1.0, 0.0])
+    # The gap between the footprint and the deciding line's outside edge (core's edge point
+    # and normal), along the axis of that normal, drawn below the footprint.
+    if c.line in c.line_names and r.margin_mm < 0 and c.edge_point_m is not None:
+        n = np.abs(c.edge_normal)
         off = np.array([-n[1], -n[0]]) * 32.0
-        proj = (c.line_polygons[c.line_names.index(c.line)] - o) @ n * mm
-        edge = float(min(proj.min(), proj.max(), key=abs))
-        foot = float(np.sign(edge)) * c.footprint_radius_m * mm
+        edge = float((c.edge_point_m - o) @ n * mm)
+        foot = float(c.edge_normal @ n) * c.footprint_radius_m * mm
         ax.annotate("", xy=tuple(edge * n + off), xytext=tuple(foot * n + off),
                     arrowprops=dict(arrowstyle="<->", color="black", lw=1.2,
                                     shrinkA=0, shrinkB=0))

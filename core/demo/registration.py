@@ -2,14 +2,14 @@
 clicked keypoints, against the rig it was rendered with.
 
 :func:`run_registration` projects every court keypoint
-(:data:`courtside.core.court.model.KEYPOINTS`) that
-both cameras of the true rig (:func:`courtside.core.synth.rally.courtside_rig`) see into each
-camera,
-adds seeded click noise (``CLICK_SIGMA_PX``, 0.5 px), and expresses the rig in the left
-camera's frame as ``stereo-calibrate`` would give it: the relative pose off the truth by a
-seeded draw from a plausible stereo covariance (``REL_ROT_SIGMA_RAD``,
-``REL_T_SIGMA_M``), which goes into the rig as its ``relative_pose_cov``. It then calls
-:func:`courtside.core.court.registration.register_court` and compares the result with the truth.
+(:data:`courtside.core.court.model.KEYPOINTS`) that both cameras of the true rig
+(:func:`courtside.core.synth.rally.courtside_rig`) see into each camera, adds seeded click
+noise (``CLICK_SIGMA_PX``, 0.5 px), and expresses the rig in the left camera's frame as
+``stereo-calibrate`` would give it: the relative pose off the truth by a seeded draw from a
+plausible stereo covariance (``REL_ROT_SIGMA_RAD``, ``REL_T_SIGMA_M``), which goes into the
+rig as its ``relative_pose_cov``. It then calls
+:func:`courtside.core.court.registration.register_court` and compares the result with the
+truth.
 """
 
 from __future__ import annotations

@@ -115,7 +115,7 @@ def _aimed_shot():
 
 
 def _build(folder: Path, progress: Progress | None, cancelled: Cancelled | None) -> None:
-    from ..files.json_files import write_json
+    from ..files.json_writing import write_json
     from ..io import save_rig
     from ..io.track_file import save_track
     from ..synth.rally import RallyRenderer, courtside_rig

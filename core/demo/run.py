@@ -48,7 +48,7 @@ from .. import __version__
 from ..calibration.pipeline import METHODS
 from ..errors import CourtsideError
 from ..files.atomic import write_bytes_atomic, write_text_atomic
-from ..files.json_files import dumps_json
+from ..files.json_writing import dumps_json
 from ..io import camera_file, rig_file
 from ..progress import Cancelled, Progress, check, report, sub_progress
 from ..report.html import publish, report_page

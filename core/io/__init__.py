@@ -4,17 +4,21 @@ are written with are in :mod:`courtside.core.files`).
 - :mod:`.camera_file`: ``courtside.camera/1``, one calibrated camera.
 - :mod:`.rig_file`: ``courtside.rig/1``, posed cameras and the stereo report.
 - :mod:`.exports`: OpenCV FileStorage, ROS ``camera_info``, Kalibr camchain and COLMAP
-  ``cameras.txt``, written and read back.
+  ``cameras.txt``, written and read back, one module a format.
 - :mod:`.track_file`: ``courtside.track/1``, a tracked rally and its calls.
 - :mod:`.codec` and :mod:`.result_types`: computed results as JSON, under stable type tags,
   for session files.
 """
 
 from ..files.atomic import atomic_output, write_bytes_atomic, write_text_atomic
-from ..files.json_files import read_json, write_json
+from ..files.json_writing import write_json
+from ..files.reading import read_json
 from .camera_file import camera_to_dict, load_camera, save_camera
 from .exports import (
+    DEFAULT_MAX_REFIT_PX,
     EXPORT_FORMATS,
+    ExportResult,
+    RadtanRefit,
     export_camera,
     export_rig,
     import_colmap_cameras,
@@ -25,7 +29,10 @@ from .exports import (
 from .rig_file import load_rig, rig_to_dict, save_rig
 
 __all__ = [
+    "DEFAULT_MAX_REFIT_PX",
     "EXPORT_FORMATS",
+    "ExportResult",
+    "RadtanRefit",
     "atomic_output",
     "camera_to_dict",
     "export_camera",

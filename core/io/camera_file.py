@@ -1,6 +1,6 @@
 """``courtside.camera/1``: one calibrated camera, with its uncertainties and its views.
 
-The layout is the one of DESIGN.md ("Contracts"), plus two optional fields:
+The layout is the one of docs/design.md, plus two optional fields:
 ``"estimated_terms"`` (the distortion terms the method estimated) and ``"notes"`` (what it
 decided, in words). Board poses, residuals and corners stay in memory: a loaded result has
 them empty.
@@ -13,7 +13,9 @@ from pathlib import Path
 
 from ..board.spec import BoardSpec
 from ..calibration.result import CalibrationResult, Intrinsics3Sigma, ViewReport
-from ..files.json_files import Fields, format_tag, read_json, write_json
+from ..files.fields import Fields
+from ..files.json_writing import write_json
+from ..files.reading import format_tag, read_json
 from ..geometry.camera import DIST_NAMES, CameraModel
 
 KIND = "camera"

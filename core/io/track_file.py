@@ -1,4 +1,4 @@
-"""``courtside.track/1``: the 3D ball path and the called bounces (DESIGN.md).
+"""``courtside.track/1``: the 3D ball path and the called bounces (docs/design.md).
 
 :func:`save_track` writes a :class:`courtside.core.tracking.pipeline.Track`; :func:`load_track`
 reads it back. Besides the contract's fields, the writer adds ``frames``, ``gaps``,
@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
-from ..files.json_files import Fields, read_json, write_json
+from ..files.fields import Fields
+from ..files.json_writing import write_json
+from ..files.reading import read_json
 
 KIND = "track"
 _HINT = "write the track again with `courtside track`"

@@ -15,9 +15,11 @@ global state, so they can be made from a worker thread of the desktop applicatio
 from __future__ import annotations
 
 import io
+import json
 import sys
 import textwrap
 from collections.abc import Mapping, Sequence
+from importlib import resources
 
 import numpy as np
 
@@ -26,8 +28,22 @@ from ..calibration.split_halves import ENOUGH_PX, SplitHalvesReport
 from ..calibration.stereo import StereoCalibration
 
 DPI = 110
-METHOD_COLOURS = {"default": "#7f9fbf", "refined": "#1f4e79"}
-FLAGGED_COLOURS = {"default": "#f08080", "refined": "#c00000"}
+
+
+def _read_palette() -> dict:
+    """The colours the report shares with the application: ``palette.json`` of the
+    ``courtside.resources`` package (the desktop application's widgets read it too)."""
+    source = resources.files("courtside.resources").joinpath("palette.json")
+    return json.loads(source.read_text(encoding="utf-8"))
+
+
+_PALETTE = _read_palette()
+#: One colour per view, cycled (matplotlib's tab20), as in the application.
+VIEW_COLOURS: tuple[str, ...] = tuple(_PALETTE["views"])
+METHOD_COLOURS: dict[str, str] = dict(_PALETTE["methods"])
+FLAGGED_COLOURS: dict[str, str] = dict(_PALETTE["methods_flagged"])
+LIMIT_COLOUR: str = _PALETTE["limit"]
+DIFFERENCE_MAP: str = _PALETTE["difference_map"]
 METHOD_TITLES = {
     "default": "default: Zhang + LM, full 5-term distortion",
     "refined": "refined: model selection, control points, outliers",
@@ -66,12 +82,9 @@ def png_bytes(fig) -> bytes:
     return _png(fig)
 
 
-def _view_colours(names: Sequence[str]) -> dict[str, tuple]:
-    """One colour per view, the same in every panel (tab20, then cycling)."""
-    from matplotlib import colormaps
-
-    cmap = colormaps["tab20"]
-    return {n: cmap(i % 20) for i, n in enumerate(names)}
+def _view_colours(names: Sequence[str]) -> dict[str, str]:
+    """One colour per view, the same in every panel (:data:`VIEW_COLOURS`, cycling)."""
+    return {n: VIEW_COLOURS[i % len(VIEW_COLOURS)] for i, n in enumerate(names)}
 
 
 def _short(image: str) -> str:
@@ -225,7 +238,7 @@ def split_halves_png(report: SplitHalvesReport, image_size: tuple[int, int], *,
     dv = (v[-1] - v[0]) / max(len(v) - 1, 1)
     fig = _figure(7.6, 5.7)
     ax = fig.subplots()
-    im = ax.imshow(diff, cmap="magma", origin="upper", interpolation="bilinear",
+    im = ax.imshow(diff, cmap=DIFFERENCE_MAP, origin="upper", interpolation="bilinear",
                    extent=(u[0] - du / 2, u[-1] + du / 2, v[-1] + dv / 2, v[0] - dv / 2),
                    vmin=0.0, vmax=max(1.02 * float(diff.max()), 1.5 * ENOUGH_PX))
     if diff.min() < ENOUGH_PX < diff.max():
@@ -238,9 +251,9 @@ def split_halves_png(report: SplitHalvesReport, image_size: tuple[int, int], *,
     ax.set_ylabel("v (px)")
     bar = fig.colorbar(im, ax=ax, shrink=0.8)
     bar.set_label("projection difference between the halves (px)")
-    bar.ax.axhline(ENOUGH_PX, color="#2a9d2a", lw=2.0)
+    bar.ax.axhline(ENOUGH_PX, color=LIMIT_COLOUR, lw=2.0)
     bar.ax.text(-0.2, ENOUGH_PX, "limit", transform=bar.ax.get_yaxis_transform(),
-                va="center", ha="right", fontsize=8.5, color="#2a9d2a")
+                va="center", ha="right", fontsize=8.5, color=LIMIT_COLOUR)
     ax.set_title("\n".join(textwrap.wrap(report.verdict.capitalize(), 80)), fontsize=9.5, pad=8,
                  color="#1a6e1a" if report.enough_views else "#b35c00")
     fig.suptitle(f"{camera.capitalize()} camera ({method}): the views dealt into two "

@@ -1,5 +1,6 @@
 """The bounce close-up: the line and the ball's footprint to scale, the 95% uncertainty
-ellipse of the bounce point, the margin in mm and whether it is too close to call.
+ellipse of the bounce point, the margin in mm and whether it is too close to call, and the
+line's outside edge the margin is measured to.
 
 Everything is in court metres (``x`` along the court, ``y`` across); a widget only scales
 and draws it.
@@ -52,6 +53,15 @@ class BounceCloseup:
         Ball speed before and after the bounce (NaN when unknown).
     t : float
         Time of the bounce, s.
+    edge_point_m : ndarray, shape (2,), or None
+        The foot of ``xy`` on the outside edge of the deciding line, where the margin is
+        measured to (:func:`outer_edge`), court frame, m.
+    edge_normal : ndarray, shape (2,), or None
+        The unit normal of that edge, pointing into the court (into the area the ball
+        must land in): ``margin = (xy - edge_point_m) @ edge_normal + footprint_radius_m``
+        (in m), except for a ball beyond a corner of that area, whose margin is measured
+        to the corner. Both are None when the deciding line is not one of the court
+        model's (a track written by another tool).
     """
 
     xy: np.ndarray
@@ -69,6 +79,8 @@ class BounceCloseup:
     speed_in_kmh: float
     speed_out_kmh: float
     t: float
+    edge_point_m: np.ndarray | None
+    edge_normal: np.ndarray | None
     line_names: tuple[str, ...] = ()
 
 
@@ -127,6 +139,62 @@ def lines_in_window(centre: np.ndarray, window_m: float
     return tuple(polys), tuple(names)
 
 
+def outer_edge(line: str, xy: np.ndarray, *, margin_m: float, footprint_radius_m: float
+               ) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where the margin of a call on ``line`` is measured: the line's outside edge.
+
+    Court dimensions are to the outside of the lines (:mod:`courtside.core.court.model`),
+    and a line lies inside the area it bounds, so the edge that decides is the side of the
+    painted rectangle away from that area: a baseline's or a sideline's outer side, a
+    service line's side away from the net. The centre service line and the net bound a
+    service box on either side; the track does not say which box a serve was aimed at (the
+    call was made knowing it), so for those two the side is the one on which the recorded
+    margin is measured.
+
+    Parameters
+    ----------
+    line : str
+        The deciding line, a name of :func:`courtside.core.court.model.court_lines` or
+        ``"net"``.
+    xy : ndarray, shape (2,)
+        Footprint centre, court frame, m.
+    margin_m : float
+        The call's signed margin, m (positive inside).
+    footprint_radius_m : float
+        Radius of the ball's contact patch, m.
+
+    Returns
+    -------
+    (point, normal) or None
+        ``point`` (2,) is the foot of ``xy`` on the edge, ``normal`` (2,) the edge's unit
+        normal into the court, so that ``margin = (xy - point) @ normal + radius`` except
+        beyond a corner of the court (there the margin is measured to the corner). None
+        for a line the court model does not know.
+    """
+    p = np.asarray(xy, dtype=float).reshape(2)
+    r = float(footprint_radius_m)
+    if line == "net":                  # x = 0, either half's service boxes beyond it
+        candidates = [(0, 0.0, 1.0), (0, 0.0, -1.0)]
+    else:
+        rect = next((c for c in court_lines() if c.name == line), None)
+        if rect is None:
+            return None
+        # A line across the court (a baseline, a service line) is measured along x.
+        axis = 0 if rect.x1 - rect.x0 < rect.y1 - rect.y0 else 1
+        lo, hi = (rect.x0, rect.x1) if axis == 0 else (rect.y0, rect.y1)
+        if np.isclose(abs(lo), abs(hi)):   # the centre service line: a box either side
+            candidates = [(axis, lo, 1.0), (axis, hi, -1.0)]
+        elif abs(lo) > abs(hi):            # the area lies towards the centre of the court
+            candidates = [(axis, lo, 1.0)]
+        else:
+            candidates = [(axis, hi, -1.0)]
+    axis, value, sign = min(candidates, key=lambda c: abs(
+        c[2] * (p[c[0]] - c[1]) + r - float(margin_m)))
+    point, normal = p.copy(), np.zeros(2)
+    point[axis], normal[axis] = value, sign
+    return point, normal
+
+
 def bounce_closeup(b: BounceCall, *, window_m: float = 0.25) -> BounceCloseup:
     """The close-up of one bounce.
 
@@ -146,6 +214,8 @@ def bounce_closeup(b: BounceCall, *, window_m: float = 0.25) -> BounceCloseup:
     axes, angle = uncertainty_ellipse(b.cov_xy)
     polys, names = lines_in_window(xy, float(window_m))
     lc = b.call
+    edge = outer_edge(lc.line, xy, margin_m=float(lc.margin_m),
+                      footprint_radius_m=float(lc.contact_radius_m))
     return BounceCloseup(
         xy=xy, line=lc.line, call=lc.call, margin_mm=1000.0 * float(lc.margin_m),
         sigma_mm=1000.0 * float(lc.sigma_m), confidence=float(lc.confidence),
@@ -153,4 +223,5 @@ def bounce_closeup(b: BounceCall, *, window_m: float = 0.25) -> BounceCloseup:
         footprint_radius_m=float(lc.contact_radius_m), ellipse_axes_m=axes,
         ellipse_angle_rad=angle, line_polygons=polys, window_m=float(window_m),
         speed_in_kmh=float(b.speed_in_kmh), speed_out_kmh=float(b.speed_out_kmh),
-        t=float(b.t), line_names=names)
+        t=float(b.t), edge_point_m=None if edge is None else edge[0],
+        edge_normal=None if edge is None else edge[1], line_names=names)

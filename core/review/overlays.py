@@ -178,10 +178,9 @@ def epipolar_curve(rig: Rig, view: int, uv, *, samples: int = 400,
                    margin_px: float = 2.0) -> np.ndarray:
     """The epipolar line of a pixel, drawn in the other camera's distorted image.
 
-    The line is straight in undistorted pixels (``F`` of :mod:`courtside.core.geometry.epipolar`);
-    it is
-    sampled across the other image's undistorted extent and each sample distorted back, so
-    it curves as the lens does.
+    The line is straight in undistorted pixels (``F`` of
+    :mod:`courtside.core.geometry.epipolar`); it is sampled across the other image's
+    undistorted extent and each sample distorted back, so it curves as the lens does.
 
     Parameters
     ----------
@@ -248,8 +247,7 @@ def epipolar_distance_px(rig: Rig, view: int, uv, uv_other) -> float:
     -------
     float
         Pixels, measured in the other view's undistorted image (as
-        :mod:`courtside.core.geometry.epipolar`
-        measures every epipolar distance).
+        :mod:`courtside.core.geometry.epipolar` measures every epipolar distance).
     """
     _, other = _views(rig, view)
     line = _line_in_other(rig, view, uv)

@@ -15,10 +15,7 @@ Pixel (0, 0) is the centre of the top-left pixel, as in OpenCV: pixel ``i`` cove
 from __future__ import annotations
 
 import functools
-import json
-from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -26,18 +23,13 @@ import numpy as np
 from ..board.spec import BoardSpec
 from ..errors import CourtsideError
 from ..geometry.camera import CameraModel, distort
-from ..geometry.rotations import rotation_angle, rotation_from_rvec
 
 BLACK_LEVEL = 30.0
 WHITE_LEVEL = 220.0
 BACKGROUND_LEVEL = 120.0
-_MAX_TRIES_PER_VIEW = 4000
-_IMAGE_MARGIN_PX = 10.0
 _CHUNK_SUBPIXELS = 1 << 18
 _NODE_SPACING_PX = 2.0
 _NEWTON_CHUNK = 1 << 14
-
-Pose = tuple[np.ndarray, np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -59,59 +51,6 @@ class RenderedView:
     corners: np.ndarray
     R_cam_board: np.ndarray
     t_cam_board: np.ndarray
-
-
-@dataclass(frozen=True)
-class SyntheticCapture:
-    """Views of one board taken by one camera whose true intrinsics are known."""
-
-    camera: CameraModel
-    board: BoardSpec
-    views: tuple[RenderedView, ...]
-
-
-@dataclass(frozen=True)
-class SyntheticStereoCapture:
-    """Synchronized views from a stereo rig: ``x_right = R_right_left @ x_left + t_right_left``.
-
-    ``bumped_pairs`` lists the (0-based) pairs in which the right camera was knocked; the
-    rig above is the un-bumped one, and the right views hold the poses actually rendered.
-    """
-
-    left: SyntheticCapture
-    right: SyntheticCapture
-    R_right_left: np.ndarray
-    t_right_left: np.ndarray
-    bumped_pairs: tuple[int, ...] = ()
-
-
-# --- cameras and boards of the seed paper and of the tests --------------------------------
-def default_paper_camera() -> CameraModel:
-    """The seed paper's camera (its Table 2), 640x480.
-
-    The paper's principal point (375, 342) is implausible for a 640x480 sensor; a point near
-    the centre is used instead.
-    """
-    return CameraModel(
-        485.46, 483.79, 318.5, 243.2, 0.0,
-        np.array([-0.02218, 0.02358, 0.00461, -0.00204, 0.0]), (640, 480),
-    )
-
-
-def default_wide_camera() -> CameraModel:
-    """A 640x480 wide-angle camera (about 108 x 84 degrees) with strong barrel distortion.
-
-    ``k3`` is chosen so that the distortion stays invertible beyond the image corners.
-    """
-    return CameraModel(
-        330.0, 330.0, 321.7, 238.9, 0.0,
-        np.array([-0.30, 0.09, 0.0008, -0.0005, -0.008]), (640, 480),
-    )
-
-
-def paper_board() -> BoardSpec:
-    """The seed paper's board: 9x9 inner corners, 20 mm squares."""
-    return BoardSpec(9, 9, 0.02)
 
 
 # --- rendering ----------------------------------------------------------------------------
@@ -249,7 +188,7 @@ def _board_pixel_box(
     bounding box of its projected outline, or the whole image when the outline does not
     project cleanly (part of the board behind the camera or beyond the lens's field)."""
     width, height = camera.image_size
-    X = _quiet_zone_outline(board, margin_squares, n=32) @ R.T + t
+    X = quiet_zone_outline(board, margin_squares, n=32) @ R.T + t
     if np.all(X[:, 2] > 1e-6):
         xn = X[:, :2] / X[:, 2:3]
         uv = camera.normalized_to_pixels(distort(xn, camera.dist))
@@ -363,8 +302,8 @@ def render_checkerboard(
     return RenderedView(image_u8, corners, R.copy(), t.copy())
 
 
-# --- poses --------------------------------------------------------------------------------
-def _quiet_zone_outline(board: BoardSpec, margin_squares: float, n: int = 16) -> np.ndarray:
+# --- the board's outline -------------------------------------------------------------------
+def quiet_zone_outline(board: BoardSpec, margin_squares: float, n: int = 16) -> np.ndarray:
     """Points along the outer edge of the board's quiet zone, shape (4 * n, 3)."""
     sq = board.square_m
     q = margin_squares * sq
@@ -374,317 +313,3 @@ def _quiet_zone_outline(board: BoardSpec, margin_squares: float, n: int = 16) ->
     xs = np.concatenate([x0 + a * (x1 - x0), np.full(n, x1), x1 - a * (x1 - x0), np.full(n, x0)])
     ys = np.concatenate([np.full(n, y0), y0 + a * (y1 - y0), np.full(n, y1), y1 - a * (y1 - y0)])
     return np.column_stack([xs, ys, np.zeros(4 * n)])
-
-
-def _board_fits(camera: CameraModel, outline: np.ndarray, R: np.ndarray, t: np.ndarray) -> bool:
-    """Whether the whole board faces the camera, in front of it and inside the image with
-    a margin, where the lens distortion is still invertible."""
-    if R[:, 2] @ t <= 0:  # the camera would see the back of the board
-        return False
-    X = outline @ R.T + t
-    if np.any(X[:, 2] <= 1e-3):
-        return False
-    xn = X[:, :2] / X[:, 2:3]
-    uv = camera.normalized_to_pixels(distort(xn, camera.dist))
-    width, height = camera.image_size
-    m = _IMAGE_MARGIN_PX
-    if not (np.all(uv >= m) and np.all(uv[:, 0] <= width - 1 - m)
-            and np.all(uv[:, 1] <= height - 1 - m)):
-        return False
-    # A ray far outside the field of view can fold back into the image through the
-    # distortion polynomial; the round trip catches it.
-    return bool(np.abs(camera.undistort_normalized(uv) - xn).max() < 1e-6)
-
-
-def _rot_z(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _sample_poses(
-    camera: CameraModel,
-    board: BoardSpec,
-    n_views: int,
-    rng: np.random.Generator,
-    *,
-    distance_range: tuple[float, float] | None,
-    max_tilt_deg: float,
-    fill: tuple[float, float],
-    margin_squares: float,
-    accept: Callable[[int, np.ndarray, np.ndarray], bool] | None = None,
-) -> list[Pose]:
-    """Rejection-sample one pose per view; ``accept(i, R, t)`` adds a caller's condition."""
-    if n_views < 1:
-        raise CourtsideError(f"need at least one view, got n_views={n_views}")
-    if not (0 < fill[0] <= fill[1]):
-        raise CourtsideError(f"fill must be (low, high) with 0 < low <= high, got {fill}")
-    if distance_range is not None and not (0 < distance_range[0] <= distance_range[1]):
-        raise CourtsideError(f"distance_range must be (near, far) metres, got {distance_range}")
-    width, _ = camera.image_size
-    outline = _quiet_zone_outline(board, margin_squares)
-    sq = board.square_m
-    longest_m = (max(board.cols, board.rows) + 1) * sq
-    centre_board = np.array([(board.cols - 1) * sq / 2, (board.rows - 1) * sq / 2, 0.0])
-    half_w_m = (board.cols + 1 + 2 * margin_squares) * sq / 2
-    half_h_m = (board.rows + 1 + 2 * margin_squares) * sq / 2
-    max_tilt = np.radians(max_tilt_deg)
-    # The tilt directions are spread evenly around the circle so that no two views share
-    # one plane orientation: Zhang's closed form needs that variety.
-    psi0 = rng.uniform(0.0, 2.0 * np.pi)
-    poses: list[Pose] = []
-    for i in range(n_views):
-        for _ in range(_MAX_TRIES_PER_VIEW):
-            psi = psi0 + 2.0 * np.pi * (i + rng.uniform(-0.3, 0.3)) / n_views
-            theta = max_tilt * rng.uniform(0.25, 1.0)
-            gamma = np.radians(rng.uniform(-30.0, 30.0))
-            axis = np.array([-np.sin(psi), np.cos(psi), 0.0])
-            R = rotation_from_rvec(theta * axis) @ _rot_z(gamma)
-            if distance_range is None:
-                Z = camera.fx * longest_m / (rng.uniform(*fill) * width)
-            else:
-                Z = rng.uniform(*distance_range)
-            hu = (abs(np.cos(gamma)) * half_w_m + abs(np.sin(gamma)) * half_h_m) * camera.fx / Z
-            hv = (abs(np.sin(gamma)) * half_w_m + abs(np.cos(gamma)) * half_h_m) * camera.fy / Z
-            uv_centre = [_uniform_or_middle(rng, hu, camera.image_size[0]),
-                         _uniform_or_middle(rng, hv, camera.image_size[1])]
-            xn = camera.undistort_normalized(np.array([uv_centre]))[0]
-            t = Z * np.array([xn[0], xn[1], 1.0]) - R @ centre_board
-            if _board_fits(camera, outline, R, t) and (accept is None or accept(i, R, t)):
-                poses.append((R, t))
-                break
-        else:
-            raise CourtsideError(
-                f"could not place the board fully inside the image for view {i + 1} after "
-                f"{_MAX_TRIES_PER_VIEW} tries; lower fill {fill}, max_tilt_deg {max_tilt_deg} "
-                f"or margin_squares {margin_squares}, or check the distance range and the rig"
-            )
-    return poses
-
-
-def _uniform_or_middle(rng: np.random.Generator, half: float, size: int) -> float:
-    lo, hi = _IMAGE_MARGIN_PX + half, size - 1 - _IMAGE_MARGIN_PX - half
-    return float(rng.uniform(lo, hi)) if hi > lo else (size - 1) / 2.0
-
-
-def random_board_poses(
-    camera: CameraModel,
-    board: BoardSpec,
-    n_views: int,
-    rng: np.random.Generator,
-    *,
-    distance_range: tuple[float, float] | None = None,
-    max_tilt_deg: float = 45.0,
-    fill: tuple[float, float] = (0.25, 0.6),
-    margin_squares: float = 1.0,
-) -> list[Pose]:
-    """Draw varied board poses in which the whole board is well inside the image.
-
-    The board's x axis points roughly to the image right and its y axis down (in-plane
-    rotation within +-30 degrees, so the orientation stays unambiguous); it is tilted by
-    up to ``max_tilt_deg`` about an axis in its plane, the tilt directions spread evenly
-    over the views, and its centre is put at a random image position.
-
-    Parameters
-    ----------
-    camera : CameraModel
-    board : BoardSpec
-    n_views : int
-    rng : numpy Generator
-    distance_range : (float, float), optional
-        Depth of the board centre in metres; by default it follows from ``fill``.
-    max_tilt_deg : float
-    fill : (float, float)
-        Range of the board's longer side (its squares) as a fraction of the image width.
-    margin_squares : float
-        Width of the quiet zone that must be in the image too, in squares.
-
-    Returns
-    -------
-    list of (R, t)
-        ``R`` shape (3, 3), ``t`` shape (3,): ``x_cam = R @ x_board + t``. The board and its
-        quiet zone lie in front of the camera, at least 10 px inside the image.
-
-    Raises
-    ------
-    CourtsideError
-        If no valid pose is found after many tries (board too big for the image).
-    """
-    return _sample_poses(camera, board, n_views, rng, distance_range=distance_range,
-                         max_tilt_deg=max_tilt_deg, fill=fill, margin_squares=margin_squares)
-
-
-# --- captures -----------------------------------------------------------------------------
-def render_capture(
-    camera: CameraModel,
-    board: BoardSpec,
-    n_views: int,
-    *,
-    seed: int,
-    pose_options: Mapping | None = None,
-    **render_kwargs,
-) -> SyntheticCapture:
-    """Render ``n_views`` photographs of ``board`` from random poses (reproducible by seed).
-
-    ``pose_options`` go to :func:`random_board_poses` (``fill``, ``max_tilt_deg``,
-    ``distance_range``); ``render_kwargs`` to :func:`render_checkerboard`.
-    """
-    rng = np.random.default_rng(seed)
-    margin = render_kwargs.get("margin_squares", 1.0)
-    poses = random_board_poses(camera, board, n_views, rng, margin_squares=margin,
-                               **dict(pose_options or {}))
-    views = tuple(render_checkerboard(camera, board, R, t, rng=rng, **render_kwargs)
-                  for R, t in poses)
-    return SyntheticCapture(camera, board, views)
-
-
-def render_stereo_capture(
-    left_camera: CameraModel,
-    right_camera: CameraModel,
-    R_right_left: np.ndarray,
-    t_right_left: np.ndarray,
-    board: BoardSpec,
-    n_views: int,
-    *,
-    seed: int,
-    bumped_pairs: Sequence[int] = (),
-    bump_rotation_deg: float = 2.0,
-    pose_options: Mapping | None = None,
-    **render_kwargs,
-) -> SyntheticStereoCapture:
-    """Render synchronized pairs from a stereo rig, the board fully visible in both views.
-
-    Parameters
-    ----------
-    left_camera, right_camera : CameraModel
-    R_right_left : ndarray, shape (3, 3)
-    t_right_left : ndarray, shape (3,)
-        The true rig, ``x_right = R_right_left @ x_left + t_right_left``.
-    board : BoardSpec
-    n_views : int
-    seed : int
-    bumped_pairs : sequence of int
-        0-based pairs in which the right camera was knocked: turned about its own centre by
-        ``bump_rotation_deg`` about a random axis.
-    pose_options, render_kwargs
-        As for :func:`render_capture`; the fill is measured in the left image.
-
-    Returns
-    -------
-    SyntheticStereoCapture
-    """
-    bumped = tuple(sorted({int(i) for i in bumped_pairs}))
-    if any(not 0 <= i < n_views for i in bumped):
-        raise CourtsideError(f"bumped pairs {bumped} must lie in 0..{n_views - 1}")
-    rng = np.random.default_rng(seed)
-    R_rl = np.asarray(R_right_left, float).reshape(3, 3)
-    t_rl = np.asarray(t_right_left, float).reshape(3)
-    bumps = {}
-    for i in bumped:
-        axis = rng.normal(size=3)
-        bumps[i] = rotation_from_rvec(np.radians(bump_rotation_deg) * axis / np.linalg.norm(axis))
-    margin = render_kwargs.get("margin_squares", 1.0)
-    outline = _quiet_zone_outline(board, margin)
-
-    def right_pose(i: int, R: np.ndarray, t: np.ndarray) -> Pose:
-        R_r, t_r = R_rl @ R, R_rl @ t + t_rl
-        if i in bumps:
-            R_r, t_r = bumps[i] @ R_r, bumps[i] @ t_r
-        return R_r, t_r
-
-    def visible_right(i: int, R: np.ndarray, t: np.ndarray) -> bool:
-        return _board_fits(right_camera, outline, *right_pose(i, R, t))
-
-    options = {"distance_range": None, "max_tilt_deg": 45.0, "fill": (0.25, 0.6),
-               **dict(pose_options or {})}
-    poses = _sample_poses(left_camera, board, n_views, rng, margin_squares=margin,
-                          accept=visible_right, **options)
-    left_views, right_views = [], []
-    for i, (R, t) in enumerate(poses):
-        left_views.append(render_checkerboard(left_camera, board, R, t, rng=rng, **render_kwargs))
-        right_views.append(render_checkerboard(right_camera, board, *right_pose(i, R, t),
-                                               rng=rng, **render_kwargs))
-    return SyntheticStereoCapture(
-        SyntheticCapture(left_camera, board, tuple(left_views)),
-        SyntheticCapture(right_camera, board, tuple(right_views)),
-        R_rl.copy(), t_rl.copy(), bumped,
-    )
-
-
-def relative_pose_error_deg(stereo: SyntheticStereoCapture, pair: int) -> float:
-    """Angle in degrees between the rig's rotation and the one rendered in ``pair``."""
-    R_l = stereo.left.views[pair].R_cam_board
-    R_r = stereo.right.views[pair].R_cam_board
-    return float(np.degrees(rotation_angle(R_r @ R_l.T @ stereo.R_right_left.T)))
-
-
-# --- files --------------------------------------------------------------------------------
-def _capture_dict(capture: SyntheticCapture, names: Sequence[str]) -> dict:
-    cam = capture.camera
-    return {
-        "image_size": list(cam.image_size),
-        "camera_matrix": cam.K.tolist(),
-        "dist_coeffs": cam.dist.tolist(),
-        "views": [
-            {"image": name, "R": v.R_cam_board.tolist(), "t": v.t_cam_board.tolist(),
-             "corners": v.corners.tolist()}
-            for name, v in zip(names, capture.views, strict=True)
-        ],
-    }
-
-
-def _write_images(capture: SyntheticCapture, folder: Path, prefix: str) -> list[Path]:
-    paths = []
-    for i, view in enumerate(capture.views, start=1):
-        path = folder / f"{prefix}{i:02d}.png"
-        if not cv2.imwrite(str(path), view.image):
-            raise CourtsideError(f"could not write {path}; check that the folder is writable")
-        paths.append(path)
-    return paths
-
-
-def write_capture(
-    capture: SyntheticCapture, folder: str | Path, prefix: str = "view"
-) -> list[Path]:
-    """Write the views as ``{prefix}01.png``, ``{prefix}02.png`` ... and
-    ``ground_truth.json`` (format ``courtside.synthetic-capture/1``) into ``folder``.
-
-    Returns
-    -------
-    list of Path
-        The image files, in view order.
-    """
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = _write_images(capture, folder, prefix)
-    doc = {"format": "courtside.synthetic-capture/1", "board": capture.board.to_dict(),
-           **_capture_dict(capture, [p.name for p in paths])}
-    (folder / "ground_truth.json").write_text(json.dumps(doc, indent=1))
-    return paths
-
-
-def write_stereo_capture(
-    stereo: SyntheticStereoCapture, folder: str | Path
-) -> tuple[list[Path], list[Path]]:
-    """Write ``left01.png`` ..., ``right01.png`` ... and ``ground_truth.json`` (format
-    ``courtside.synthetic-stereo/1``, with the true rig and the bumped pairs, 0-based).
-
-    Returns
-    -------
-    (list of Path, list of Path)
-        The left and the right image files, in pair order.
-    """
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    left = _write_images(stereo.left, folder, "left")
-    right = _write_images(stereo.right, folder, "right")
-    doc = {
-        "format": "courtside.synthetic-stereo/1",
-        "board": stereo.left.board.to_dict(),
-        "R_right_left": stereo.R_right_left.tolist(),
-        "t_right_left": stereo.t_right_left.tolist(),
-        "bumped_pairs": list(stereo.bumped_pairs),
-        "left": _capture_dict(stereo.left, [p.name for p in left]),
-        "right": _capture_dict(stereo.right, [p.name for p in right]),
-    }
-    (folder / "ground_truth.json").write_text(json.dumps(doc, indent=1))
-    return left, right

@@ -180,7 +180,7 @@ class RallyRenderer:
         returns the number of frames."""
         from pathlib import Path
 
-        from ..files.json_files import write_json
+        from ..files.json_writing import write_json
 
         root = Path(folder)
         for pc in self.rig.cameras:

@@ -10,7 +10,7 @@ that is 14 mm of compression and a 27 mm patch, of the size that slow-motion foo
 bounces shows. ``contact_radius_m`` in :func:`call_bounce` overrides the model.
 
 The margin is the signed distance in metres from the footprint to the outside edge of the
-nearest relevant line, positive inside the court (DESIGN.md). Its uncertainty is the bounce
+nearest relevant line, positive inside the court (docs/design.md). Its uncertainty is the bounce
 point's covariance projected on that line's normal; the confidence is the probability that
 the call is right under a Gaussian error, ``Phi(|margin| / sigma)``.
 """

@@ -1,6 +1,6 @@
 """Tennis ball flight and bounce: gravity, aerodynamic drag, Magnus lift, rigid-ball bounce.
 
-Court frame (see DESIGN.md): x along the court, y across, z up, metres and seconds. The
+Court frame (see docs/design.md): x along the court, y across, z up, metres and seconds. The
 ball's centre is at height ``z = radius`` when its bottom touches the ground.
 
 Flight
@@ -106,18 +106,35 @@ def acceleration(
         ``a = -g z_hat - k C_D |v| v + k C_L |v|^2 (w_hat x v_hat)``, ``k = rho A / 2m``.
     """
     v = np.asarray(v, dtype=float)
-    w = np.broadcast_to(np.asarray(w, dtype=float), v.shape)
-    speed = np.linalg.norm(v, axis=-1, keepdims=True)
-    spin = np.linalg.norm(w, axis=-1, keepdims=True)
+    w = np.asarray(w, dtype=float)
+    if w.shape != v.shape:
+        w = np.broadcast_to(w, v.shape)
+    speed = _norm(v)
+    spin = _norm(w)
     k = params.k_aero
     cd = params.drag_cd * np.asarray(drag_scale, dtype=float)[..., None]
     a = -k * cd * speed * v
     # k C_L |v|^2 (w x v) / (|w| |v|) with C_L = S / (1 + 2S), S = r|w|/|v|
     #   = k r |v| (w x v) / (|v| + 2 r |w|): finite as w -> 0 and as v -> 0.
     denom = np.maximum(speed + 2.0 * params.radius * spin, 1e-12)
-    a = a + (k * params.lift_scale * params.radius) * np.cross(w, v) * (speed / denom)
+    a = a + (k * params.lift_scale * params.radius) * _cross(w, v) * (speed / denom)
     a[..., 2] -= GRAVITY
     return a
+
+
+# The trajectory fit integrates the flight over many small batches, so the two helpers
+# below skip the generic overhead of np.linalg.norm and np.cross; they compute the same
+# sums, products and differences in the same order, hence the same numbers.
+def _norm(x: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis, kept: shape (..., 1)."""
+    return np.sqrt(np.add.reduce(x * x, axis=-1, keepdims=True))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis of two arrays of one shape (..., 3)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def lift_coefficient(speed: np.ndarray, spin: np.ndarray, radius: float = BALL_RADIUS):

@@ -4,7 +4,7 @@ Streaming: frames are read, searched for the ball and dropped one pair at a time
 stays flat however long the rally is; only the 3D points are kept. Then the track is split
 at bounces and hits (:mod:`.segments`), each flight is fitted with the physics model
 (:mod:`.trajectory_fit`), each bounce placed where the incoming and outgoing fits meet the
-ground, and called against the court (:mod:`.line_call`).
+ground (:mod:`.bounce_location`), and called against the court (:mod:`.line_call`).
 """
 
 from __future__ import annotations
@@ -19,12 +19,13 @@ from ..errors import CourtsideError
 from ..geometry.rig import Rig
 from ..progress import Cancelled, Progress, check, report
 from .association import StereoAssociator
+from .bounce_location import bounce_point
 from .detection import BallDetector, DetectorConfig
 from .line_call import LineCall, call_bounce
 from .physics import BALL_RADIUS
 from .segments import find_events, split
 from .sync import SyncReport, pair_by_slot
-from .trajectory_fit import bounce_point, fit_segment
+from .trajectory_fit import fit_segment
 
 BATCH_FRAMES = 32    # frame pairs associated per vectorized batch (~0.1 s at 340 fps)
 POINT_SIGMA_M = 0.01  # prior 3D point noise for the flight fits, refined by the fit's RMS

@@ -4,7 +4,7 @@ A bounce is where the height reaches a minimum near the ground while the vertica
 turns from down to up; a hit is where the velocity along the court reverses (the racket).
 Both are found on the raw points with a short smoothing window, then the segments between
 them are fitted with the flight model, and each bounce is placed where the incoming and the
-outgoing fits meet the ground (:func:`.trajectory_fit.bounce_point`).
+outgoing fits meet the ground (:func:`.bounce_location.bounce_point`).
 """
 
 from __future__ import annotations

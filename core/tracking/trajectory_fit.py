@@ -1,12 +1,12 @@
 """Fit the physics model to one flight segment of triangulated ball positions.
 
 A segment is the stretch of a track between two ground contacts (or a racket hit). The
-model is :func:`courtside.core.tracking.physics.acceleration` integrated from ``(p0, v0)`` at the
-segment's first sample time; the unknowns are ``p0``, ``v0`` and optionally the spin ``w0``
-and a drag scale (``C_D = drag_scale * params.drag_cd``). We minimise the whitened residual
+model is :func:`courtside.core.tracking.physics.acceleration` integrated from ``(p0, v0)`` at
+the segment's first sample time (:func:`courtside.core.tracking.propagation.propagate`); the
+unknowns are ``p0``, ``v0`` and optionally the spin ``w0`` and a drag scale
+(``C_D = drag_scale * params.drag_cd``). We minimise the whitened residual
 ``L_i^-1 (x(t_i) - x_i)`` (``C_i = L_i L_i^T``) with ``scipy.optimize.least_squares``; the
-model is integrated by a fixed-step RK4 that steps through all sample times in one pass and
-is vectorized over a batch of parameter vectors, so the finite-difference Jacobian costs one
+propagation is batched over parameter vectors, so the finite-difference Jacobian costs one
 batched integration. The parameter covariance is ``(J^T J)^-1`` of the whitened problem
 (the measurement covariance is taken as known, not rescaled by the residual).
 
@@ -14,11 +14,9 @@ Spin about the flight direction makes no Magnus force, so a segment cannot see i
 spin is constrained perpendicular to the starting velocity (two coordinates in a fixed
 basis ``spin_basis``), which removes that null direction from the problem.
 
-The bounce point is where a fitted flight's centre reaches ``z = radius``. Incoming and
-outgoing fits each give one estimate (the outgoing one extrapolated backwards);
-:func:`bounce_point` merges them by inverse-covariance weighting. The rigid-ball model has
-an instantaneous bounce; a real ball skids a few centimetres during its ~4 ms contact, so the
-two estimates bracket the footprint and their disagreement is reported.
+A fitted flight reaches the ground where its centre is at ``z = radius``
+(:meth:`SegmentFit.ground_contact`); :mod:`courtside.core.tracking.bounce_location` merges
+the incoming and the outgoing flight's contacts into one bounce.
 """
 
 from __future__ import annotations
@@ -28,103 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
-from .physics import DEFAULT_BALL, GRAVITY, BallParams
+from .physics import DEFAULT_BALL, BallParams, acceleration
+from .propagation import propagate
 
-RK4_STEP = 4.0e-3
-"""Largest RK4 step, s. Drag changes the velocity on a ~2 s scale, so the global position
-error of RK4 at this step is below a micrometre over a second of flight."""
 MAX_SPIN = 1000.0
 """Bound on each fitted spin coordinate, rad/s (a heavy topspin forehand: ~500 rad/s)."""
-
-
-# --- integration -----------------------------------------------------------------------------
-def _deriv(y, w, kcd, klr, two_r, g):
-    """d/dt of states y (6, B) with spin w (3, B): components as rows, for speed."""
-    vx, vy, vz = y[3], y[4], y[5]
-    wx, wy, wz = w
-    speed = np.sqrt(vx * vx + vy * vy + vz * vz)
-    spin = np.sqrt(wx * wx + wy * wy + wz * wz)
-    drag = kcd * speed
-    lift = klr * speed / np.maximum(speed + two_r * spin, 1e-12)
-    return np.stack([
-        vx, vy, vz,
-        -drag * vx + lift * (wy * vz - wz * vy),
-        -drag * vy + lift * (wz * vx - wx * vz),
-        -drag * vz + lift * (wx * vy - wy * vx) - g,
-    ])
-
-
-def _rk4_one_way(y0, w, cd, times, params, h_max):
-    """Propagate states y0 (B, 6) from time 0 to the sorted offsets ``times`` (M,), all of
-    one sign, and return (B, M, 6). Same equations as :func:`physics.acceleration`."""
-    out = np.empty((times.size, 6, y0.shape[0]))
-    y = y0.T.copy()
-    wt = np.ascontiguousarray(w.T)
-    k = params.k_aero
-    kcd = k * params.drag_cd * cd
-    klr = k * params.lift_scale * params.radius
-    two_r = 2.0 * params.radius
-    t_prev = 0.0
-    for j, tj in enumerate(times):
-        span = tj - t_prev
-        n = int(np.ceil(abs(span) / h_max - 1e-9))
-        if n > 0:
-            h = span / n
-            for _ in range(n):
-                k1 = _deriv(y, wt, kcd, klr, two_r, GRAVITY)
-                k2 = _deriv(y + 0.5 * h * k1, wt, kcd, klr, two_r, GRAVITY)
-                k3 = _deriv(y + 0.5 * h * k2, wt, kcd, klr, two_r, GRAVITY)
-                k4 = _deriv(y + h * k3, wt, kcd, klr, two_r, GRAVITY)
-                y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        out[j] = y
-        t_prev = tj
-    return out.transpose(2, 0, 1)
-
-
-def propagate(
-    p0: np.ndarray,
-    v0: np.ndarray,
-    w0: np.ndarray,
-    t0: float,
-    t: np.ndarray,
-    params: BallParams = DEFAULT_BALL,
-    *,
-    drag_scale: np.ndarray | float = 1.0,
-    h_max: float = RK4_STEP,
-) -> np.ndarray:
-    """Fixed-step RK4 flight from ``t0`` to every time in ``t``, batched over B balls.
-
-    Parameters
-    ----------
-    p0, v0, w0 : ndarray, shape (B, 3) or (3,)
-        Position, velocity and spin at ``t0``.
-    t0 : float
-    t : ndarray, shape (M,)
-        Times, any order, before or after ``t0``.
-    params : BallParams
-    drag_scale : float or ndarray, shape (B,)
-    h_max : float
-        Largest step, s.
-
-    Returns
-    -------
-    ndarray, shape (B, M, 6)
-        ``[x, y, z, vx, vy, vz]`` at each time (no ground contact is applied).
-    """
-    p0 = np.atleast_2d(np.asarray(p0, float))
-    v0 = np.atleast_2d(np.asarray(v0, float))
-    b = max(p0.shape[0], v0.shape[0])
-    y0 = np.concatenate([np.broadcast_to(p0, (b, 3)), np.broadcast_to(v0, (b, 3))], axis=1)
-    w = np.broadcast_to(np.atleast_2d(np.asarray(w0, float)), (b, 3))
-    cd = np.broadcast_to(np.asarray(drag_scale, float), (b,))
-    dt = np.asarray(t, float).reshape(-1) - float(t0)
-    out = np.empty((b, dt.size, 6))
-    for sign in (1.0, -1.0):
-        sel = np.flatnonzero(dt >= 0) if sign > 0 else np.flatnonzero(dt < 0)
-        if sel.size:
-            order = sel[np.argsort(sign * dt[sel])]
-            out[:, order] = _rk4_one_way(y0, w, cd, dt[order], params, h_max)
-    return out
 
 
 # --- results ---------------------------------------------------------------------------------
@@ -278,37 +184,6 @@ class SegmentFit:
         return GroundContact(float(t_c), pos[:2].copy(), cov_xy, var_t)
 
 
-@dataclass(frozen=True)
-class BounceEstimate:
-    """A bounce located from the flights before and after it.
-
-    Attributes
-    ----------
-    t : float
-        Contact time, s.
-    xy : ndarray, shape (2,)
-        Ball centre x, y at the contact, m (the footprint's centre).
-    cov_xy : ndarray, shape (2, 2)
-        Covariance of ``xy``, m^2.
-    incoming, outgoing : GroundContact or None
-        The two estimates that were merged.
-    mahalanobis : float
-        Distance between the two estimates in units of their combined sigma (NaN with one).
-    """
-
-    t: float
-    xy: np.ndarray
-    cov_xy: np.ndarray
-    incoming: GroundContact | None = None
-    outgoing: GroundContact | None = None
-    mahalanobis: float = float("nan")
-
-    @property
-    def sigma_m(self) -> np.ndarray:
-        """Standard deviations of x and y, m, shape (2,)."""
-        return np.sqrt(np.diag(self.cov_xy))
-
-
 # --- fitting ---------------------------------------------------------------------------------
 def _unpack(thetas, model, w_fixed, cd_fixed, basis):
     thetas = np.atleast_2d(thetas)
@@ -346,13 +221,13 @@ def _spin_guess(coef: np.ndarray, s: np.ndarray, params: BallParams) -> np.ndarr
     speed = float(np.linalg.norm(v))
     if speed < 1e-3:
         return np.zeros(3)
-    k = params.k_aero
-    a_m = coef[2] + np.array([0.0, 0.0, GRAVITY]) + k * params.drag_cd * speed * v
+    # What the model without spin (gravity and drag) leaves of the parabola's acceleration.
+    a_m = coef[2] - acceleration(v, np.zeros(3), params)
     a_m = a_m - (a_m @ v) * v / speed**2
     axis = np.cross(v, a_m)
     if np.linalg.norm(axis) < 1e-12:
         return np.zeros(3)
-    c_l = min(float(np.linalg.norm(a_m)) / (k * params.lift_scale * speed**2), 0.45)
+    c_l = min(float(np.linalg.norm(a_m)) / (params.k_aero * params.lift_scale * speed**2), 0.45)
     spin = min(c_l / (1.0 - 2.0 * c_l) * speed / params.radius, 0.9 * MAX_SPIN)
     return spin * axis / np.linalg.norm(axis)
 
@@ -473,49 +348,3 @@ def fit_segment(
         model=model, t_end=float(t[-1]), drag_scale=float(cd[0]), params=params,
         n_points=int(t.size), spin_basis=basis,
     )
-
-
-def bounce_point(
-    incoming: SegmentFit | None,
-    outgoing: SegmentFit | None,
-    radius: float | None = None,
-) -> BounceEstimate:
-    """Locate a bounce from the fitted flights before and after it.
-
-    Each fit is followed to where the ball's centre is at ``z = radius`` (the incoming one
-    forward, the outgoing one backward); the two contacts are merged by inverse-covariance
-    weighting, ``C = (C_in^-1 + C_out^-1)^-1``, ``xy = C (C_in^-1 xy_in + C_out^-1 xy_out)``,
-    and likewise the times with their variances.
-
-    Parameters
-    ----------
-    incoming, outgoing : SegmentFit or None
-        The flights before and after the bounce; one may be missing.
-    radius : float, optional
-        Ball radius, m (the fits' ``params.radius`` by default).
-
-    Returns
-    -------
-    BounceEstimate
-
-    Raises
-    ------
-    ValueError
-        When neither flight reaches the ground.
-    """
-    c_in = incoming.ground_contact(radius, side="after") if incoming is not None else None
-    c_out = outgoing.ground_contact(radius, side="before") if outgoing is not None else None
-    contacts = [c for c in (c_in, c_out) if c is not None]
-    if not contacts:
-        raise ValueError("neither flight reaches the ground: no bounce to locate")
-    if len(contacts) == 1:
-        c = contacts[0]
-        return BounceEstimate(c.t, c.xy, c.cov_xy, c_in, c_out)
-    infos = [np.linalg.inv(c.cov_xy + 1e-18 * np.eye(2)) for c in contacts]
-    cov = np.linalg.inv(infos[0] + infos[1])
-    xy = cov @ (infos[0] @ contacts[0].xy + infos[1] @ contacts[1].xy)
-    wt = np.array([1.0 / max(c.var_t, 1e-18) for c in contacts])
-    t_c = float(np.sum(wt * np.array([c.t for c in contacts])) / np.sum(wt))
-    d = contacts[0].xy - contacts[1].xy
-    maha = float(np.sqrt(d @ np.linalg.solve(contacts[0].cov_xy + contacts[1].cov_xy, d)))
-    return BounceEstimate(t_c, xy, cov, c_in, c_out, maha)

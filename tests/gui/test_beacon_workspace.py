@@ -139,10 +139,10 @@ GL_CHILD = textwrap.dedent("""
     from PySide6.QtGui import QGuiApplication
     from PySide6.QtWidgets import QApplication
     app = QApplication(sys.argv)
-    from core.beacons import RunSpec
-    from app.beacons.model import run_networks
-    from app.beacons.workspace import describe
-    from widgets.network_view import NetworkView, NetworkPicture
+    from courtside.core.beacons import RunSpec
+    from courtside.app.beacons.view_model import run_networks
+    from courtside.app.beacons.workspace import describe
+    from courtside.widgets.network_view import NetworkView, NetworkPicture
     spec = RunSpec("hierarchy", 200, 20, 15, dim=3, side=50, seed=3)
     b = run_networks([spec])
     r = b.runs["hierarchy"]

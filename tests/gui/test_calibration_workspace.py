@@ -229,3 +229,88 @@ def test_a_video_that_cannot_be_read_is_refused(qtbot, window, tmp_path):
     bad.write_bytes(b"RIFF not really a video")
     assert window.cal.capture_page.add_video_frames(str(bad), 5) == 0
     assert window.errors and "video" in window.errors[-1][1].lower()
+
+
+@pytest.fixture(scope="module")
+def left_views(pair_folder):
+    """The left camera's rendered views of the stereo capture, each with its detection."""
+    from courtside.core.board.detection import detect_corners
+    from courtside.core.files.images import read_gray
+
+    out = []
+    for path in sorted(pair_folder.glob("left*.png")):
+        image = read_gray(path)
+        out.append((image, detect_corners(image, BOARD, name=path.name)))
+    assert len(out) == 10 and all(d.found for _, d in out)
+    return out
+
+
+def guidance_as_before(board, size, found):
+    """What the capture page computed on the GUI thread before the guidance moved to the
+    worker: a quick default calibration, then core's ranking of the next views."""
+    from courtside.core.calibration.pipeline import calibrate
+    from courtside.core.capture.guidance import suggest_next_view
+
+    res = calibrate(found, board, size, method="default")
+    return suggest_next_view(board, size, camera=res.camera, corners=list(res.corners),
+                             R_cam_board=list(res.R_cam_board),
+                             t_cam_board=list(res.t_cam_board),
+                             sigma_px=float(np.std(np.concatenate(res.residuals))))
+
+
+def test_the_guidance_after_a_capture_runs_on_the_worker(qtbot, window, left_views):
+    page = window.cal.capture_page
+    window.cal.model.set_board(BOARD)
+    cam = window.cal.model.camera("left")
+    for image, det in left_views[:-1]:
+        cam.detections[cam.add(det.image, image)] = det
+    window.cal.model.viewsChanged.emit()
+    with qtbot.waitSignal(page.guidance_runner.ready, timeout=60_000):
+        page.update_guidance()
+    runs = page.guidance_runner.runs
+    ticks: list[float] = []
+    timer = QTimer()
+    timer.timeout.connect(lambda: ticks.append(time.perf_counter()))
+    timer.start(10)
+    image, det = left_views[-1]
+    t0 = time.perf_counter()
+    with qtbot.waitSignal(page.guidance_runner.ready, timeout=60_000):
+        page._captured(image, det.corners)     # as the live preview's auto-capture does
+        returned = time.perf_counter() - t0
+        assert page.guidance_runner.running     # the recalibration runs on the worker ...
+    took = time.perf_counter() - t0
+    timer.stop()
+    during = [t for t in ticks if t0 <= t <= t0 + took]
+    assert returned < 0.25 * took, f"the capture waited {returned:.2f} s of {took:.2f} s"
+    assert len(during) > 10                     # ... while the event loop keeps turning
+    assert np.diff([t0, *during]).max() < 0.5
+    assert page.guidance_runner.runs == runs + 1
+    # the advice is what the GUI thread computed before
+    found = [d for d in cam.detections if d is not None and d.found]
+    assert len(found) == 10
+    want = guidance_as_before(BOARD, cam.size, found)
+    assert page.guidance.advice == want.advice
+    assert np.allclose(page.guidance.best.outline, want.best.outline)
+    assert page.panel.advice.text() == want.advice
+    assert "Tilts" in page.panel.tilts.text() and "known once" not in page.panel.tilts.text()
+
+
+def test_captures_during_a_recalibration_are_coalesced_into_one_more(qtbot, window,
+                                                                    left_views):
+    page = window.cal.capture_page
+    window.cal.model.set_board(BOARD)
+    cam = window.cal.model.camera("left")
+    for image, det in left_views[:5]:
+        cam.detections[cam.add(det.image, image)] = det
+    qtbot.waitUntil(lambda: not page.guidance_runner.running, timeout=60_000)
+    runs = page.guidance_runner.runs
+    shown = []
+    page.guidance_runner.ready.connect(shown.append)
+    for image, det in left_views[5:9]:        # four captures in quick succession
+        page._captured(image, det.corners)
+    qtbot.waitUntil(lambda: not page.guidance_runner.running and bool(shown), timeout=60_000)
+    assert page.guidance_runner.runs == runs + 2     # the first, then one with the latest
+    assert len(shown) == 1
+    found = [d for d in cam.detections if d is not None and d.found]
+    assert len(found) == 9
+    assert page.guidance.advice == guidance_as_before(BOARD, cam.size, found).advice

@@ -15,7 +15,8 @@ from PySide6.QtWidgets import QApplication, QTableWidgetSelectionRange, QWidget
 from courtside.core.board.detection import detect_corners
 from courtside.core.board.spec import BoardSpec
 from courtside.widgets.blend_view import BlendView
-from courtside.widgets.image_view import ImageView, clip_line
+from courtside.widgets.image_view import ImageView
+from courtside.widgets.overlay_items import clip_line
 from courtside.widgets.parameter_table import HIGHLIGHT_BACKGROUND, ParameterTable
 from courtside.widgets.thumbnail_strip import ThumbnailStrip
 

@@ -25,8 +25,10 @@ from courtside.widgets.board_3d_view import (
     camera_to_display,
 )
 from courtside.widgets.heatmap import HeatmapView
-from courtside.widgets.residual_plot import ResidualScatter, short_view_labels
+from courtside.widgets.residual_plot import ResidualScatter
 from courtside.widgets.rms_bars import WARNING_COLOURS, ViewRmsBars
+from courtside.widgets.style import PALETTE, view_colour
+from courtside.widgets.view_labels import short_view_labels
 from tests.gui.helpers import run_gl_child
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -109,6 +111,24 @@ def posed_boards(n: int = 6, seed: int = 3) -> list[np.ndarray]:
         t = np.array([rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(0.45, 0.75)])
         boards.append(grid @ (rz @ ry @ rx).T + t)
     return boards
+
+
+# -------------------------------------------------------------------- palette
+def test_the_app_and_the_report_share_one_palette():
+    from matplotlib import colormaps
+    from matplotlib.colors import to_hex
+
+    from courtside.core.report import figures
+
+    assert PALETTE.views == figures.VIEW_COLOURS                   # one file, two readers
+    assert dict(PALETTE.methods) == figures.METHOD_COLOURS
+    assert dict(PALETTE.methods_flagged) == figures.FLAGGED_COLOURS
+    assert (PALETTE.limit, PALETTE.difference_map) == (figures.LIMIT_COLOUR,
+                                                        figures.DIFFERENCE_MAP)
+    # the views keep matplotlib's tab20, as the report's figures always had them
+    assert list(PALETTE.views) == [to_hex(colormaps["tab20"](i)) for i in range(20)]
+    assert view_colour(21).name() == PALETTE.views[1]
+    assert WARNING_COLOURS["refined"] == PALETTE.methods_flagged["refined"]
 
 
 # ------------------------------------------------------------ residual scatter
@@ -307,7 +327,7 @@ GL_CHILD = textwrap.dedent("""
     from PySide6.QtWidgets import QApplication
 
     app = QApplication(sys.argv)
-    from widgets.board_3d_view import Board3DView
+    from courtside.widgets.board_3d_view import Board3DView
 
     data = np.load(sys.argv[1])
     boards = [data[k] for k in sorted(data.files)]

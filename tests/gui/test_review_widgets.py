@@ -23,8 +23,10 @@ from PySide6.QtWidgets import QApplication, QWidget
 
 from courtside.core.court.model import KEYPOINTS, court_lines
 from courtside.widgets.bounce_closeup import TOO_CLOSE_TEXT, BounceCloseupView
+from courtside.widgets.closeup_ground import EDGE_COLOUR
 from courtside.widgets.court_3d_view import FALLBACK_NOTE, PRESETS, Court3DView
 from courtside.widgets.health_strip import LEGEND, HealthStrip
+from courtside.widgets.style import PALETTE
 from tests.gui.helpers import run_gl_child
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -139,8 +141,8 @@ def test_court_view_falls_back_to_top_and_side_views_offscreen(qtbot):
     (x0, x1), (y0, y1) = w.top_plot.getViewBox().viewRange()
     assert x0 < -11.885 and x1 > 11.885 and y0 < -5.485 and y1 > 5.485   # the whole court
     pixels = save_screenshot(w.render_image(), "court3d_fallback")
-    assert count_near(pixels, "#1fb141", tol=20) > 30      # the IN bounce mark
-    assert count_near(pixels, "#e0221b", tol=20) > 30      # the OUT bounce mark
+    assert count_near(pixels, PALETTE.calls["IN"], tol=20) > 30    # the IN bounce mark
+    assert count_near(pixels, PALETTE.calls["OUT"], tol=20) > 30   # the OUT bounce mark
     assert count_near(pixels, "#d7f23c", tol=20) > 30      # the ball now
 
 
@@ -189,7 +191,7 @@ GL_CHILD = textwrap.dedent("""
     from PySide6.QtWidgets import QApplication
 
     app = QApplication(sys.argv)
-    from widgets.court_3d_view import Court3DView
+    from courtside.widgets.court_3d_view import Court3DView
 
     d = np.load(sys.argv[1])
     lines = [d[k] for k in sorted(f for f in d.files if f.startswith("line"))]
@@ -224,16 +226,16 @@ def test_court_view_renders_in_3d_under_xvfb(xvfb, tmp_path):
     run_gl_child(xvfb, GL_CHILD, data, scene_png, widget_png)
     pixels = rgb_array(QImage(str(scene_png)))
     assert pixels.std() > 10.0
-    assert count_near(pixels, "#3b6aa0", tol=6) > 20000     # the blue court
+    assert count_near(pixels, PALETTE.court_surface, tol=6) > 20000     # the blue court
     assert count_near(pixels, "#ffffff", tol=20) > 2000     # its white lines
-    assert count_near(pixels, "#e0221b", tol=30) > 20       # the OUT bounce mark
+    assert count_near(pixels, PALETTE.calls["OUT"], tol=30) > 20       # the OUT mark
     assert rgb_array(QImage(str(widget_png))).std() > 10.0
 
 
 # ----------------------------------------------------------- bounce close-up
 def closeup_args(margin_mm: float, call: str, too_close: bool, sigma_mm: float) -> dict:
     """A bounce at the near baseline whose footprint is ``margin_mm`` inside its outer edge
-    (the baseline's outer edge is x = -11.885)."""
+    (the baseline's outer edge is x = -11.885, its normal into the court +x)."""
     r = BALL_RADIUS_M
     x = -11.885 - r + margin_mm / 1000.0
     return dict(xy=np.array([x, 1.62]), line="near_baseline", call=call, margin_mm=margin_mm,
@@ -241,7 +243,8 @@ def closeup_args(margin_mm: float, call: str, too_close: bool, sigma_mm: float) 
                 too_close=too_close, footprint_radius_m=r,
                 ellipse_axes_m=np.array([2.45 * sigma_mm, 1.6 * sigma_mm]) / 1000.0,
                 ellipse_angle_rad=0.35, line_polygons=[line.polygon() for line in court_lines()],
-                window_m=0.30, speed_in_kmh=151.6, speed_out_kmh=112.3)
+                window_m=0.30, speed_in_kmh=151.6, speed_out_kmh=112.3,
+                edge_point_m=np.array([-11.885, 1.62]), edge_normal=np.array([1.0, 0.0]))
 
 
 def test_closeup_shows_the_call_footprint_and_margin(qtbot, tmp_path):
@@ -249,10 +252,10 @@ def test_closeup_shows_the_call_footprint_and_margin(qtbot, tmp_path):
     w.set_closeup(**closeup_args(3.2, "IN", too_close=False, sigma_mm=1.1))
     assert w.message is None
     pixels = save_screenshot(w, "bounce_closeup")
-    assert count_near(pixels, "#1a9e3a", tol=10) > 3000           # the IN badge, green
+    assert count_near(pixels, PALETTE.calls["IN"], tol=10) > 3000  # the IN badge, green
     yellow = (pixels[..., 0] > 190) & (pixels[..., 1] > 180) & (pixels[..., 2] < 80)
     assert yellow.sum() > 1500                                     # the footprint
-    assert count_near(pixels, "#ffb000", tol=10) == 0              # no warning
+    assert count_near(pixels, PALETTE.warning, tol=10) == 0        # no warning
     out = tmp_path / "review.png"
     w.render_png(str(out))
     w.render_png(str(out))                                         # replaces it
@@ -264,9 +267,38 @@ def test_too_close_to_call_warns_and_still_shows_the_call(qtbot):
     w = show(qtbot, BounceCloseupView(), (600, 450))
     w.set_closeup(**closeup_args(-1.5, "OUT", too_close=True, sigma_mm=1.2))
     pixels = save_screenshot(w, "bounce_closeup_too_close")
-    assert count_near(pixels, "#ffb000", tol=10) > 5000           # the amber warning
-    assert count_near(pixels, "#d7261e", tol=10) > 3000           # the OUT badge, red
+    assert count_near(pixels, PALETTE.warning, tol=10) > 5000     # the amber warning
+    assert count_near(pixels, PALETTE.calls["OUT"], tol=10) > 3000  # the OUT badge, red
     assert "2σ" in TOO_CLOSE_TEXT
+
+
+def near_mask(pixels: np.ndarray, colour: str, tol: int) -> np.ndarray:
+    target = np.array(QColor(colour).getRgb()[:3])
+    return np.all(np.abs(pixels.astype(int) - target) <= tol, axis=-1)
+
+
+def test_closeup_draws_the_edge_core_gives_and_no_edge_without_one(qtbot):
+    w = show(qtbot, BounceCloseupView(), (600, 450))
+    args = closeup_args(3.2, "IN", too_close=False, sigma_mm=1.1)
+    for normal, side in (([1.0, 0.0], "below"), ([-1.0, 0.0], "above")):
+        # +x into the court is up on the screen: out of court is below the edge; with the
+        # court given on the other side, out of court is above it
+        w.set_closeup(**{**args, "edge_normal": np.array(normal)})
+        pixels = rgb_array(w.grab().toImage())
+        edge_rows = np.flatnonzero(near_mask(pixels[:, :380], EDGE_COLOUR, 8).sum(axis=1) > 100)
+        assert len(edge_rows), "the outer edge is drawn across the view"
+        outside_rows = np.flatnonzero(near_mask(pixels, PALETTE.court_surround, 6).any(axis=1))
+        assert len(outside_rows) > 10
+        if side == "below":
+            assert outside_rows.min() >= edge_rows.min() - 2
+        else:
+            assert outside_rows.max() <= edge_rows.max() + 2
+    w.set_closeup(**{**args, "edge_point_m": None, "edge_normal": None})
+    pixels = rgb_array(w.grab().toImage())
+    assert count_near(pixels, EDGE_COLOUR, tol=8) == 0             # nothing to draw
+    assert count_near(pixels, PALETTE.court_surround, tol=6) == 0
+    with pytest.raises(ValueError, match="together"):
+        w.set_closeup(**{**args, "edge_normal": None})
 
 
 def test_closeup_clear_shows_a_message(qtbot):

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QPoint, QSettings, Qt
+from PySide6.QtCore import QPoint, QRect, QSettings, Qt
 from PySide6.QtGui import QImage
 
-from courtside.app.main_window import MainWindow
+from courtside.app.main_window import SMALLEST_SCREEN, MainWindow
+from courtside.app.review.view_arrangement import stack_views
 from courtside.app.review.workspace import ReviewWorkspace
 from courtside.core.geometry.rig import Rig
 from courtside.core.io import save_rig
@@ -268,3 +269,94 @@ def test_replay_clip_and_3d_scene_exports(qtbot, window, rally, tmp_path):
         mesh = o3d.io.read_triangle_mesh(str(tmp_path / name))
         assert len(mesh.vertices) > 100
     assert not window.errors
+
+
+TASK_BAR_PX = 48     # what a desktop's panel takes from the smallest supported screen
+
+
+def frame_margins(window):
+    return window.frameGeometry().size() - window.geometry().size()
+
+
+def test_a_review_fits_a_1600x1000_screen_and_the_smallest_supported(qtbot, window, rally):
+    root, _ = rally
+    open_rally(qtbot, window, root)
+    ws = window.ws
+    qtbot.wait(50)
+    need = window.minimumSizeHint() + frame_margins(window)
+    assert need.width() <= 1600 and need.height() <= 1000, need
+    assert need.width() <= SMALLEST_SCREEN.width(), need
+    assert need.height() <= SMALLEST_SCREEN.height() - TASK_BAR_PX, need
+    window.resize(2400, 1500)                 # as a bigger monitor left it
+    screen = QRect(0, 0, 1600, 1000)
+    window.fit_to_screen(screen)
+    qtbot.wait(50)
+    assert screen.contains(window.frameGeometry()), window.frameGeometry()
+    for size in (window.size(), window.minimumSizeHint()):   # roomy, and at its smallest
+        window.resize(size)
+        qtbot.wait(50)
+        table = ws.bounces.list
+        assert table.horizontalScrollBar().maximum() == 0, "the bounce table is cut off"
+        raw = ws.bounces.raw
+        panel = ws.bounces.rect()
+        assert raw.cells and raw.height() > 0
+        for cell in raw.cells:                 # every raw frame whole, inside the panel
+            box = QRect(cell.mapTo(ws.bounces, cell.square().topLeft()), cell.square().size())
+            assert box.width() >= 56 and panel.contains(box), box
+    shoot(window, "window_at_its_minimum_size")
+
+
+def shown_px(view) -> float:
+    """Screen pixels of a view that show the image."""
+    rect = view.mapFromScene(view.image_rect()).boundingRect()
+    return float(rect.intersected(view.viewport().rect()).size().width()
+                 * rect.intersected(view.viewport().rect()).size().height())
+
+
+def test_16_9_views_stack_when_side_by_side_would_leave_each_pane_mostly_black(qtbot, window,
+                                                                               rally):
+    from PySide6.QtWidgets import QBoxLayout
+
+    root, _ = rally
+    open_rally(qtbot, window, root)
+    player = window.ws.player
+    assert player.footage_size() == (1280, 720)
+    window.resize(1600, 1000)
+    qtbot.wait(100)
+    pane = player.pair.size()
+    assert pane.width() / pane.height() < 1280 / 720      # the pane is narrower than 16:9
+    assert player.stacked
+    stacked = [shown_px(v) / (v.viewport().width() * v.viewport().height())
+               for v in player.views]
+    stacked_px = sum(shown_px(v) for v in player.views)
+    shoot(player, "player_16x9_stacked")
+    player.pair_layout.setDirection(QBoxLayout.Direction.LeftToRight)   # as it was before
+    qtbot.wait(100)
+    side = [shown_px(v) / (v.viewport().width() * v.viewport().height()) for v in player.views]
+    side_px = sum(shown_px(v) for v in player.views)
+    shoot(player, "player_16x9_side_by_side_before")
+    assert max(side) < 0.5 < min(stacked)       # side by side, most of each view is black
+    assert stacked_px > 1.3 * side_px
+    player.arrange_views()
+    assert player.stacked
+    # a wide, low pane: side by side shows more, so the views go back beside each other
+    window.ws.tabs.hide()
+    window.resize(1600, window.minimumSizeHint().height())
+    qtbot.wait(100)
+    pane = player.pair.size()
+    assert pane.width() / pane.height() > 1280 / 720
+    assert not player.stacked
+    shoot(player, "player_16x9_wide_pane")
+
+
+def test_the_arrangement_follows_the_panes_aspect_against_the_footages():
+    hd, vga = (1280, 720), (640, 480)
+    assert stack_views((900, 600), hd, stacked=False)           # 1.5 < 16:9: stack
+    assert not stack_views((1600, 500), hd, stacked=True)       # 3.2 > 16:9: side by side
+    assert not stack_views((900, 600), vga, stacked=True)       # 1.5 > 4:3: side by side
+    for stacked in (True, False):                               # at the crossover, and
+        assert stack_views((1280, 720), hd, stacked=stacked) is stacked   # near it, the
+        assert stack_views((1250, 720), hd, stacked=stacked) is stacked   # layout stays
+        assert stack_views((1310, 720), hd, stacked=stacked) is stacked
+    # titles above the views take height from both arrangements, more when stacked
+    assert not stack_views((1200, 720), hd, stacked=False, title_px=40)

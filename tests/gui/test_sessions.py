@@ -148,9 +148,9 @@ CHILD = textwrap.dedent("""
     import os, sys, time
     sys.path.insert(0, {root!r})
     os.environ["QT_QPA_PLATFORM"] = "offscreen"
-    from app.main_window import application
+    from courtside.app.main_window import application
     app = application()
-    from app.main import build_window
+    from courtside.app.main import build_window
     w = build_window(demo=False)
     w.ask_recover = lambda rec: False
     w.show()
