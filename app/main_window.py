@@ -77,8 +77,8 @@ class MainWindow(QMainWindow):
         if not restored:
             self.resize(DEFAULT_SIZE)
             self.fit_to_screen(centre=True)
-        elif not self.available_geometry().contains(self.geometry()):
-            self.fit_to_screen()      # left on a bigger screen, or one that is gone
+        else:     # as it was left, unless that was on a bigger screen, or one now gone
+            self.fit_to_screen(allowance=self._saved_frame())
 
     # --- workspaces -----------------------------------------------------------------
     def add_workspace(self, name: str, widget: QWidget) -> None:
@@ -121,6 +121,14 @@ class MainWindow(QMainWindow):
         y = max(area.y(), min(y, area.y() + area.height() - outer.height()))
         self.move(QPoint(x, y))
 
+    def _saved_frame(self) -> QSize:
+        """The frame the window had when its geometry was saved (or a typical one)."""
+        try:
+            w, h = (int(v) for v in self.settings.value("window/frame"))
+        except (TypeError, ValueError):
+            return FRAME_ALLOWANCE
+        return QSize(min(max(w, 0), 200), min(max(h, 0), 200))
+
     def splitters(self) -> dict[str, QSplitter]:
         """The named splitters of the workspaces (their state is remembered)."""
         return {s.objectName(): s for s in self.findChildren(QSplitter) if s.objectName()}
@@ -135,6 +143,9 @@ class MainWindow(QMainWindow):
     def save_layout(self) -> None:
         """Remember the window's geometry and its splitters."""
         self.settings.setValue("window/geometry", self.saveGeometry())
+        if self.isVisible():      # what the window manager adds around it, for next time
+            extra = self.frameGeometry().size() - self.geometry().size()
+            self.settings.setValue("window/frame", [extra.width(), extra.height()])
         for name, splitter in self.splitters().items():
             self.settings.setValue(f"splitters/{name}", splitter.saveState())
         self.settings.sync()

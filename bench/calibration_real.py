@@ -131,7 +131,7 @@ def run_camera(job: tuple[str, str]) -> dict:
     return out
 
 
-def _board_pose(cam_l: CameraModel, cam_r: CameraModel, R: np.ndarray, t: np.ndarray,
+def _pair_residuals(cam_l: CameraModel, cam_r: CameraModel, R: np.ndarray, t: np.ndarray,
                 obj: np.ndarray, uv_l: np.ndarray, uv_r: np.ndarray) -> np.ndarray:
     """The residuals of one pair, shape (2N, 2), with the board pose that fits both views
     best for the given rig (``x_r = R x_l + t``): PnP in the left view, then LM over both."""
@@ -161,7 +161,7 @@ def rig_figures(rig: tuple, obj: np.ndarray, uv_l: list[np.ndarray], uv_r: list[
         The corners of each pair in each view.
     """
     cam_l, cam_r, R, t = rig
-    res = np.concatenate([_board_pose(cam_l, cam_r, R, t, obj, a, b)
+    res = np.concatenate([_pair_residuals(cam_l, cam_r, R, t, obj, a, b)
                           for a, b in zip(uv_l, uv_r, strict=True)])
     F = fundamental_matrix(cam_l, cam_r, R, t)
     epi = np.concatenate([symmetric_epipolar_distance(F, cam_l.undistort_pixels(a),

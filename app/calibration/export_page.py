@@ -92,16 +92,24 @@ class ExportPage(QWidget):
         try:
             if what == "stereo rig":
                 rig = out.stereo[method].rig
-                written = [save_rig(path, rig)] if fmt == "courtside" else export_rig(
-                    rig, fmt, path)
+                if fmt == "courtside":
+                    written, refits = [save_rig(path, rig)], ()
+                else:
+                    result = export_rig(rig, fmt, path)
+                    written, refits = list(result.files), result.refits
             else:
                 res = out.results[what.split(" ", 1)[1]][method]
-                written = [save_camera(path, res)] if fmt == "courtside" else export_camera(
-                    res, fmt, path)
+                if fmt == "courtside":
+                    written, refits = [save_camera(path, res)], ()
+                else:
+                    result = export_camera(res, fmt, path)
+                    written, refits = list(result.files), result.refits
         except CourtsideError as exc:
             self.log.appendPlainText(f"{fmt}: {exc}")
             self.ws.window.show_error("Export", str(exc))
             return []
+        for refit in refits:   # Kalibr's radtan has no k3: what the refit costs, in pixels
+            self.log.appendPlainText(f"{fmt}: {refit.summary()}")
         for p in written:
             self.log.appendPlainText(f"wrote {p}")
         return written

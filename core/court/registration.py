@@ -1,21 +1,19 @@
 """Register a calibrated stereo rig to the court from clicked court keypoints.
 
-Each camera's clicked keypoints (named as in :data:`courtside.core.court.model.KEYPOINTS`) first
-give that
-camera's court pose on its own (``cv2.solvePnP``: IPPE on the ground points for a start,
-then iterative refinement); the best of them, carried to the first camera through the rig,
-starts the fit.
+Each camera's clicked keypoints (named as in :data:`courtside.core.court.model.KEYPOINTS`)
+first give that camera's court pose on its own (``cv2.solvePnP``: IPPE on the ground points
+for a start, then iterative refinement); the best of them, carried to the first camera
+through the rig, starts the fit.
 
 The fit is refined jointly with the stereo calibration. Its parameters are the first
 camera's court pose (6) and the pose of the second camera relative to the first (6); its
 residuals are every keypoint's reprojection error in every camera divided by the clicked
-points' noise ``point_sigma_px``, and a Gaussian prior that keeps the relative pose near
-the stereo calibration's, whitened by that calibration's covariance
+points' noise ``point_sigma_px``, and a Gaussian prior that keeps the relative pose near the
+stereo calibration's, whitened by that calibration's covariance
 (:attr:`courtside.core.geometry.rig.StereoReport.relative_pose_cov`). This is the linearized
-equivalent of one
-bundle adjustment over the stereo board views and the court keypoints together: the board
-views enter through the Gaussian they left on the relative pose. Further cameras keep their
-rig pose relative to the first.
+equivalent of one bundle adjustment over the stereo board views and the court keypoints
+together: the board views enter through the Gaussian they left on the relative pose. Further
+cameras keep their rig pose relative to the first.
 
 A rig without that covariance (a file written before it was kept, or a rig without a stereo
 report) has its relative poses held fixed, and the result says so. A relative pose that moves
@@ -212,9 +210,9 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
         Cameras after the second always keep their pose relative to the first.
     points : dict
         ``{camera_name: {keypoint_name: (u, v)}}``, distorted pixels, keypoint names from
-        :data:`courtside.core.court.model.KEYPOINTS`. Every camera named must have at least 4
-        keypoints,
-        not all on one line. Rig cameras without points are posed through the rig.
+        :data:`courtside.core.court.model.KEYPOINTS`. Every camera named must have at least
+        4 keypoints, not all on one line. Rig cameras without points are posed through the
+        rig.
     max_px : float
         The largest reprojection error any point may keep after the fit.
     point_sigma_px : float
@@ -234,8 +232,8 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
     CourtsideError
         An unknown camera or keypoint name, fewer than 4 keypoints or collinear keypoints in
         a camera, no valid pose, or points that do not fit (error above ``max_px``: the
-        message names the worst of them).
-        Also a ``point_sigma_px`` that is not a positive number.
+        message names the worst of them). Also a ``point_sigma_px`` that is not a positive
+        number.
     """
     if not (math.isfinite(point_sigma_px) and point_sigma_px > 0):
         raise CourtsideError(f"the clicked points' noise must be a positive number of "

@@ -137,9 +137,8 @@ def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
     Examples
     --------
     >>> with atomic_output("out/camera.yaml") as tmp:  # doctest: +SKIP
-    ...     fs = cv2.FileStorage(str(tmp), cv2.FILE_STORAGE_WRITE)
-    ...     fs.write("camera_matrix", K)
-    ...     fs.release()
+    ...     fs = cv2.FileStorage(str(tmp), cv2.FILE_STORAGE_WRITE) ...
+    fs.write("camera_matrix", K) ...     fs.release()
     """
     with _atomic(Path(path), fsync=True) as tmp:
         yield tmp

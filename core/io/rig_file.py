@@ -1,11 +1,10 @@
 """``courtside.rig/1``: cameras posed in one world frame, and the stereo report.
 
-The layout is the one of docs/design.md. Besides the contract's stereo fields,
-``"stereo"`` may hold the optional ``rotation_3sigma_rad``, ``translation_3sigma_m``,
-``pairs_used`` and ``relative_pose_cov`` of
-:class:`~courtside.core.geometry.rig.StereoReport`. The last is the 6x6 covariance of the
-second camera's pose with respect to the first, over ``[rvec (rad), t (m)]``, as a list of 6
-rows; files without it load with ``None``.
+The layout is the one of docs/design.md. Besides the contract's stereo fields, ``"stereo"``
+may hold the optional ``rotation_3sigma_rad``, ``translation_3sigma_m``, ``pairs_used`` and
+``relative_pose_cov`` of :class:`~courtside.core.geometry.rig.StereoReport`. The last is the
+6x6 covariance of the second camera's pose with respect to the first, over ``[rvec (rad), t
+(m)]``, as a list of 6 rows; files without it load with ``None``.
 """
 
 from __future__ import annotations
