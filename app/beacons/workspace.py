@@ -280,8 +280,9 @@ class BeaconWorkspace(QWidget):
         self.network_view.set_picture(NetworkPicture(
             r.positions, r.is_beacon, r.estimates, b.node_errors(a), b.links,
             r.virtual_beacons, b.paths.get(a, []),
-            f"{label(a)}: {describe(spec)}, seed {spec.seed}; average error "
-            f"{r.mean_error_r:.3f} R"))
+            f"{label(a)}: {describe(spec)}, seed {spec.seed}; "
+            + (f"average error {r.mean_error_r:.3f} R" if np.isfinite(r.mean_error_r)
+               else "no unknown node could be localized")))
         self.network_view.set_links_visible(self.links_box.isChecked())
 
     def _hovered(self, index: int) -> None:

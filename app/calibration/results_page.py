@@ -148,7 +148,7 @@ class ResultsPage(QWidget):
         t2 = QWidget()
         v2 = QVBoxLayout(t2)
         v2.addWidget(QLabel("Drag the line to choose an RMS threshold; views above it are "
-                            "drawn in orange."))
+                            "drawn in red."))
         v2.addWidget(self.bars, 1)
         v2.addWidget(self.exclude)
         tabs.addTab(t2, "Per-view RMS")
