@@ -73,4 +73,4 @@ bench: $(STAMP)
 	echo "== results"; cat bench-out/results.txt; exit $$status
 
 clean:
-	rm -rf $(VENV) demo-out bench-out .pytest_cache
+	rm -rf $(VENV) demo-out bench-out .pytest_cache build courtside.egg-info

@@ -4,6 +4,7 @@ top-level names are not importable outside the repository."""
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -18,12 +19,19 @@ RESOURCES = ("courtside.svg", "courtside.qss", "courtside.desktop", "demo.json",
 
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> zipfile.ZipFile:
+    """The wheel of the files git tracks (as a clean checkout has them: no stale build/)."""
     out = tmp_path_factory.mktemp("wheel")
-    build = tmp_path_factory.mktemp("build")
+    tree = tmp_path_factory.mktemp("tree")
+    tracked = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True,
+                             check=True).stdout.decode().split("\0")
+    for name in filter(None, tracked):
+        if (ROOT / name).is_file():
+            (tree / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, tree / name)
     # no build isolation: the dev extras carry a recent setuptools, so no download is needed
     run = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps",
-                          "--no-build-isolation", str(ROOT), "-w", str(out)],
-                         capture_output=True, text=True, cwd=build, timeout=300,
+                          "--no-build-isolation", str(tree), "-w", str(out)],
+                         capture_output=True, text=True, cwd=tree, timeout=300,
                          env={**os.environ, "PIP_NO_INDEX": "1"})
     assert run.returncode == 0, run.stderr[-3000:]
     (path,) = out.glob("courtside-*.whl")
@@ -38,6 +46,10 @@ def test_the_wheel_holds_only_the_courtside_package(wheel):
 
 def test_the_wheel_holds_every_package_and_resource(wheel):
     names = set(wheel.namelist())
+    modules = {n for n in names if n.endswith(".py")}
+    sources = {"courtside/" + str(p.relative_to(ROOT)) for folder in
+               ("core", "app", "widgets", "resources") for p in (ROOT / folder).rglob("*.py")}
+    assert modules == sources
     for package in ("core", "core/calibration", "core/cli", "app", "app/review", "widgets"):
         assert f"courtside/{package}/__init__.py" in names
     for resource in RESOURCES:
