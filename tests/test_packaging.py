@@ -19,15 +19,14 @@ RESOURCES = ("courtside.svg", "courtside.qss", "courtside.desktop", "demo.json",
 
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> zipfile.ZipFile:
-    """The wheel of the files git tracks (as a clean checkout has them: no stale build/)."""
+    """The wheel of the project's own files, as a clean checkout holds them (no build/)."""
     out = tmp_path_factory.mktemp("wheel")
     tree = tmp_path_factory.mktemp("tree")
-    tracked = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True,
-                             check=True).stdout.decode().split("\0")
-    for name in filter(None, tracked):
-        if (ROOT / name).is_file():
-            (tree / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(ROOT / name, tree / name)
+    for name in ("pyproject.toml", "setup.py", "README.md"):
+        shutil.copy2(ROOT / name, tree / name)
+    for folder in ("core", "app", "widgets", "resources"):
+        shutil.copytree(ROOT / folder, tree / folder,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     # no build isolation: the dev extras carry a recent setuptools, so no download is needed
     run = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps",
                           "--no-build-isolation", str(tree), "-w", str(out)],
