@@ -61,7 +61,7 @@ lint: $(STAMP)
 # benchmark that misses a target (or fails to run), after the results so far.
 bench: $(STAMP)
 	@mkdir -p bench-out; rm -f bench-out/results.txt; status=0; \
-	for b in bench/[!_]*.py; do \
+	for b in bench/*.py; do \
 	  name=$$(basename $$b .py); echo "== $$b"; \
 	  PYTHONUNBUFFERED=1 $(PY) $$b 2>&1 | tee bench-out/$$name.log; rc=$${PIPESTATUS[0]}; \
 	  if ! grep '^RESULT ' bench-out/$$name.log >> bench-out/results.txt; then \

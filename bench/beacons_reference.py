@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import Bench
+from support.common import Bench
 
 from courtside.core.beacons import RunSpec
 from courtside.core.beacons.experiments import sweep

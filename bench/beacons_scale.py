@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import Bench
-from _memory import peak_rss_mb
+from support.common import Bench
+from support.memory import peak_rss_mb
 
 from courtside.core.beacons import RunSpec, build_network, localize, run
 from courtside.core.beacons.experiments import sweep

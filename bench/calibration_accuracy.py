@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _calibration import opencv_calibrate, opencv_detect, rms, truth_in_detected_order
-from _common import Bench
+from support.calibration import opencv_calibrate, opencv_detect, rms, truth_in_detected_order
+from support.common import Bench
 
 from courtside.core.board.detection import detect_views
 from courtside.core.calibration.pipeline import calibrate

@@ -38,8 +38,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _calibration import OPENCV_CRITERIA, opencv_detect, rms
-from _common import Bench
+from support.calibration import OPENCV_CRITERIA, opencv_detect, rms
+from support.common import Bench
 
 from courtside.core.board.detection import detect_views
 from courtside.core.board.spec import BoardSpec

@@ -22,8 +22,8 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _calibration import OPENCV_CRITERIA
-from _common import Bench
+from support.calibration import OPENCV_CRITERIA
+from support.common import Bench
 
 from courtside.core.board.detection import detect_views
 from courtside.core.board.spec import BoardSpec

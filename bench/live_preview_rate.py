@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import Bench
+from support.common import Bench
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 

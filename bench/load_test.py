@@ -24,7 +24,7 @@ Targets: (a) the longest stall while the strip is flung, 100 ms or less; (b) the
 the end of the 20,000-frame video, median 30 ms or less, and the tracking's memory growth
 no more than 20 MB larger over 20,000 frame pairs than over 2,000 (one frame pair is
 5.5 MB); (c) the longest stall from "Run" to the network painted, 100 ms or less. The parts
-are in ``_load_session.py``, ``_load_tracking.py`` and ``_load_network.py``.
+are in ``support/load_session.py``, ``support/load_tracking.py`` and ``support/load_network.py``.
 
     .venv/bin/python bench/load_test.py [--only a|b|c]
 """
@@ -41,10 +41,10 @@ from pathlib import Path
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import Bench
-from _load_network import N_NODES, part_c
-from _load_session import N_IMAGES, part_a
-from _load_tracking import N_FRAMES, part_b, track_child
+from support.common import Bench
+from support.load_network import N_NODES, part_c
+from support.load_session import N_IMAGES, part_a
+from support.load_tracking import N_FRAMES, part_b, track_child
 
 STALL_MS = 100.0
 STEP_MS = 30.0

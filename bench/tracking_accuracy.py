@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import Bench
+from support.common import Bench
 
 from courtside.core.court.model import (
     HALF_LENGTH_M,

@@ -31,8 +31,8 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import Bench
-from _memory import peak_rss_mb
+from support.common import Bench
+from support.memory import peak_rss_mb
 
 from courtside.core.synth.rally import RallyRenderer, courtside_rig
 from courtside.core.tracking.association import StereoAssociator

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 
-from _load_harness import StallMeter, dispose, new_window, pump
+from .load_harness import StallMeter, dispose, new_window, pump
 
 N_NODES = 100_000
 

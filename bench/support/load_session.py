@@ -8,8 +8,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from _load_harness import StallMeter, dispose, new_window, pump
-from _memory import rss_mb
+from .load_harness import StallMeter, dispose, new_window, pump
+from .memory import rss_mb
 
 N_IMAGES = 500
 

@@ -11,8 +11,8 @@ import threading
 import time
 from pathlib import Path
 
-from _load_harness import StallMeter, dispose, new_window, pump
-from _memory import peak_rss_mb, rss_mb
+from .load_harness import StallMeter, dispose, new_window, pump
+from .memory import peak_rss_mb, rss_mb
 
 N_FRAMES = 20_000
 LOOP_FRAMES = 48       # distinct frame pairs looped by the tracking runs
