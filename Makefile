@@ -56,7 +56,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
 	$(VENV)/bin/lint-imports
 
-# Every benchmark in turn (bench/_*.py are their shared modules); each writes
+# Every benchmark in turn (their shared modules are in bench/support/); each writes
 # bench-out/NAME.json and ends with a line "RESULT NAME: ... PASS|FAIL". Stops at the first
 # benchmark that misses a target (or fails to run), after the results so far.
 bench: $(STAMP)
