@@ -14,11 +14,13 @@ import yaml
 from courtside.core.board.spec import BoardSpec
 from courtside.core.calibration.result import CalibrationResult, Intrinsics3Sigma, ViewReport
 from courtside.core.errors import CourtsideError, FormatError, InputFileError
+from courtside.core.files.atomic import atomic_output, write_text_atomic
+from courtside.core.files.json_writing import write_json
+from courtside.core.files.reading import read_json
 from courtside.core.geometry.camera import CameraModel
 from courtside.core.geometry.rig import FlaggedPair, PosedCamera, Rig, StereoReport
 from courtside.core.geometry.rotations import rotation_from_rvec
 from courtside.core.io import (
-    atomic_output,
     camera_to_dict,
     export_camera,
     export_rig,
@@ -28,12 +30,9 @@ from courtside.core.io import (
     import_ros_yaml,
     load_camera,
     load_rig,
-    read_json,
     rig_to_dict,
     save_camera,
     save_rig,
-    write_json,
-    write_text_atomic,
 )
 
 # --- objects built by hand ----------------------------------------------------------------

@@ -12,14 +12,14 @@ and plots, :func:`pixel_font` in pixels for views that scale their drawing with 
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import dataclass
-from importlib import resources
 from types import MappingProxyType
 
 import pyqtgraph as pg
 from PySide6.QtGui import QColor, QFont, QFontDatabase
+
+from courtside.resources import read_json
 
 TICK_FONT_PT = 10
 LABEL_FONT_PT = 11
@@ -80,8 +80,7 @@ def read_palette() -> Palette:
     -------
     Palette
     """
-    source = resources.files("courtside.resources").joinpath("palette.json")
-    doc = json.loads(source.read_text(encoding="utf-8"))
+    doc = read_json("palette.json")
     court, text = doc["court"], doc["text"]
     return Palette(
         views=tuple(doc["views"]), methods=MappingProxyType(dict(doc["methods"])),

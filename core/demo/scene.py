@@ -11,9 +11,10 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
+
+from courtside.resources import read_json
 
 from ..board.spec import BoardSpec
 from ..errors import CourtsideError, FormatError
@@ -21,7 +22,6 @@ from ..geometry.camera import CameraModel
 from ..geometry.rotations import rotation_from_rvec
 from ..synth import default_paper_camera
 
-MANIFEST_PACKAGE = "courtside.resources"
 MANIFEST_NAME = "demo.json"
 MANIFEST_FORMAT = "courtside.demo/1"
 MIN_PAIRS = 8
@@ -95,10 +95,8 @@ def parse_manifest(doc: object) -> DemoManifest:
 
 def demo_manifest() -> DemoManifest:
     """The demo manifest shipped with courtside (``courtside.resources/demo.json``)."""
-    text = resources.files(MANIFEST_PACKAGE).joinpath(MANIFEST_NAME).read_text(
-        encoding="utf-8")
     try:
-        doc = json.loads(text)
+        doc = read_json(MANIFEST_NAME)
     except ValueError as exc:
         raise FormatError(f"the demo manifest is not valid JSON ({exc}); reinstall "
                           "courtside") from None

@@ -10,9 +10,6 @@ are written with are in :mod:`courtside.core.files`).
   for session files.
 """
 
-from ..files.atomic import atomic_output, write_bytes_atomic, write_text_atomic
-from ..files.json_writing import write_json
-from ..files.reading import read_json
 from .camera_file import camera_to_dict, load_camera, save_camera
 from .exports import (
     DEFAULT_MAX_REFIT_PX,
@@ -33,7 +30,6 @@ __all__ = [
     "EXPORT_FORMATS",
     "ExportResult",
     "RadtanRefit",
-    "atomic_output",
     "camera_to_dict",
     "export_camera",
     "export_rig",
@@ -43,11 +39,7 @@ __all__ = [
     "import_ros_yaml",
     "load_camera",
     "load_rig",
-    "read_json",
     "rig_to_dict",
     "save_camera",
     "save_rig",
-    "write_bytes_atomic",
-    "write_json",
-    "write_text_atomic",
 ]

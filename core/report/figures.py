@@ -15,13 +15,13 @@ global state, so they can be made from a worker thread of the desktop applicatio
 from __future__ import annotations
 
 import io
-import json
 import sys
 import textwrap
 from collections.abc import Mapping, Sequence
-from importlib import resources
 
 import numpy as np
+
+from courtside.resources import read_json
 
 from ..calibration.result import CalibrationResult
 from ..calibration.split_halves import ENOUGH_PX, SplitHalvesReport
@@ -30,14 +30,8 @@ from ..calibration.stereo import StereoCalibration
 DPI = 110
 
 
-def _read_palette() -> dict:
-    """The colours the report shares with the application: ``palette.json`` of the
-    ``courtside.resources`` package (the desktop application's widgets read it too)."""
-    source = resources.files("courtside.resources").joinpath("palette.json")
-    return json.loads(source.read_text(encoding="utf-8"))
-
-
-_PALETTE = _read_palette()
+# The colours the report shares with the application's widgets.
+_PALETTE = read_json("palette.json")
 #: One colour per view, cycled (matplotlib's tab20), as in the application.
 VIEW_COLOURS: tuple[str, ...] = tuple(_PALETTE["views"])
 METHOD_COLOURS: dict[str, str] = dict(_PALETTE["methods"])

@@ -222,15 +222,21 @@ def test_the_window_wears_the_courtside_icon(qtbot, tmp_path):
 
 
 # ------------------------------------------------------------------ the task runner
-def test_the_task_runner_knows_what_runs_and_stops_it_all(qtbot):
-    runner = TaskRunner()
-    started = threading.Event()
-
+def until_cancelled(started: threading.Event):
+    """A long task that says it started and runs until it is cancelled."""
     def slow(*, progress, cancelled):
         started.set()
         while not cancelled():
             time.sleep(0.005)
         raise CancelledError("stopped")
+
+    return slow
+
+
+def test_the_task_runner_knows_what_runs_and_stops_it_all(qtbot):
+    runner = TaskRunner()
+    started = threading.Event()
+    slow = until_cancelled(started)
 
     worker = Worker(slow)
     ends: list[str] = []
@@ -283,12 +289,7 @@ def test_one_runner_owns_the_tasks_the_read_ahead_and_the_thumbnails(qtbot, tmp_
     assert cal.review_page.strip.model().wait_for_done(100)
     assert cal.review_page.strip.model()._pool is w.tasks.pool("thumbnails")
     started = threading.Event()
-
-    def slow(*, progress, cancelled):
-        started.set()
-        while not cancelled():
-            time.sleep(0.005)
-        raise CancelledError("stopped")
+    slow = until_cancelled(started)
 
     w.run_task("a long task", slow)
     assert started.wait(10)
