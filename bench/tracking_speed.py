@@ -195,6 +195,8 @@ def main() -> int:
     bench.figure("memory", [dict(zip(("frames", "peak_mb", "before_mb", "points", "seconds"),
                                      p, strict=True)) for p in peaks])
     bench.figure("video", video)
+    bench.target("detection_fps", "ball detection per camera, one thread", det_fps,
+                 ">=", 200.0, "fps")
     bench.target("pairs_per_s", "whole pipeline from memory, one process per camera",
                  live["one_process_per_camera"], ">=", 340.0, "pairs/s")
     bench.target("memory_growth_mb", f"peak RSS growth from {peaks[0][0]} to "

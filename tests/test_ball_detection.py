@@ -1,9 +1,8 @@
-"""Ball detection on rendered high-speed frames: found, accurate, not fooled, fast."""
+"""Ball detection on rendered high-speed frames: found, accurate, not fooled.
 
-import os
-import time
+Its speed is measured by bench/tracking_speed.py."""
 
-import cv2
+
 import numpy as np
 import pytest
 
@@ -96,27 +95,6 @@ def test_candidates_are_sorted_and_scored(sharp):
         assert [c.score for c in cands] == sorted((c.score for c in cands), reverse=True)
         assert all(0.0 <= c.score <= 1.0 for c in cands)
         assert len(cands) <= DetectorConfig().max_candidates
-
-
-def test_detection_keeps_up_with_340_fps():
-    frames = [f for f, _, _ in iter_ball_frames(120, image_size=SIZE, seed=4)]
-    threads = cv2.getNumThreads()
-    cv2.setNumThreads(1)
-    try:
-        det = BallDetector(image_size=SIZE)
-        best = 0.0
-        for _ in range(3):
-            det.reset()
-            t0 = time.perf_counter()
-            for i, f in enumerate(frames):
-                det.detect(f, i)
-            best = max(best, len(frames) / (time.perf_counter() - t0))
-    finally:
-        cv2.setNumThreads(threads)
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
-    if best < 200 and load > (os.cpu_count() or 1):
-        pytest.skip(f"machine heavily loaded (load {load:.1f}): measured {best:.0f} fps")
-    assert best >= 200, f"{best:.0f} frames/s single-threaded"
 
 
 @pytest.mark.parametrize("bad", [

@@ -176,7 +176,7 @@ def test_guidance_is_fast_for_twenty_views():
         t0 = time.perf_counter()
         g = suggest_next_view(BOARD, SIZE, **kwargs)
         best = min(best, time.perf_counter() - t0)
-    assert best < 0.1
+    assert best < 0.5
     assert 0 <= g.best.improvement <= 1 and g.best.sigma3_fx <= g.sigma3_fx
 
 

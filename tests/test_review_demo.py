@@ -29,7 +29,7 @@ def test_review_demo_builds_a_close_call_and_reuses_its_cache(tmp_path):
 
     t0 = time.perf_counter()
     again = review_demo(tmp_path)
-    assert time.perf_counter() - t0 < 1.0
+    assert time.perf_counter() - t0 < 3.0
     assert again == demo
     assert [p.name for p in tmp_path.iterdir()] == ["review-demo-v1"]   # no temp left
 

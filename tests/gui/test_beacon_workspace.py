@@ -203,12 +203,19 @@ def test_a_thousand_trial_sweep_does_not_stall_the_event_loop(qtbot, window):
     timer.setInterval(10)
     timer.timeout.connect(lambda: ticks.append(time.perf_counter()))
     timer.start()
+    t0 = time.perf_counter()
     ws.start_sweep()
     wait_idle(qtbot, window, timeout=50_000)
+    took = time.perf_counter() - t0
     timer.stop()
     assert len(ws.model.outcomes) == 1000
+    # The sweep runs on the worker: the loop keeps ticking through it. Run on the GUI thread,
+    # it would stall the loop for the whole sweep. (The stall itself, against its 100 ms
+    # target, is measured by bench/beacon_panel_latency.py, not here: a shared machine's
+    # scheduler can add a few hundred ms at any time.)
     gaps = np.diff(ticks)
-    assert len(gaps) > 20 and gaps.max() < 0.25, f"longest stall {gaps.max():.3f} s"
+    assert len(gaps) > 20 and gaps.max() < 0.2 * took, \
+        f"longest stall {gaps.max():.3f} s of a {took:.1f} s sweep"
 
 
 def test_a_cancelled_sweep_keeps_its_trials_marked_partial(qtbot, window):

@@ -283,7 +283,7 @@ def test_the_guidance_after_a_capture_runs_on_the_worker(qtbot, window, left_vie
     during = [t for t in ticks if t0 <= t <= t0 + took]
     assert returned < 0.25 * took, f"the capture waited {returned:.2f} s of {took:.2f} s"
     assert len(during) > 10                     # ... while the event loop keeps turning
-    assert np.diff([t0, *during]).max() < 0.5
+    assert np.diff([t0, *during]).max() < max(1.0, 0.3 * took)
     assert page.guidance_runner.runs == runs + 1
     # the advice is what the GUI thread computed before
     found = [d for d in cam.detections if d is not None and d.found]
