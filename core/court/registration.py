@@ -26,30 +26,26 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import cv2
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..calibration.stereo import FLAG_CHI2
 from ..errors import CourtsideError, FormatError
 from ..files.reading import read_json
 from ..geometry.rig import PosedCamera, Rig
 from ..geometry.rotations import rotation_angle, rotation_from_rvec, rvec_from_rotation
-from .model import KEYPOINTS
+from .clicked_pose import (
+    ClickError,
+    check_camera_points,
+    click_errors,
+    click_limit_sigmas,
+    pose_from_clicks,
+)
+from .rig_fusion import BUMP_SIGMAS, whitener
 
-MIN_POINTS = 4
-_MIN_SPREAD_M = 0.25  # rms spread across the main direction below which points are "a line"
 POINT_SIGMA_PX = 1.0  # default noise (std, each axis) of a clicked keypoint, pixels
-# A relative pose that moves by more than this many sigmas (Mahalanobis distance under the
-# stereo covariance) is reported as a bumped rig: the chi-square threshold stereo-calibrate
-# flags a moved pair with (6 degrees of freedom, p = 1e-4), about 5.3.
-BUMP_SIGMAS = math.sqrt(FLAG_CHI2)
-# The prior is never tighter than this std (radians for the rotation vector, metres for the
-# translation): it keeps a singular or zero covariance invertible, 0.1 microradian / 0.1 um.
-PRIOR_FLOOR_SIGMA = 1e-7
 RELATIVE_POSE_JOINT = "refined jointly"
 RELATIVE_POSE_FIXED = "held fixed (no stereo covariance in the rig)"
 
@@ -79,10 +75,14 @@ class Registration:
         (millimetres). 0 when held fixed.
     relative_pose_moved_sigmas : float or None
         That move as a Mahalanobis distance under the stereo covariance (floored at
-        :data:`PRIOR_FLOOR_SIGMA`; 6 degrees of freedom); ``None`` when held fixed.
+        :data:`~courtside.core.court.rig_fusion.PRIOR_FLOOR_SIGMA`; 6 degrees of freedom);
+        ``None`` when held fixed.
     warnings : tuple of str
         Things the user should know, such as a relative pose that moved by more than
         ``bump_sigmas`` (the rig was probably bumped after the stereo calibration).
+    pose_cov : dict of str to ndarray, shape (6, 6)
+        Each camera's pose covariance over ``[r, t]``, ``r`` a small rotation (radians) on
+        the left of its ``R_cam_world``, from the clicks' noise and the stereo prior.
     """
 
     rig: Rig
@@ -94,95 +94,7 @@ class Registration:
     relative_pose_moved_mm: float = 0.0
     relative_pose_moved_sigmas: float | None = None
     warnings: tuple[str, ...] = ()
-
-
-def _valid_names() -> str:
-    return ", ".join(KEYPOINTS)
-
-
-def _check_camera_points(name: str, pts: dict[str, tuple[float, float]]
-                         ) -> tuple[list[str], np.ndarray, np.ndarray]:
-    unknown = [k for k in pts if k not in KEYPOINTS]
-    if unknown:
-        raise CourtsideError(
-            f"camera {name!r}: unknown keypoint name(s) {', '.join(map(repr, unknown))}; "
-            f"valid names are: {_valid_names()} (courtside register-court --list-keypoints)")
-    names = list(pts)
-    if len(names) < MIN_POINTS:
-        known = ", ".join(names) if names else "none"
-        raise CourtsideError(
-            f"camera {name!r}: {len(names)} keypoint(s) given ({known}); at least "
-            f"{MIN_POINTS} are needed: click more court keypoints in this camera's image")
-    X = np.array([KEYPOINTS[k] for k in names], dtype=float)
-    uv = np.array([pts[k] for k in names], dtype=float).reshape(-1, 2)
-    if not np.all(np.isfinite(uv)):
-        raise CourtsideError(f"camera {name!r}: pixel coordinates must be finite numbers")
-    s = np.linalg.svd(X - X.mean(axis=0), compute_uv=False)
-    if s[1] / math.sqrt(len(X)) < _MIN_SPREAD_M:
-        raise CourtsideError(
-            f"camera {name!r}: the keypoints {', '.join(names)} lie (nearly) on one line, "
-            "which cannot fix the camera's pose; add keypoints off that line (for example a "
-            "service line corner and a baseline corner)")
-    return names, X, uv
-
-
-def _reproj(cam: PosedCamera, R: np.ndarray, t: np.ndarray, X: np.ndarray,
-            uv: np.ndarray) -> np.ndarray:
-    return np.linalg.norm(cam.camera.project(X, R, t) - uv, axis=1)
-
-
-def _single_camera_pose(cam: PosedCamera, X: np.ndarray, uv: np.ndarray
-                        ) -> tuple[np.ndarray, np.ndarray]:
-    """The court pose ``(R_cam_court, t_cam_court)`` of one camera from its own points."""
-    K, dist = cam.camera.K, np.asarray(cam.camera.dist, dtype=float)
-    ground = np.abs(X[:, 2]) < 1e-9
-    guesses: list[tuple[np.ndarray, np.ndarray]] = []
-    if ground.sum() >= MIN_POINTS and np.linalg.svd(
-            X[ground, :2] - X[ground, :2].mean(axis=0), compute_uv=False)[1] > 1e-6:
-        n, rvecs, tvecs, _ = cv2.solvePnPGeneric(
-            X[ground].reshape(-1, 1, 3), uv[ground].reshape(-1, 1, 2), K, dist,
-            flags=cv2.SOLVEPNP_IPPE)
-        guesses += [(np.asarray(rvecs[i], float), np.asarray(tvecs[i], float))
-                    for i in range(n)]
-    if not guesses:
-        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv.reshape(-1, 1, 2), K, dist,
-                                      flags=cv2.SOLVEPNP_SQPNP)
-        if ok:
-            guesses.append((rvec, tvec))
-    best = None
-    for rvec, tvec in guesses:
-        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv.reshape(-1, 1, 2), K, dist,
-                                      rvec.copy(), tvec.copy(), useExtrinsicGuess=True,
-                                      flags=cv2.SOLVEPNP_ITERATIVE)
-        if not ok:
-            continue
-        R, t = rotation_from_rvec(rvec), np.asarray(tvec, float).reshape(3)
-        if np.any((X @ R.T + t)[:, 2] <= 0):
-            continue
-        err = float(np.sqrt(np.mean(_reproj(cam, R, t, X, uv) ** 2)))
-        if best is None or err < best[0]:
-            best = (err, R, t)
-    if best is None:
-        raise CourtsideError(
-            f"camera {cam.name!r}: no camera pose puts all its keypoints in front of it; "
-            "check that each click is on the keypoint it is named for")
-    return best[1], best[2]
-
-
-def _prior_whitener(cov: np.ndarray) -> np.ndarray:
-    """``W``, shape (6, 6), with ``W.T @ W`` the inverse of ``cov`` (floored): ``W @ d`` is a
-    relative-pose change ``d`` in sigmas.
-
-    ``cov`` is symmetrized and ``PRIOR_FLOOR_SIGMA ** 2`` added to its diagonal, so a
-    singular (even zero) covariance still gives a finite, very stiff prior.
-    """
-    C = 0.5 * (cov + cov.T) + PRIOR_FLOOR_SIGMA**2 * np.eye(6)
-    try:
-        L = np.linalg.cholesky(C)
-    except np.linalg.LinAlgError:  # indefinite: clip its eigenvalues to the floor
-        w, V = np.linalg.eigh(C)
-        L = np.linalg.cholesky((V * np.maximum(w, PRIOR_FLOOR_SIGMA**2)) @ V.T)
-    return np.linalg.inv(L)
+    pose_cov: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def _relative_to_first(rig: Rig) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -196,7 +108,7 @@ def _relative_to_first(rig: Rig) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 
 def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], *,
-                   max_px: float = 3.0, point_sigma_px: float = POINT_SIGMA_PX,
+                   max_px: float | None = None, point_sigma_px: float = POINT_SIGMA_PX,
                    bump_sigmas: float = BUMP_SIGMAS) -> Registration:
     """Pose a calibrated rig in the court frame from clicked court keypoints.
 
@@ -213,8 +125,11 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
         :data:`courtside.core.court.model.KEYPOINTS`. Every camera named must have at least
         4 keypoints, not all on one line. Rig cameras without points are posed through the
         rig.
-    max_px : float
-        The largest reprojection error any point may keep after the fit.
+    max_px : float, optional
+        The largest reprojection error any point may keep after the fit. By default the
+        limit is a test scaled to ``point_sigma_px``
+        (:func:`courtside.core.court.clicked_pose.click_limit_sigmas`: the chi-square
+        quantile at a 1e-3 false-alarm rate over all the clicks).
     point_sigma_px : float
         Noise (standard deviation in u and in v, pixels) of a clicked keypoint: it weighs
         the clicks against the stereo calibration. Default :data:`POINT_SIGMA_PX` (1 px).
@@ -231,8 +146,8 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
     ------
     CourtsideError
         An unknown camera or keypoint name, fewer than 4 keypoints or collinear keypoints in
-        a camera, no valid pose, or points that do not fit (error above ``max_px``: the
-        message names the worst of them). Also a ``point_sigma_px`` that is not a positive
+        a camera, no valid pose, or points that do not fit (the message names the worst of
+        them). Also a ``point_sigma_px`` that is not a positive
         number.
     """
     if not (math.isfinite(point_sigma_px) and point_sigma_px > 0):
@@ -248,7 +163,7 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
             raise CourtsideError(f"keypoints are given for camera {cam_name!r}, which is not "
                                  f"in the rig (its cameras: {', '.join(rig_names)})")
         cam = rig.camera(cam_name)
-        names, X, uv = _check_camera_points(cam_name, pts)
+        names, X, uv = check_camera_points(cam_name, pts)
         data[cam_name] = (cam, names, X, uv)
 
     rel0 = _relative_to_first(rig)
@@ -256,7 +171,7 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
     joint = cov is not None and len(rig.cameras) >= 2
     second = rig.cameras[1].name if len(rig.cameras) >= 2 else None
     if joint:
-        W = _prior_whitener(np.asarray(cov, dtype=float))
+        W = whitener(np.asarray(cov, dtype=float))
         R_10, t_10 = rel0[second]
         prior = np.concatenate([rvec_from_rotation(R_10), t_10])
 
@@ -280,7 +195,7 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
 
     candidates = []
     for n, (cam, _, X, uv) in data.items():
-        R_iC, t_iC = _single_camera_pose(cam, X, uv)
+        R_iC, t_iC = pose_from_clicks(cam.name, cam.camera, X, uv)
         R_i0, t_i0 = rel0[n]
         start = [rvec_from_rotation(R_i0.T @ R_iC), R_i0.T @ (t_iC - t_i0)]
         candidates.append(np.concatenate(start + ([prior] if joint else [])))
@@ -295,20 +210,30 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
         if np.any((X @ R.T + t)[:, 2] <= 0):
             raise CourtsideError(f"camera {n!r}: the fitted pose puts keypoints behind the "
                                  "camera; check the clicks and their names")
-        err = _reproj(cam, R, t, X, uv)
+        err = click_errors(cam.camera, R, t, X, uv)
         per_point[n] = {k: float(e) for k, e in zip(names, err, strict=True)}
         all_err += [float(e) for e in err]
     rms = float(np.sqrt(np.mean(np.square(all_err))))
 
-    bad = sorted(((e, n, k) for n, d in per_point.items() for k, e in d.items()
-                  if e > max_px), reverse=True)
+    if max_px is not None:
+        bad = sorted(((e, n, k) for n, d in per_point.items() for k, e in d.items()
+                      if e > max_px), reverse=True)
+        limit = f"above {max_px:g} px"
+    else:
+        n_all = sum(len(d) for d in per_point.values())
+        lim = click_limit_sigmas(n_all, fitted=True) * point_sigma_px
+        bad = sorted(((e, n, k) for n, d in per_point.items() for k, e in d.items()
+                      if e > lim), reverse=True)
+        limit = (f"above {lim:.1f} px, more than clicks of {point_sigma_px:g} px noise "
+                 "allow")
     if bad:
         listed = ", ".join(f"{n}/{k} {e:.1f} px" for e, n, k in bad[:5])
         more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
-        raise CourtsideError(
-            f"points that do not fit (reprojection error above {max_px:g} px after the "
-            f"registration): {listed}{more}; rms {rms:.1f} px. Check that these clicks are on "
-            "the keypoints they are named for, or remove them")
+        raise ClickError(
+            f"points that do not fit (reprojection error {limit} after the registration): "
+            f"{listed}{more}; rms {rms:.1f} px. Check that these clicks are on the keypoints "
+            "they are named for, or remove them; if the clicks are rougher, say so with "
+            "--point-sigma-px")
 
     moved_deg = moved_mm = 0.0
     moved_sigmas = None
@@ -327,6 +252,7 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
                 "bumped between the stereo calibration and the registration, or the clicks "
                 f"are less precise than {point_sigma_px:g} px; calibrate the stereo pair again")
 
+    pose_cov = _pose_covariances(poses, fit.x, fit.jac)
     cameras = tuple(PosedCamera(c.name, c.camera, final[c.name][0], final[c.name][1])
                     for c in rig.cameras)
     court_rig = replace(rig, cameras=cameras, frame="court")
@@ -335,7 +261,32 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
                         rms_px=rms,
                         relative_pose=RELATIVE_POSE_JOINT if joint else RELATIVE_POSE_FIXED,
                         relative_pose_moved_deg=moved_deg, relative_pose_moved_mm=moved_mm,
-                        relative_pose_moved_sigmas=moved_sigmas, warnings=tuple(warnings))
+                        relative_pose_moved_sigmas=moved_sigmas, warnings=tuple(warnings),
+                        pose_cov=pose_cov)
+
+
+def _pose_covariances(poses, x: np.ndarray, jac: np.ndarray) -> dict[str, np.ndarray]:
+    """Each camera's pose covariance over ``[r, t]`` (``r`` a small rotation on the left of
+    its fitted rotation), from the fit's parameter covariance ``(J^T J)^-1`` (its
+    residuals are whitened) through the Jacobian of the map from parameters to pose."""
+    cov = np.linalg.pinv(jac.T @ jac)
+    base = poses(x)
+    cols: dict[str, list[np.ndarray]] = {n: [] for n in base}
+    for i in range(len(x)):
+        h = 1e-7 if i % 6 < 3 else 1e-6
+        dx = np.zeros_like(x)
+        dx[i] = h
+        plus, minus = poses(x + dx), poses(x - dx)
+        for n, (R, _) in base.items():
+            local = [np.concatenate([rvec_from_rotation(q[n][0] @ R.T), q[n][1]])
+                     for q in (plus, minus)]
+            cols[n].append((local[0] - local[1]) / (2 * h))
+    out = {}
+    for n, c in cols.items():
+        G = np.column_stack(c)
+        C = G @ cov @ G.T
+        out[n] = 0.5 * (C + C.T)
+    return out
 
 
 def load_points(path: str | os.PathLike) -> dict[str, dict[str, tuple[float, float]]]:

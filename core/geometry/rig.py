@@ -1,4 +1,5 @@
-"""Cameras posed in one world frame, and the stereo report (``courtside.rig/1``)."""
+"""Cameras posed in one world frame, the stereo report and the court registration report
+(``courtside.rig/1``)."""
 
 from __future__ import annotations
 
@@ -100,13 +101,100 @@ class StereoReport:
 
 
 @dataclass(frozen=True)
+class LineWidth:
+    """One painted line as the registration measured it in one camera's image.
+
+    Attributes
+    ----------
+    line : str
+        Its name in :func:`courtside.core.court.model.court_lines`.
+    edge_points : int
+        Edge points measured on it and kept by the fit.
+    rms_px : float
+        Their rms distance to the fitted court model, pixels.
+    width_m, width_3sigma_m : float
+        The line's fitted width and three standard deviations of it, metres.
+    """
+
+    line: str
+    edge_points: int
+    rms_px: float
+    width_m: float
+    width_3sigma_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class CameraRegistration:
+    """How one camera was posed on the court.
+
+    Attributes
+    ----------
+    name : str
+    position_m, position_3sigma_m : tuple of 3 float
+        The optical centre in the court frame and three standard deviations of each of its
+        coordinates, metres.
+    rotation_3sigma_deg : float
+        Three standard deviations of the rotation, about its least certain axis, degrees.
+    edge_rms_px : float or None
+        RMS of the edge residuals of the line fit (None when posed on clicks only).
+    lines : tuple of LineWidth
+        The lines the fit saw, in :func:`court_lines` order.
+    pose_cov : tuple of 6 tuples of 6 float
+        Covariance of the pose over ``[r (3), t_cam_court (3)]``: a small rotation ``r``
+        (radians) applied on the left, ``R_cam_court = exp([r]x) @ R``, then the
+        translation (metres).
+    """
+
+    name: str
+    position_m: tuple[float, float, float]
+    position_3sigma_m: tuple[float, float, float]
+    rotation_3sigma_deg: float
+    edge_rms_px: float | None
+    lines: tuple[LineWidth, ...]
+    pose_cov: tuple[tuple[float, ...], ...]
+
+    def pose_covariance(self) -> np.ndarray:
+        """:attr:`pose_cov` as an array, shape (6, 6)."""
+        return np.array(self.pose_cov, dtype=float)
+
+
+@dataclass(frozen=True)
+class RegistrationReport:
+    """How the rig was registered to the court (``"registration"`` of ``courtside.rig/1``).
+
+    Attributes
+    ----------
+    method : {"lines", "points"}
+        ``"lines"`` when the poses were refined on the painted lines, ``"points"`` when they
+        rest on clicked keypoints alone.
+    cameras : tuple of CameraRegistration
+    """
+
+    method: str
+    cameras: tuple[CameraRegistration, ...]
+
+    def camera(self, name: str) -> CameraRegistration:
+        for c in self.cameras:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+
+@dataclass(frozen=True)
 class Rig:
     """Two or more cameras in one world frame: ``"left"`` (left camera at the origin) or
-    ``"court"`` once registered."""
+    ``"court"`` once registered.
+
+    ``registration`` is added by court registration; a session stores it only when present
+    (``omit_if_default``), so sessions written before it existed read and write back
+    unchanged.
+    """
 
     cameras: tuple[PosedCamera, ...]
     frame: str = "left"
     stereo: StereoReport | None = None
+    registration: RegistrationReport | None = field(default=None,
+                                                     metadata={"omit_if_default": True})
 
     def camera(self, name: str) -> PosedCamera:
         for c in self.cameras:

@@ -63,7 +63,8 @@ def to_jsonable(obj: Any) -> Any:
             raise FormatError(f"cannot store {type(obj).__qualname__}: it is not a registered "
                               "result type (courtside.core.io.result_types)")
         fields = {f.name: to_jsonable(getattr(obj, f.name))
-                  for f in dataclasses.fields(obj) if f.init}
+                  for f in dataclasses.fields(obj) if f.init and not (
+                      f.metadata.get("omit_if_default") and getattr(obj, f.name) == f.default)}
         return {_TYPE: tag, "fields": fields}
     if isinstance(obj, tuple):
         return {_TUPLE: [to_jsonable(v) for v in obj]}

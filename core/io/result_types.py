@@ -20,11 +20,20 @@ from ..calibration.result import CalibrationResult, Intrinsics3Sigma, ViewReport
 from ..calibration.split_halves import SplitHalvesReport
 from ..calibration.stereo import PairConsistency, StereoCalibration
 from ..geometry.camera import CameraModel
-from ..geometry.rig import FlaggedPair, PosedCamera, Rig, StereoReport
+from ..geometry.rig import (
+    CameraRegistration,
+    FlaggedPair,
+    LineWidth,
+    PosedCamera,
+    RegistrationReport,
+    Rig,
+    StereoReport,
+)
 from ..tracking.line_call import LineCall
 from ..tracking.pipeline import BounceCall, Gap, Track, TrackPoint
 
-#: tag -> (type, the ``module:qualname`` that courtside 0.1 wrote for it)
+#: tag -> (type, the ``module:qualname`` that courtside 0.1 wrote for it; "" for types added
+#: since)
 _REGISTRY: dict[str, tuple[type, str]] = {
     "board-spec/1": (BoardSpec, "core.board_spec:BoardSpec"),
     "corner-detection/1": (Detection, "core.board:Detection"),
@@ -40,6 +49,9 @@ _REGISTRY: dict[str, tuple[type, str]] = {
     "flagged-pair/1": (FlaggedPair, "core.rig:FlaggedPair"),
     "stereo-report/1": (StereoReport, "core.rig:StereoReport"),
     "rig/1": (Rig, "core.rig:Rig"),
+    "line-width/1": (LineWidth, ""),
+    "camera-registration/1": (CameraRegistration, ""),
+    "registration-report/1": (RegistrationReport, ""),
     "line-call/1": (LineCall, "core.tracking.line_call:LineCall"),
     "track-point/1": (TrackPoint, "core.tracking.pipeline:TrackPoint"),
     "bounce-call/1": (BounceCall, "core.tracking.pipeline:BounceCall"),
@@ -54,4 +66,4 @@ RESULT_TYPES: dict[str, type] = {tag: cls for tag, (cls, _) in _REGISTRY.items()
 #: type -> tag, for writing.
 TAG_OF: dict[type, str] = {cls: tag for tag, cls in RESULT_TYPES.items()}
 #: ``module:qualname`` written by courtside 0.1 -> tag.
-LEGACY_TAGS: dict[str, str] = {legacy: tag for tag, (_, legacy) in _REGISTRY.items()}
+LEGACY_TAGS: dict[str, str] = {legacy: tag for tag, (_, legacy) in _REGISTRY.items() if legacy}

@@ -5,6 +5,12 @@ may hold the optional ``rotation_3sigma_rad``, ``translation_3sigma_m``, ``pairs
 ``relative_pose_cov`` of :class:`~courtside.core.geometry.rig.StereoReport`. The last is the
 6x6 covariance of the second camera's pose with respect to the first, over ``[rvec (rad), t
 (m)]``, as a list of 6 rows; files without it load with ``None``.
+
+A rig registered to the court also holds ``"registration"`` (docs/design.md): how each
+camera was posed (:class:`~courtside.core.geometry.rig.RegistrationReport`), with its pose
+covariance over ``[r (rad), t_cam_court (m)]``, ``r`` a small rotation applied on the left of
+``R``. Each line entry may also hold ``width_3sigma_m``; ``edge_rms_px`` is null for a camera
+posed on clicks alone.
 """
 
 from __future__ import annotations
@@ -18,7 +24,15 @@ from ..files.fields import Fields
 from ..files.json_writing import write_json
 from ..files.reading import format_tag, read_json
 from ..geometry.camera import CameraModel
-from ..geometry.rig import FlaggedPair, PosedCamera, Rig, StereoReport
+from ..geometry.rig import (
+    CameraRegistration,
+    FlaggedPair,
+    LineWidth,
+    PosedCamera,
+    RegistrationReport,
+    Rig,
+    StereoReport,
+)
 
 KIND = "rig"
 _HINT = "fix the file or calibrate the rig again (courtside stereo-calibrate)"
@@ -71,7 +85,62 @@ def rig_to_dict(rig: Rig) -> dict:
         if s.relative_pose_cov is not None:
             doc["stereo"]["relative_pose_cov"] = np.asarray(
                 s.relative_pose_cov, dtype=float).tolist()
+    if rig.registration is not None:
+        doc["registration"] = registration_to_dict(rig.registration)
     return doc
+
+
+def registration_to_dict(reg: RegistrationReport) -> dict:
+    """The ``"registration"`` block of a rig file."""
+    cameras = {}
+    for c in reg.cameras:
+        cameras[c.name] = {
+            "position_m": _floats(c.position_m),
+            "position_3sigma_m": _floats(c.position_3sigma_m),
+            "rotation_3sigma_deg": float(c.rotation_3sigma_deg),
+            "edge_rms_px": None if c.edge_rms_px is None else float(c.edge_rms_px),
+            "lines": {ln.line: {"edge_points": int(ln.edge_points), "rms_px": float(ln.rms_px),
+                                "width_m": float(ln.width_m),
+                                "width_3sigma_m": float(ln.width_3sigma_m)}
+                      for ln in c.lines},
+        }
+    return {"method": reg.method, "cameras": cameras,
+            "pose_cov": {c.name: np.asarray(c.pose_cov, dtype=float).tolist()
+                         for c in reg.cameras}}
+
+
+def _registration_from_fields(f: Fields, names: set[str]) -> RegistrationReport:
+    method = f.string("method")
+    if method not in ("lines", "points"):
+        f.fail("method", f'must be "lines" or "points", got {method!r}')
+    cams_f, covs_f = f.sub("cameras"), f.sub("pose_cov")
+    cameras = []
+    for name in cams_f.data:
+        if name not in names:
+            cams_f.fail(name, f"names a camera the rig does not have (its cameras: "
+                        f"{', '.join(sorted(names))})")
+        c = cams_f.sub(name)
+        lines = []
+        for line in (c.sub("lines").data if c.has("lines") else {}):
+            ln = c.sub("lines").sub(line)
+            lines.append(LineWidth(line, ln.integer("edge_points", minimum=0),
+                                   ln.number("rms_px", minimum=0.0),
+                                   ln.number("width_m", positive=True),
+                                   ln.number("width_3sigma_m", minimum=0.0, optional=True,
+                                             default=0.0)))
+        cov = _covariance(covs_f, name)
+        if cov is None:
+            covs_f.fail(name, "is missing: every registered camera needs its pose covariance")
+        sigma3 = c.array("position_3sigma_m", (3,))
+        if (sigma3 < 0).any():
+            c.fail("position_3sigma_m", f"must be non-negative, got {sigma3.tolist()}")
+        cameras.append(CameraRegistration(
+            name, tuple(float(v) for v in c.array("position_m", (3,))),
+            tuple(float(v) for v in sigma3),
+            c.number("rotation_3sigma_deg", minimum=0.0),
+            c.number("edge_rms_px", minimum=0.0, optional=True, default=None),
+            tuple(lines), tuple(tuple(float(v) for v in row) for row in cov)))
+    return RegistrationReport(method, tuple(cameras))
 
 
 def _non_negative_triple(f: Fields, key: str) -> tuple[float, float, float]:
@@ -154,7 +223,9 @@ def rig_from_dict(doc: dict, source: str | os.PathLike = "<rig>", *,
                                          c.dist("dist_coeffs"), c.image_size("image_size"))
         cameras.append(PosedCamera(name, camera, c.rotation("R"), c.array("t", (3,))))
     stereo = _stereo_from_fields(f.sub("stereo")) if f.has("stereo") else None
-    return Rig(cameras=tuple(cameras), frame=frame, stereo=stereo)
+    registration = (_registration_from_fields(f.sub("registration"), seen)
+                    if f.has("registration") else None)
+    return Rig(cameras=tuple(cameras), frame=frame, stereo=stereo, registration=registration)
 
 
 def save_rig(path: str | os.PathLike, rig: Rig) -> Path:

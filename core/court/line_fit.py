@@ -1,0 +1,375 @@
+"""Refine a camera's court pose on the painted lines of one image, and measure their widths.
+
+A start pose (from a few clicked keypoints, or from :mod:`courtside.core.court.court_finder`)
+places the ITF model in the image to within some pixels. The fit then alternates, coarse to
+fine:
+
+1. sample the visible edges of the model's lines (:func:`line_edges.edge_samples`);
+2. measure, along each sample's image normal, where the intensity step from the court to
+   the paint really is (:func:`line_edges.measure_steps`; thin lines at their centre);
+3. minimize, over the camera pose ``(R_cam_court, t_cam_court)``, the width of every line
+   and optionally the lens distortion, the distance along the normal between each measured
+   point and the projected model edge, in pixels, with a robust (soft L1) loss so that a
+   player, a shadow or a worn patch does not pull the pose; Gaussian priors keep the line
+   widths near the ITF values and the distortion near the checkerboard calibration's.
+
+The search along the normals narrows at each stage (16, 8, 4, 3 then 2 px), so a start
+several pixels off is pulled in without locking onto a neighbouring line; the last two
+stages fit each profile across its whole line
+(:func:`courtside.core.court.line_profile.fit_line_profiles`), which removes the bias the
+blur of a thin line puts on its edges.
+
+The pose covariance is the inverse information of the final fit, with the measurement noise
+estimated from its own residuals (robustly) and each edge's weight reduced by the
+correlation of its residuals along it (a variance inflation factor ``(1 + rho) / (1 - rho)``
+from the lag-one autocorrelation ``rho``): neighbouring samples of one painted edge share
+its paint's wobble and do not count as independent. The uncertainty of the intrinsics, when
+given, is propagated into it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..errors import CourtsideError
+from ..geometry.camera import CameraModel
+from ..progress import Cancelled, Progress, check, report
+from .edge_measurement import luminance, measure_steps
+from .line_edges import EdgeSamples, edge_samples, fitted_geometry
+from .line_problem import LineProblem, Observations
+from .model import court_lines
+
+#: The coarse-to-fine stages: (search range along the normal, derivative smoothing), px.
+STAGES: tuple[tuple[float, float], ...] = ((16.0, 2.0), (8.0, 1.2), (4.0, 0.8), (3.0, 0.5),
+                                           (2.0, 0.5))
+#: Prior on each line's width (mean, std), metres. ITF: baselines up to 10 cm, other lines
+#: 5 cm (at least 2.5 cm).
+BASELINE_WIDTH_PRIOR = (0.075, 0.02)
+LINE_WIDTH_PRIOR = (0.05, 0.008)
+#: Fewer measured edge points than this and the camera cannot be posed on the lines.
+MIN_EDGE_POINTS = 60
+#: Line name -> its index in :func:`court_lines`.
+COURT_INDEX = {ln.name: k for k, ln in enumerate(court_lines())}
+
+
+class LineFitError(CourtsideError):
+    """The lines could not be found, or do not pose the camera."""
+
+
+@dataclass(frozen=True)
+class LineReport:
+    """One painted line as the fit saw it.
+
+    Attributes
+    ----------
+    edge_points : int
+        Measured points on its edges (or its centre) kept by the fit.
+    rms_px : float
+        Their rms distance to the fitted model, pixels (NaN without points).
+    width_m : float
+        Its fitted width.
+    width_3sigma_m : float
+        Three standard deviations of that width.
+    width_measured : bool
+        Whether both of its edges were measured; otherwise the width is the ITF prior's.
+    """
+
+    edge_points: int
+    rms_px: float
+    width_m: float
+    width_3sigma_m: float
+    width_measured: bool
+
+
+@dataclass(frozen=True)
+class FittedEdges:
+    """The measured edge points of the final fit, for drawing.
+
+    Attributes
+    ----------
+    uv : ndarray, shape (M, 2)
+        Measured points, distorted pixels.
+    residual_px : ndarray, shape (M,)
+        Signed distance to the fitted model edge along its normal, pixels.
+    line : ndarray of int, shape (M,)
+        Index into :func:`courtside.core.court.model.court_lines`.
+    inlier : ndarray of bool, shape (M,)
+        Whether the robust fit kept the point (within 3 sigma).
+    """
+
+    uv: np.ndarray
+    residual_px: np.ndarray
+    line: np.ndarray
+    inlier: np.ndarray
+
+
+@dataclass(frozen=True)
+class LineFit:
+    """A camera posed on the court's painted lines.
+
+    Attributes
+    ----------
+    camera : CameraModel
+        The camera, its distortion refined when asked for.
+    R_cam_court : ndarray, shape (3, 3)
+    t_cam_court : ndarray, shape (3,)
+    pose_cov : ndarray, shape (6, 6)
+        Covariance of the pose: a small rotation ``r`` (radians) with
+        ``R_cam_court = exp([r]x) @ R_hat``, then ``t_cam_court`` (metres).
+    edge_rms_px : float
+        RMS distance of the kept edge points to the fitted model.
+    noise_px : float
+        The robust std of the edge measurements.
+    lines : dict of str to LineReport
+        Every fitted line, seen or not (unseen ones have no points and the prior width).
+    edges : FittedEdges
+    dist_cov : ndarray or None
+        Covariance of the refined distortion terms, when they were refined.
+    """
+
+    camera: CameraModel
+    R_cam_court: np.ndarray
+    t_cam_court: np.ndarray
+    pose_cov: np.ndarray
+    edge_rms_px: float
+    noise_px: float
+    lines: dict[str, LineReport]
+    edges: FittedEdges
+    dist_cov: np.ndarray | None = None
+
+    @property
+    def position_m(self) -> np.ndarray:
+        """The camera's centre in the court frame, shape (3,)."""
+        return -self.R_cam_court.T @ self.t_cam_court
+
+    def position_cov(self) -> np.ndarray:
+        """Covariance of :attr:`position_m`, shape (3, 3), from :attr:`pose_cov`."""
+        return position_covariance(self.R_cam_court, self.t_cam_court, self.pose_cov)
+
+
+def position_covariance(R_cam_court: np.ndarray, t_cam_court: np.ndarray,
+                        pose_cov: np.ndarray) -> np.ndarray:
+    """Covariance of the camera centre ``c = -R^T t`` from the pose covariance, shape (3, 3).
+
+    With ``R = exp([r]x) R_hat``, to first order ``dc = -R^T [t]x dr - R^T dt``: the
+    Jacobian is ``[-R^T [t]x, -R^T]``.
+    """
+    t = np.asarray(t_cam_court, float)
+    tx = np.array([[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]])
+    J = np.hstack([-R_cam_court.T @ tx, -R_cam_court.T])
+    return J @ pose_cov @ J.T
+
+
+def width_prior(name: str) -> tuple[float, float]:
+    """The (mean, std) prior of a line's width, metres."""
+    return BASELINE_WIDTH_PRIOR if name.endswith("baseline") else LINE_WIDTH_PRIOR
+
+
+def _variance_inflation(residual: np.ndarray, edge: np.ndarray) -> np.ndarray:
+    """Per sample, ``(1 + rho) / (1 - rho)`` of its edge's lag-one residual correlation."""
+    vif = np.ones(residual.size)
+    for e in np.unique(edge):
+        idx = np.flatnonzero(edge == e)
+        if idx.size < 8:
+            continue
+        r = residual[idx] - np.mean(residual[idx])
+        den = float(np.dot(r, r))
+        rho = float(np.dot(r[:-1], r[1:])) / den if den > 0 else 0.0
+        rho = min(max(rho, 0.0), 0.95)
+        vif[idx] = (1 + rho) / (1 - rho)
+    return vif
+
+
+def _numeric_jacobian(fun, p: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    cols = []
+    for i, h in enumerate(steps):
+        dp = np.zeros_like(p)
+        dp[i] = h
+        cols.append((fun(p + dp) - fun(p - dp)) / (2 * h))
+    return np.column_stack(cols)
+
+
+def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndarray,
+                    t_cam_court: np.ndarray, *, refine_distortion: bool = False,
+                    dist_sigma: np.ndarray | None = None,
+                    intrinsics_sigma: np.ndarray | None = None, court: str = "doubles",
+                    progress: Progress | None = None,
+                    cancelled: Cancelled | None = None) -> LineFit:
+    """Refine a camera's court pose on the painted lines of an image.
+
+    Parameters
+    ----------
+    camera : CameraModel
+        The calibrated camera; ``image`` must have its ``image_size``.
+    image : ndarray, shape (H, W, 3) or (H, W)
+        A frame of the court, BGR or grayscale, uint8.
+    R_cam_court : ndarray, shape (3, 3)
+    t_cam_court : ndarray, shape (3,)
+        The start pose, ``x_cam = R_cam_court @ x_court + t_cam_court``.
+    refine_distortion : bool
+        Also refine ``k1`` and ``k2``, with ``dist_sigma`` as the prior's std.
+    dist_sigma : ndarray, shape (2,), optional
+        Std of ``k1`` and ``k2`` from the checkerboard calibration (default 0.02 each).
+    intrinsics_sigma : ndarray, shape (9,), optional
+        Std of ``fx, fy, cx, cy, k1, k2, p1, p2, k3`` from the calibration: propagated into
+        :attr:`LineFit.pose_cov` (the terms refined here excepted).
+    court : {"doubles", "singles"}
+        Which lines are painted (:func:`line_edges.fitted_geometry`).
+    progress, cancelled : callables, optional
+
+    Returns
+    -------
+    LineFit
+
+    Raises
+    ------
+    LineFitError
+        Too few line edges found near the start pose, or the lines seen do not fix the
+        pose (the message says which lines the camera would need).
+    CourtsideError
+        An image whose size differs from the camera's.
+    """
+    img = np.asarray(image)
+    h, w = img.shape[:2]
+    if (w, h) != tuple(camera.image_size):
+        raise CourtsideError(f"the court image is {w}x{h} but the camera was calibrated at "
+                             f"{camera.image_size[0]}x{camera.image_size[1]}; use a frame "
+                             "from this camera at its calibrated resolution")
+    gray = luminance(img)
+    geometry = fitted_geometry(court)
+    terms = (0, 1) if refine_distortion else ()
+    dsig = np.asarray(dist_sigma if dist_sigma is not None else [0.02, 0.02], float)
+    prior = np.array([width_prior(g.name) for g in geometry])
+    problem = LineProblem(camera, np.asarray(R_cam_court, float), geometry, prior, terms,
+                          dsig if terms else None)
+    p = problem.start(t_cam_court)
+    obs = None
+    for k, (search, smooth) in enumerate(STAGES):
+        check(cancelled)
+        report(progress, k / (len(STAGES) + 1), f"fitting the lines ({search:g} px search)")
+        problem, p = problem.rebased(p)
+        cam, R, t, widths = problem.unpack(p)
+        cand = edge_samples(cam, R, t, widths, geometry=geometry)
+        if len(cand) == 0:
+            raise LineFitError("no court line is in view at the start pose; check the clicked "
+                               "keypoints and their names")
+        uv, normal, width_px = problem.predict(p, cand)
+        meas = measure_steps(gray, uv, normal, cand.kind, width_px, search_px=search,
+                             smooth_px=smooth, profile_fit=k >= len(STAGES) - 2)
+        if meas.found.sum() < MIN_EDGE_POINTS:
+            raise LineFitError(
+                f"the court's lines were not found near the start pose ({int(meas.found.sum())}"
+                f" of {len(cand)} edge points); check that the image is a frame of this "
+                "camera and the clicked keypoints are on the keypoints they are named for")
+        f = meas.found
+        obs = Observations(cand.subset(f), meas.uv[f], normal[f], np.ones(int(f.sum())))
+        fit = least_squares(problem.residuals, p, jac=problem.jacobian, args=(obs,),
+                            loss="soft_l1", f_scale=max(1.0, search / 4.0), x_scale="jac",
+                            max_nfev=100, tr_solver="lsmr")
+        p = fit.x
+    report(progress, len(STAGES) / (len(STAGES) + 1), "estimating the uncertainty")
+    return _finish(problem, p, obs, intrinsics_sigma)
+
+
+def _finish(problem: LineProblem, p: np.ndarray, obs: Observations,
+            intrinsics_sigma: np.ndarray | None) -> LineFit:
+    M = len(obs.samples)
+    res = problem.residuals(p, obs)[:M]
+    noise = max(1.4826 * float(np.median(np.abs(res - np.median(res)))), 0.02)
+    used = np.abs(res) <= 3.0 * noise
+    # a last fit on the inliers, weighted by the noise and the correlation along each edge
+    keep = obs.samples.subset(used)
+    vif = _variance_inflation(res[used], keep.edge)
+    kept = Observations(keep, obs.uv[used], obs.normal[used], 1.0 / (noise * np.sqrt(vif)))
+    fit = least_squares(problem.residuals, p, jac=problem.jacobian, args=(kept,),
+                        method="lm", x_scale="jac")
+    p = fit.x
+    res = problem.residuals(p, obs)[:M]
+    inlier = np.abs(res) <= 3.0 * noise
+    J = problem.jacobian(p, kept)
+    try:
+        cov = np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        cov = np.full((J.shape[1], J.shape[1]), np.inf)
+    cam, R, t, widths = problem.unpack(p)
+    samples = obs.samples
+    _check_posed(problem, samples, inlier, cov)
+    pose_cov = cov[:6, :6]
+    if intrinsics_sigma is not None:
+        pose_cov = pose_cov + _intrinsics_part(problem, p, kept, J, cov,
+                                               np.asarray(intrinsics_sigma, float))
+    lines: dict[str, LineReport] = {}
+    for i, g in enumerate(problem.geometry):
+        on = (samples.line == i) & inlier
+        n = int(on.sum())
+        edge_on = on & (samples.kind == 0)
+        both = all(np.sum(edge_on & np.isclose(samples.offset, o)) >= 10 for o in g.offsets())
+        sd = math.sqrt(max(cov[6 + i, 6 + i], 0.0))
+        lines[g.name] = LineReport(n, float(np.sqrt(np.mean(res[on] ** 2))) if n else math.nan,
+                                   float(widths[i]), 3.0 * sd, bool(both))
+    to_court = np.array([COURT_INDEX[g.name] for g in problem.geometry])
+    edges = FittedEdges(obs.uv, res, to_court[samples.line], inlier)
+    dist_cov = cov[6 + problem.L:, 6 + problem.L:] if problem.dist_terms else None
+    return LineFit(cam, R, t, 0.5 * (pose_cov + pose_cov.T),
+                   float(np.sqrt(np.mean(res[inlier] ** 2))), noise, lines, edges, dist_cov)
+
+
+def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: np.ndarray,
+                     cov: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """The pose covariance that the intrinsics' uncertainty adds, shape (6, 6).
+
+    The solution moves by ``dp = -(J^T J)^-1 J^T J_k dk`` for a change ``dk`` of the fixed
+    intrinsics; ``J_k`` is found by central differences.
+    """
+    if sigma.shape != (9,):
+        raise ValueError(f"intrinsics_sigma must have 9 terms, got shape {sigma.shape}")
+    cam0 = problem.camera
+    base = np.array([cam0.fx, cam0.fy, cam0.cx, cam0.cy, *cam0.dist])
+    free = [k for k in range(9) if sigma[k] > 0 and (k - 4) not in problem.dist_terms]
+    cols = []
+    for k in free:
+        h = max(1e-3 * sigma[k], 1e-9)
+        out = []
+        for sgn in (1.0, -1.0):
+            v = base.copy()
+            v[k] += sgn * h
+            cam = CameraModel(v[0], v[1], v[2], v[3], cam0.skew, v[4:], cam0.image_size)
+            trial = LineProblem(cam, problem.R_ref, problem.geometry, problem.prior,
+                                problem.dist_terms, problem.dist_sigma)
+            trial.dist0 = problem.dist0
+            out.append(trial.residuals(p, obs))
+        cols.append((out[0] - out[1]) / (2 * h))
+    if not cols:
+        return np.zeros((6, 6))
+    S = -cov @ (J.T @ np.column_stack(cols))                # (P, K)
+    Sk = S[:6] * sigma[free][None, :]
+    return Sk @ Sk.T
+
+
+_ACROSS = ("baseline", "service_line")
+
+
+def _check_posed(problem: LineProblem, samples: EdgeSamples, inlier: np.ndarray,
+                 cov: np.ndarray) -> None:
+    """Refuse a pose the lines seen leave loose, naming the lines the camera would need."""
+    seen = {problem.geometry[i].name for i in np.unique(samples.line[inlier])
+            if np.sum((samples.line == i) & inlier) >= 15}
+    across = sorted(n for n in seen if n.endswith(_ACROSS))
+    along = sorted(n for n in seen if n not in across)
+    sd = np.sqrt(np.clip(np.diag(cov[:6, :6]), 0, None)) if np.all(np.isfinite(cov)) \
+        else np.full(6, np.inf)
+    loose = not np.all(np.isfinite(sd)) or sd[:3].max() > math.radians(0.5) or \
+        sd[3:].max() > 0.5
+    if len(across) >= 1 and len(along) >= 2 and not loose:
+        return
+    seen_txt = ", ".join(sorted(seen)) or "no line"
+    raise LineFitError(
+        f"the camera sees too little of the court to be posed on its lines (it sees "
+        f"{seen_txt}); it needs at least one line across the court (a baseline or a service "
+        "line) and two along it (sidelines or the centre service line), for instance the "
+        "near baseline, both singles sidelines and the centre service line: aim the camera "
+        "so that the near half of the court is in view")
