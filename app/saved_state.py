@@ -15,6 +15,8 @@ from courtside.core.errors import FormatError
 from courtside.core.io.codec import from_jsonable, to_jsonable
 from courtside.core.session_file import relative_media, resolve_media
 
+from .calibration.steps import STEPS
+
 Locate = Callable[[Path], Path | None]
 
 
@@ -45,7 +47,12 @@ def calibration_state(ws, folder: Path) -> dict:
                      "accepted": [bool(cam.accepted[i]) for i in keep],
                      "detections": to_jsonable([cam.detections[i] for i in keep]),
                      "live_views_not_saved": len(cam) - len(keep)})
-    out = {"board": to_jsonable(s.board), "cameras": cams, "step": ws.steps.currentRow()}
+    row = ws.steps.currentRow()
+    out = {"board": to_jsonable(s.board), "cameras": cams, "step": row,
+           "step_name": STEPS[row].split(maxsplit=1)[-1] if 0 <= row < len(STEPS) else ""}
+    court = ws.court_page.state(folder)
+    if court is not None:
+        out["court"] = court
     o = s.outcome
     if o is not None and not s.stale:
         out["outcome"] = {"results": to_jsonable(o.results), "split": to_jsonable(o.split),
@@ -65,6 +72,7 @@ def restore_calibration(ws, state: dict, folder: Path, locate: Locate) -> list[s
         raise FormatError("calibration: 'cameras' must be a non-empty list")
     ws.capture_page.pair.setChecked(len(cams) == 2)
     s.set_camera_count(len(cams))
+    ws.court_page.clear()
     s.set_board(board)
     ws.board_page.cols.setValue(board.cols)
     ws.board_page.rows.setValue(board.rows)
@@ -98,9 +106,23 @@ def restore_calibration(ws, state: dict, folder: Path, locate: Locate) -> list[s
     elif out is not None:
         notes.append("the stored calibration was dropped because images are missing; "
                      "calibrate again")
-    step = state.get("step", 0)
-    ws.go(step if isinstance(step, int) and 0 <= step < ws.steps.count() else 0)
+    notes += ws.court_page.restore(state.get("court"), folder,
+                                   lambda stored: _found(stored, folder, locate, moved))
+    ws.go(_saved_step(state))
     return notes
+
+
+def _saved_step(state: dict) -> int:
+    """The wizard step a session was saved on: by its name, or by its number in a session
+    written before the Court step was inserted (Export was step 6 then, 0-based)."""
+    names = [label.split(maxsplit=1)[-1] for label in STEPS]
+    name = state.get("step_name")
+    if isinstance(name, str) and name in names:
+        return names.index(name)
+    step = state.get("step", 0)
+    if not isinstance(step, int) or not 0 <= step < len(STEPS) - 1:
+        return 0
+    return step + 1 if step >= names.index("Court") else step
 
 
 # --- review -------------------------------------------------------------------------------

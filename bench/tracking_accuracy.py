@@ -29,14 +29,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from support.common import Bench
+from support.rallies import aimed_shot
 
-from courtside.core.court.model import (
-    HALF_LENGTH_M,
-    HALF_SINGLES_M,
-    SERVICE_LINE_FROM_NET_M,
-    signed_margin,
-)
-from courtside.core.synth.aiming import aim
+from courtside.core.court.model import signed_margin
 from courtside.core.synth.rally import RallyRenderer, courtside_rig
 from courtside.core.tracking.detection import BallDetector
 from courtside.core.tracking.line_call import contact_radius
@@ -44,31 +39,7 @@ from courtside.core.tracking.pipeline import track_frames
 
 
 def make_rally(k: int):
-    rng = np.random.default_rng(100 + k)
-    serve = k % 3 == 0
-    line = "service" if serve else ("baseline" if k % 3 == 1 else "sideline")
-    offset = rng.uniform(-0.1, 0.1)
-    if line == "baseline":
-        target = np.array([-HALF_LENGTH_M + 0.03 + offset, rng.uniform(-3, 3)])
-    elif line == "sideline":
-        side = rng.choice([-1, 1])
-        target = np.array([rng.uniform(-11, -6.5), side * (HALF_SINGLES_M - 0.03 + offset)])
-    else:
-        target = np.array([-SERVICE_LINE_FROM_NET_M + 0.03 + offset, rng.uniform(0.3, 3.8)])
-    if serve:
-        p0 = np.array([11.9, rng.uniform(-1.5, -0.3), 2.7])
-        speed = rng.uniform(40, 60)
-    else:
-        p0 = np.array([rng.uniform(9, 12), rng.uniform(-3, 3), rng.uniform(0.6, 1.2)])
-        speed = rng.uniform(20, 38)
-    top = rng.choice([True, False])
-    mag = rng.uniform(80, 300)
-    d = target - p0[:2]
-    horiz = np.array([d[0], d[1], 0.0]) / np.linalg.norm(d)
-    axis = np.cross(horiz, [0, 0, 1.0])  # topspin axis
-    spin = (1 if top else -1) * mag * axis
-    shot, miss = aim(p0, speed, spin, target)
-    return shot, miss, line, bool(top), speed
+    return aimed_shot(np.random.default_rng(100 + k), k)
 
 
 def run(k: int) -> dict:

@@ -4,10 +4,8 @@ from __future__ import annotations
 
 from PySide6.QtWidgets import QHBoxLayout, QListWidget, QStackedWidget, QWidget
 
+from .steps import STEPS
 from .view_model import CalibrationModel
-
-STEPS = ("1  Board", "2  Capture", "3  Corner review", "4  Calibrate", "5  Results",
-         "6  Stereo", "7  Export")
 
 
 class CalibrationWorkspace(QWidget):
@@ -17,6 +15,7 @@ class CalibrationWorkspace(QWidget):
         super().__init__()
         from .board_page import BoardPage
         from .capture_page import CapturePage
+        from .court_page import CourtPage
         from .export_page import ExportPage
         from .results_page import CalibratePage, ResultsPage
         from .review_page import ReviewPage
@@ -35,9 +34,10 @@ class CalibrationWorkspace(QWidget):
         self.calibrate_page = CalibratePage(self)
         self.results_page = ResultsPage(self)
         self.stereo_page = StereoPage(self)
+        self.court_page = CourtPage(self)
         self.export_page = ExportPage(self)
         for p in (self.board_page, self.capture_page, self.review_page, self.calibrate_page,
-                  self.results_page, self.stereo_page, self.export_page):
+                  self.results_page, self.stereo_page, self.court_page, self.export_page):
             self.pages.addWidget(p)
         lay = QHBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
@@ -57,8 +57,9 @@ class CalibrationWorkspace(QWidget):
         has_views = any(len(c) for c in s.cameras)
         has_results = s.outcome is not None
         stereo = len(s.cameras) == 2
+        # the Court step also registers cameras calibrated elsewhere (camera files)
         enabled = [True, True, has_views, has_views, has_results, has_results and stereo,
-                   has_results]
+                   True, has_results]
         for i, on in enumerate(enabled):
             item = self.steps.item(i)
             item.setHidden(i == 5 and not stereo)

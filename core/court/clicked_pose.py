@@ -19,7 +19,6 @@ import math
 
 import cv2
 import numpy as np
-from scipy.stats import chi2
 
 from ..errors import CourtsideError
 from ..geometry.camera import CameraModel
@@ -165,7 +164,8 @@ def click_limit_sigmas(n_clicks: int, *, fitted: bool = True,
     alpha : float
         False-alarm rate over the ``n_clicks``.
     """
-    q = math.sqrt(chi2.ppf(1.0 - alpha / max(n_clicks, 1), 2))
+    # the chi-square quantile for 2 degrees of freedom has a closed form: -2 ln(p)
+    q = math.sqrt(-2.0 * math.log(alpha / max(n_clicks, 1)))
     if fitted:
         q *= math.sqrt(max(1.0 - 6.0 / (2.0 * n_clicks), 0.1))
     return q

@@ -122,9 +122,10 @@ def measure_steps(gray: np.ndarray, uv: np.ndarray, normal: np.ndarray, kind: np
                                                        np.maximum(width_px[edge] - 1, 0.5)))
         step = hi - lo
         ok = (y1 > 6 * noise) & (step > 12.0) & (np.abs(s[j]) < search_px)
-        if profile_fit:
-            pos, _, _ = fit_line_profiles(prof[edge], s, pos, width_px[edge],
-                                          blur_px=max(smooth_px, 0.7))
+        if profile_fit:     # and the profile must be a line: paint brighter than both sides
+            pos, _, line_like = fit_line_profiles(prof[edge], s, pos, width_px[edge],
+                                                  blur_px=max(smooth_px, 0.7))
+            ok &= line_like
         idx = np.flatnonzero(edge)
         out[idx] = uv[idx] + pos[:, None] * normal[idx]
         found[idx] = ok
@@ -151,6 +152,7 @@ def measure_steps(gray: np.ndarray, uv: np.ndarray, normal: np.ndarray, kind: np
             near_edge, far_edge, fitted = fit_line_profiles(
                 prof[thin], s, pos - 0.5 * w, w, blur_px=max(smooth_px, 0.7))
             pos = np.where(fitted, 0.5 * (near_edge + far_edge), pos)
+            ok &= fitted
         out[idx] = uv[idx] + pos[:, None] * normal[idx]
         found[idx] = ok
         contrast[idx] = height

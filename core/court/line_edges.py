@@ -40,7 +40,7 @@ CENTRED_LINES = frozenset({"centre_service_line"})
 #: A line narrower than this in the image is measured at its centre, not at its edges.
 MIN_EDGE_SEPARATION_PX = 3.5
 #: Samples are kept about this far apart along an edge in the image, pixels.
-SAMPLE_SPACING_PX = 4.0
+SAMPLE_SPACING_PX = 2.5
 _CROSSING_MARGIN_M = 0.04     # an edge is not sampled this close to a line crossing it
 
 

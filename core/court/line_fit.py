@@ -52,6 +52,10 @@ BASELINE_WIDTH_PRIOR = (0.075, 0.02)
 LINE_WIDTH_PRIOR = (0.05, 0.008)
 #: Fewer measured edge points than this and the camera cannot be posed on the lines.
 MIN_EDGE_POINTS = 60
+#: At the end, at least this share of the model's visible edge points must be found, with a
+#: robust scatter of at most MAX_NOISE_PX: otherwise what was fitted is not a court.
+MIN_FOUND_SHARE = 0.3
+MAX_NOISE_PX = 0.6
 #: Line name -> its index in :func:`court_lines`.
 COURT_INDEX = {ln.name: k for k, ln in enumerate(court_lines())}
 
@@ -169,6 +173,11 @@ def width_prior(name: str) -> tuple[float, float]:
     return BASELINE_WIDTH_PRIOR if name.endswith("baseline") else LINE_WIDTH_PRIOR
 
 
+def _robust_std(r: np.ndarray) -> float:
+    """1.4826 times the median absolute deviation: the std of the Gaussian core."""
+    return 1.4826 * float(np.median(np.abs(r - np.median(r))))
+
+
 def _variance_inflation(residual: np.ndarray, edge: np.ndarray) -> np.ndarray:
     """Per sample, ``(1 + rho) / (1 - rho)`` of its edge's lag-one residual correlation."""
     vif = np.ones(residual.size)
@@ -272,24 +281,39 @@ def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndar
                             max_nfev=100, tr_solver="lsmr")
         p = fit.x
     report(progress, len(STAGES) / (len(STAGES) + 1), "estimating the uncertainty")
-    return _finish(problem, p, obs, intrinsics_sigma)
+    return _finish(problem, p, obs, intrinsics_sigma, len(cand))
 
 
 def _finish(problem: LineProblem, p: np.ndarray, obs: Observations,
-            intrinsics_sigma: np.ndarray | None) -> LineFit:
+            intrinsics_sigma: np.ndarray | None, candidates: int) -> LineFit:
     M = len(obs.samples)
     res = problem.residuals(p, obs)[:M]
-    noise = max(1.4826 * float(np.median(np.abs(res - np.median(res)))), 0.02)
-    used = np.abs(res) <= 3.0 * noise
-    # a last fit on the inliers, weighted by the noise and the correlation along each edge
+    noise = max(_robust_std(res), 0.02)
+    share = M / max(candidates, 1)
+    if share < MIN_FOUND_SHARE or noise > MAX_NOISE_PX:
+        raise LineFitError(
+            f"the court's lines were not found near the start pose: {100 * share:.0f}% of the "
+            f"model's edge points were found, scattered by {noise:.2f} px (a court's painted "
+            f"edges give over {100 * MIN_FOUND_SHARE:.0f}% within {MAX_NOISE_PX:g} px); "
+            "check that the image is a frame of this camera and the clicked keypoints are on "
+            "the keypoints they are named for")
+    # each edge's own noise (a thin, distant line is measured less well than a near one)
+    edge_noise = np.full(M, noise)
+    for e in np.unique(obs.samples.edge):
+        on = obs.samples.edge == e
+        if on.sum() >= 12:
+            edge_noise[on] = max(_robust_std(res[on]), 0.5 * noise, 0.02)
+    used = np.abs(res) <= 3.0 * edge_noise
+    # a last fit on the inliers, weighted by their noise and the correlation along each edge
     keep = obs.samples.subset(used)
     vif = _variance_inflation(res[used], keep.edge)
-    kept = Observations(keep, obs.uv[used], obs.normal[used], 1.0 / (noise * np.sqrt(vif)))
+    kept = Observations(keep, obs.uv[used], obs.normal[used],
+                        1.0 / (edge_noise[used] * np.sqrt(vif)))
     fit = least_squares(problem.residuals, p, jac=problem.jacobian, args=(kept,),
                         method="lm", x_scale="jac")
     p = fit.x
     res = problem.residuals(p, obs)[:M]
-    inlier = np.abs(res) <= 3.0 * noise
+    inlier = np.abs(res) <= 3.0 * edge_noise
     J = problem.jacobian(p, kept)
     try:
         cov = np.linalg.inv(J.T @ J)

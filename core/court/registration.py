@@ -35,7 +35,12 @@ from scipy.optimize import least_squares
 from ..errors import CourtsideError, FormatError
 from ..files.reading import read_json
 from ..geometry.rig import PosedCamera, Rig
-from ..geometry.rotations import rotation_angle, rotation_from_rvec, rvec_from_rotation
+from ..geometry.rotations import (
+    log_rotation,
+    rotation_angle,
+    rotation_from_rvec,
+    rvec_from_rotation,
+)
 from .clicked_pose import (
     ClickError,
     check_camera_points,
@@ -273,12 +278,12 @@ def _pose_covariances(poses, x: np.ndarray, jac: np.ndarray) -> dict[str, np.nda
     base = poses(x)
     cols: dict[str, list[np.ndarray]] = {n: [] for n in base}
     for i in range(len(x)):
-        h = 1e-7 if i % 6 < 3 else 1e-6
+        h = 1e-6
         dx = np.zeros_like(x)
         dx[i] = h
         plus, minus = poses(x + dx), poses(x - dx)
         for n, (R, _) in base.items():
-            local = [np.concatenate([rvec_from_rotation(q[n][0] @ R.T), q[n][1]])
+            local = [np.concatenate([log_rotation(q[n][0] @ R.T), q[n][1]])
                      for q in (plus, minus)]
             cols[n].append((local[0] - local[1]) / (2 * h))
     out = {}

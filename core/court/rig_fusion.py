@@ -18,7 +18,12 @@ from scipy.optimize import least_squares
 
 from ..calibration.stereo import FLAG_CHI2
 from ..geometry.rig import Rig
-from ..geometry.rotations import rotation_angle, rotation_from_rvec, rvec_from_rotation
+from ..geometry.rotations import (
+    log_rotation,
+    rotation_angle,
+    rotation_from_rvec,
+    rvec_from_rotation,
+)
 
 #: A pose that moves by more than this many sigmas (a Mahalanobis distance) is reported as
 #: bumped: the chi-square threshold stereo-calibrate flags a moved pair with (6 degrees of
@@ -61,7 +66,7 @@ def pose_change_sigmas(R_old: np.ndarray, t_old: np.ndarray, R_new: np.ndarray,
                        t_new: np.ndarray, cov: np.ndarray) -> PoseChange:
     """The change from one camera pose to another, in the sigmas of ``cov`` (6, 6) over
     ``[r, t]``."""
-    d = np.concatenate([rvec_from_rotation(R_new @ R_old.T), t_new - t_old])
+    d = np.concatenate([log_rotation(R_new @ R_old.T), t_new - t_old])
     moved_mm = 1000.0 * float(np.linalg.norm(R_new.T @ t_new - R_old.T @ t_old))
     return PoseChange(math.degrees(rotation_angle(R_new @ R_old.T)), moved_mm,
                       float(np.linalg.norm(whitener(cov) @ d)))

@@ -15,7 +15,7 @@ from .images import decode_image
 _AT_FRAME = re.compile(r"^(?P<video>.+)@(?P<frame>\d+)$")
 
 
-def read_court_frame(spec: str | Path) -> np.ndarray:
+def read_court_frame(spec: str | Path, frame: int | None = None) -> np.ndarray:
     """Read a court frame, BGR uint8, shape (H, W, 3).
 
     Parameters
@@ -23,6 +23,8 @@ def read_court_frame(spec: str | Path) -> np.ndarray:
     spec : str or Path
         An image file (PNG, JPEG, ...), or ``VIDEO@FRAME``: frame number ``FRAME`` (from 0)
         of a video file. A file whose own name ends in ``@digits`` is read as that file.
+    frame : int, optional
+        Read this frame of the video ``spec`` (which is then a plain path).
 
     Raises
     ------
@@ -31,10 +33,15 @@ def read_court_frame(spec: str | Path) -> np.ndarray:
         frames than asked for.
     """
     text = str(spec)
-    m = _AT_FRAME.match(text)
-    if m is None or Path(text).exists():
-        return decode_image(text)
-    video, frame = Path(m["video"]), int(m["frame"])
+    if frame is not None:
+        if frame < 0:
+            raise ImageError(f"frame numbers start at 0, got {frame}")
+        video = Path(text)
+    else:
+        m = _AT_FRAME.match(text)
+        if m is None or Path(text).exists():
+            return decode_image(text)
+        video, frame = Path(m["video"]), int(m["frame"])
     if not video.is_file():
         raise ImageError(f"cannot read {video}: no such file (a court frame is an image, or "
                          "VIDEO@FRAME for a frame of a video)")

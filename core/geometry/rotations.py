@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 
@@ -23,6 +25,23 @@ def rvec_from_rotation(R: np.ndarray) -> np.ndarray:
     """Rotation matrix to a Rodrigues vector, shape (3,)."""
     rvec, _ = cv2.Rodrigues(np.asarray(R, dtype=float))
     return rvec.reshape(3)
+
+
+def log_rotation(R: np.ndarray) -> np.ndarray:
+    """The rotation vector of ``R``, shape (3,), accurate down to the smallest angles.
+
+    ``cv2.Rodrigues`` returns zero below about 1e-5 rad; here the axis times the angle comes
+    from the antisymmetric part, ``theta / sin(theta) * vee((R - R^T) / 2)``, which stays
+    exact as the angle goes to zero (angles near 180 degrees go through ``cv2.Rodrigues``).
+    """
+    R = np.asarray(R, dtype=float)
+    v = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    s = float(np.linalg.norm(v))
+    c = 0.5 * (float(np.trace(R)) - 1.0)
+    if c < -0.9:
+        return rvec_from_rotation(R)
+    theta = math.atan2(s, c)
+    return v * (theta / s if s > 1e-12 else 1.0)
 
 
 def nearest_rotation(M: np.ndarray) -> np.ndarray:

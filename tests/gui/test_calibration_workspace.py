@@ -112,7 +112,7 @@ def test_wizard_end_to_end_on_a_rendered_stereo_pair(qtbot, window, pair_folder,
     assert np.allclose(line, want)
     sp.epipolar("left", 300.0, 200.0)
     shoot(window, "6-stereo-epipolar")
-    cal.go(6)
+    cal.go(7)
     ep = cal.export_page
     ep.what.setCurrentText("stereo rig")
     written = ep.export_to("courtside", str(tmp_path / "rig.json"))
