@@ -4,6 +4,9 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
+# Test processes (pytest-xdist): one per core; each test file runs in one process, so its
+# module fixtures are built once. `make test TEST_JOBS=0` runs the suite in this process.
+TEST_JOBS ?= 2
 SYSSTAMP := $(VENV)/.system-stamp
 
 # Debian packages: open3d needs libusb; Qt's xcb platform and OpenGL tests need the rest.
@@ -45,7 +48,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
 	$(VENV)/bin/lint-imports
-	QT_QPA_PLATFORM=offscreen $(PY) -m pytest -q
+	QT_QPA_PLATFORM=offscreen $(PY) -m pytest -q -n $(TEST_JOBS) --dist loadfile
 
 # A longer fuzz campaign of every file loader than the one `make test` runs.
 fuzz: $(STAMP)

@@ -54,7 +54,7 @@ from support.common import Bench
 from support.rallies import aimed_shot
 
 from courtside.core.cli.main import main as courtside
-from courtside.core.court.installation import register_camera
+from courtside.core.court.installation import register_camera, register_installation
 from courtside.core.court.model import signed_margin
 from courtside.core.errors import CourtsideError
 from courtside.core.geometry.rig import PosedCamera, Rig
@@ -181,6 +181,11 @@ def run(k: int) -> dict:
                                   "seconds": seconds}
         out["modes"][MODES[4]] = {"rot_deg": [0.0, 0.0], "pos_mm": [0.0, 0.0],
                                   "mahalanobis": [], **_track(true, true, shot, box, k)}
+        # the registration's own share: the same clicks and images with the true intrinsics
+        exact_k = register_installation([(c.name, c.camera) for c in inst.cameras],
+                                        images={n: r.image for n, r in images.items()},
+                                        points=clicks)
+        out["true_intrinsics_rot_deg"] = _pose_errors(exact_k.rig, inst)["rot_deg"]
         # the time of one camera's refinement and of one court search, in-process
         c = inst.cameras[0]
         t0 = time.perf_counter()
@@ -250,11 +255,17 @@ def main() -> int:
     find = float(np.nanmedian([r["find_s"] for r in rows])) if rows else float("nan")
     print(f"one camera refined on the lines: median {refine:.2f} s; court found without "
           f"clicks and refined: median {find:.2f} s")
+    own = float(np.median([x for r in rows for x in r["true_intrinsics_rot_deg"]])) \
+        if rows else float("nan")
+    print(f"camera rotation error of {MODES[0]} with the true intrinsics instead of the "
+          f"calibrated ones: median {own:.4f} deg (the rest is the calibration's: a principal "
+          "point off by d px turns the camera by d/f rad)")
     ratio = summaries[MODES[0]]["bounce_mean_mm"] / summaries[MODES[3]]["bounce_mean_mm"]
     print(f"bounce error, lines with 4 clicks / every keypoint clicked at 1 px: {ratio:.2f}")
     print(f"in {time.perf_counter() - t0:.0f} s")
     bench.figure("installations", rows)
     bench.figure("summaries", summaries)
+    bench.figure("rotation_median_true_intrinsics_deg", own)
     for mode in LINE_MODES:
         s = summaries[mode]
         key = "clicks" if "4 clicks" in mode else "found"

@@ -78,7 +78,8 @@ def test_export_to_opencv_reads_back_with_filestorage(tmp_path, capsys, stereo_f
 ])
 def test_bad_board_arguments_exit_2_with_one_line(tmp_path, capsys, args, message):
     out = tmp_path / "cam.json"
-    code, _, err = _run(capsys, "calibrate", real_set("opencv-left"), *args, "--out", out)
+    three = sorted(real_set("opencv-left").glob("*.jpg"))[:3]   # a failed search is slow
+    code, _, err = _run(capsys, "calibrate", *three, *args, "--out", out)
     assert code == 2
     assert message in err and "Traceback" not in err
     assert err.strip().count("\n") == 0 or err.strip().splitlines()[-1].startswith("courtside")

@@ -253,3 +253,17 @@ def test_a_points_only_stereo_registration_records_its_covariance(scene, tmp_pat
     assert reg.method == "points"
     assert all(c.edge_rms_px is None and c.lines == () for c in reg.cameras)
     assert all(np.all(np.diag(c.pose_covariance()) > 0) for c in reg.cameras)
+
+
+def test_a_principal_point_off_is_pulled_back_by_the_lines(scene):
+    inst, images = scene
+    cam = inst.cameras[0]
+    c = cam.camera
+    off = type(c)(c.fx, c.fy, c.cx + 1.5, c.cy - 1.5, c.skew, c.dist, c.image_size)
+    r = images[cam.name]
+    reg = register_camera(cam.name, off, image=r.image,
+                          points=clicked_points(r, np.random.default_rng(12), 4, 1.0))
+    fit = refine_on_lines(off, r.image, reg.R_cam_court, reg.t_cam_court,
+                          refine_principal_point=True)
+    assert fit.refined == ("cx", "cy")
+    assert np.hypot(fit.camera.cx - c.cx, fit.camera.cy - c.cy) < 0.7 * np.hypot(1.5, 1.5)

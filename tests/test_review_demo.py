@@ -7,13 +7,17 @@ import time
 
 import numpy as np
 
+from courtside.core.demo.cache import default_cache_dir
 from courtside.core.demo.review import demo_from, review_demo
 from courtside.core.review import open_review
 
 
-def test_review_demo_builds_a_close_call_and_reuses_its_cache(tmp_path):
-    demo = review_demo(tmp_path)
-    assert demo.rig_path.parent == tmp_path / "review-demo-v1"
+def test_review_demo_builds_a_close_call_and_reuses_its_cache():
+    # The user's cache, shared with the other tests that open the demo: built once a run
+    # (the build itself is locked, so parallel test workers wait for one another).
+    root = default_cache_dir()
+    demo = review_demo()
+    assert demo.rig_path.parent == root / "review-demo-v1"
     truth = json.loads(demo.truth_path.read_text())
     assert truth["line"] == "near_baseline"
     assert abs(demo.true_margin_mm) < 10.0
@@ -28,10 +32,10 @@ def test_review_demo_builds_a_close_call_and_reuses_its_cache(tmp_path):
         s.close()
 
     t0 = time.perf_counter()
-    again = review_demo(tmp_path)
+    again = review_demo()
     assert time.perf_counter() - t0 < 3.0
     assert again == demo
-    assert [p.name for p in tmp_path.iterdir()] == ["review-demo-v1"]   # no temp left
+    assert not list(root.glob(".review-demo-v1.*.tmp"))                # no temp left
 
 
 def test_an_incomplete_review_demo_is_not_reused(tmp_path):

@@ -72,8 +72,9 @@ def test_courtside_track_writes_the_track_file(tmp_path, capsys, rally):
     _, frames = rally
     for side in ("left", "right"):
         (tmp_path / side).mkdir()
-        for f, t in frames[120:260]:
-            cv2.imwrite(str(tmp_path / side / f"{t.frame:05d}.png"), f[side])
+        for f, t in frames[120:260]:       # fast PNG compression: the test is the command
+            cv2.imwrite(str(tmp_path / side / f"{t.frame:05d}.png"), f[side],
+                        [cv2.IMWRITE_PNG_COMPRESSION, 1])
     rig_path = tmp_path / "rig.json"
     save_rig(rig_path, RIG)
     out = tmp_path / "track.json"

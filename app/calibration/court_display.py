@@ -130,7 +130,10 @@ def pose_rows(cam: CourtCamera) -> tuple[list[str], list[tuple[str, str]], list[
         rms = math.sqrt(sum(v * v for v in clicks.values()) / len(clicks))
         rows.append(("clicks rms (px)", f"{rms:.2f}"))
         rows.append(("worst click (px)", f"{clicks[worst]:.2f} {worst}"))
-    if reg is not None and reg.line_fit is not None and reg.line_fit.dist_cov is not None:
+    refined = reg.line_fit.refined if reg is not None and reg.line_fit is not None else ()
+    if "cx" in refined:
+        rows.append(("cx, cy refined", f"{reg.camera.cx:.2f}, {reg.camera.cy:.2f}"))
+    if "k1" in refined:
         k = reg.camera.dist
         rows.append(("k1, k2 refined", f"{k[0]:.5f}, {k[1]:.5f}"))
     return headers, rows, [False] * len(rows)

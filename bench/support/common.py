@@ -27,7 +27,7 @@ from pathlib import Path
 
 from courtside.core.files.atomic import write_text_atomic
 
-OUT = Path(__file__).resolve().parents[1] / "bench-out"
+OUT = Path(__file__).resolve().parents[2] / "bench-out"   # the project's bench-out/
 FORMAT = "courtside.bench/1"
 _OPS = {"<=": operator.le, ">=": operator.ge}
 

@@ -16,8 +16,8 @@ from .memory import peak_rss_mb, rss_mb
 
 N_FRAMES = 20_000
 LOOP_FRAMES = 48       # distinct frame pairs looped by the tracking runs
-LOAD_TEST = Path(__file__).with_name("load_test.py")
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]                 # the project
+LOAD_TEST = ROOT / "bench" / "load_test.py"
 
 
 def track_child(count: int) -> None:

@@ -191,7 +191,8 @@ def cmd_register_court(args) -> int:
                 cameras, images=images, points=points,
                 point_sigma_px=args.point_sigma_px or LINE_START_SIGMA_PX,
                 stereo_rig=stereo_rig, previous=previous,
-                refine_distortion=args.refine_distortion, intrinsics_sigma=sigmas,
+                refine_distortion=args.refine_distortion,
+                refine_principal_point=args.refine_principal_point, intrinsics_sigma=sigmas,
                 court=args.court, progress=bar)
         finally:
             bar.close()
@@ -235,6 +236,9 @@ def add_parser(sub) -> None:
                    "this, in place of the test scaled to --point-sigma-px")
     q.add_argument("--refine-distortion", action="store_true",
                    help="also refine k1 and k2 on the lines, with the calibration as a prior")
+    q.add_argument("--refine-principal-point", action="store_true",
+                   help="also refine cx and cy on the lines, with the calibration as a prior "
+                   "(a principal point off by d px turns the camera by d/f rad)")
     q.add_argument("--list-keypoints", action="store_true",
                    help="print every keypoint name with its court coordinates and exit")
     q.set_defaults(func=cmd_register_court)

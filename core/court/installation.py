@@ -114,7 +114,7 @@ def register_camera(name: str, camera: CameraModel, *, image: np.ndarray | None 
                     points: Mapping[str, tuple[float, float]] | None = None,
                     start_pose: tuple[np.ndarray, np.ndarray] | None = None,
                     point_sigma_px: float = START_CLICK_SIGMA_PX,
-                    refine_distortion: bool = False,
+                    refine_distortion: bool = False, refine_principal_point: bool = False,
                     intrinsics_sigma: np.ndarray | None = None, court: str = "doubles",
                     progress: Progress | None = None,
                     cancelled: Cancelled | None = None) -> RegisteredCamera:
@@ -137,8 +137,9 @@ def register_camera(name: str, camera: CameraModel, *, image: np.ndarray | None 
     point_sigma_px : float
         The clicks' noise (std per axis, pixels): it scales the test that refuses a click
         the rest contradict, and weighs a clicks-only pose.
-    refine_distortion : bool
-        Refine ``k1, k2`` on the lines too, with the calibration as the prior.
+    refine_distortion, refine_principal_point : bool
+        Refine ``k1, k2`` / ``cx, cy`` on the lines too, with the calibration as the prior
+        (:func:`~courtside.core.court.line_fit.refine_on_lines`).
     intrinsics_sigma : ndarray, shape (9,), optional
         Std of ``fx, fy, cx, cy, k1, k2, p1, p2, k3``, propagated into the pose covariance.
     court : {"doubles", "singles"}
@@ -198,6 +199,7 @@ def register_camera(name: str, camera: CameraModel, *, image: np.ndarray | None 
         return _summarize(name, camera, R, t, cov, edge_rms_px=None, lines={},
                           click_residuals_px=errs, start=start)
     fit = refine_on_lines(camera, image, R, t, refine_distortion=refine_distortion,
+                          refine_principal_point=refine_principal_point,
                           intrinsics_sigma=intrinsics_sigma, court=court,
                           progress=sub_progress(progress, 0.5 if start == "found" else 0.0,
                                                 1.0),
@@ -252,7 +254,7 @@ def register_installation(cameras: Sequence[tuple[str, CameraModel]], *,
                           start_poses: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None,
                           point_sigma_px: float = START_CLICK_SIGMA_PX,
                           stereo_rig: Rig | None = None, previous: Rig | None = None,
-                          refine_distortion: bool = False,
+                          refine_distortion: bool = False, refine_principal_point: bool = False,
                           intrinsics_sigma: Mapping[str, np.ndarray] | None = None,
                           bump_sigmas: float = BUMP_SIGMAS, court: str = "doubles",
                           progress: Progress | None = None,
@@ -275,7 +277,7 @@ def register_installation(cameras: Sequence[tuple[str, CameraModel]], *,
         its covariance) is a prior on the first two cameras.
     previous : Rig, optional
         The installation's previous registration: a camera that moved since is reported.
-    refine_distortion : bool
+    refine_distortion, refine_principal_point : bool
     intrinsics_sigma : mapping of str to ndarray, shape (9,), optional
     bump_sigmas : float
         The Mahalanobis distance beyond which a pose change is reported.
@@ -312,7 +314,7 @@ def register_installation(cameras: Sequence[tuple[str, CameraModel]], *,
         done.append(register_camera(
             name, cam, image=images.get(name), points=points.get(name),
             start_pose=(start_poses or {}).get(name), point_sigma_px=point_sigma_px,
-            refine_distortion=refine_distortion,
+            refine_distortion=refine_distortion, refine_principal_point=refine_principal_point,
             intrinsics_sigma=sig.get(name), court=court, cancelled=cancelled,
             progress=sub_progress(progress, k / len(cameras), (k + 1) / len(cameras))))
     warnings: list[str] = []

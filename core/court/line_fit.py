@@ -40,7 +40,7 @@ from ..geometry.camera import CameraModel
 from ..progress import Cancelled, Progress, check, report
 from .edge_measurement import luminance, measure_steps
 from .line_edges import EdgeSamples, edge_samples, fitted_geometry
-from .line_problem import LineProblem, Observations
+from .line_problem import INTRINSICS, LineProblem, Observations
 from .model import court_lines
 
 #: The coarse-to-fine stages: (search range along the normal, derivative smoothing), px.
@@ -118,7 +118,7 @@ class LineFit:
     Attributes
     ----------
     camera : CameraModel
-        The camera, its distortion refined when asked for.
+        The camera, its principal point and distortion refined when asked for.
     R_cam_court : ndarray, shape (3, 3)
     t_cam_court : ndarray, shape (3,)
     pose_cov : ndarray, shape (6, 6)
@@ -131,8 +131,10 @@ class LineFit:
     lines : dict of str to LineReport
         Every fitted line, seen or not (unseen ones have no points and the prior width).
     edges : FittedEdges
-    dist_cov : ndarray or None
-        Covariance of the refined distortion terms, when they were refined.
+    camera_cov : ndarray or None
+        Covariance of the refined intrinsics, in the order of ``refined``.
+    refined : tuple of str
+        The intrinsics refined (``"cx", "cy", "k1", "k2"``), none by default.
     """
 
     camera: CameraModel
@@ -143,7 +145,8 @@ class LineFit:
     noise_px: float
     lines: dict[str, LineReport]
     edges: FittedEdges
-    dist_cov: np.ndarray | None = None
+    camera_cov: np.ndarray | None = None
+    refined: tuple[str, ...] = ()
 
     @property
     def position_m(self) -> np.ndarray:
@@ -204,7 +207,7 @@ def _numeric_jacobian(fun, p: np.ndarray, steps: np.ndarray) -> np.ndarray:
 
 def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndarray,
                     t_cam_court: np.ndarray, *, refine_distortion: bool = False,
-                    dist_sigma: np.ndarray | None = None,
+                    refine_principal_point: bool = False,
                     intrinsics_sigma: np.ndarray | None = None, court: str = "doubles",
                     progress: Progress | None = None,
                     cancelled: Cancelled | None = None) -> LineFit:
@@ -220,12 +223,16 @@ def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndar
     t_cam_court : ndarray, shape (3,)
         The start pose, ``x_cam = R_cam_court @ x_court + t_cam_court``.
     refine_distortion : bool
-        Also refine ``k1`` and ``k2``, with ``dist_sigma`` as the prior's std.
-    dist_sigma : ndarray, shape (2,), optional
-        Std of ``k1`` and ``k2`` from the checkerboard calibration (default 0.02 each).
+        Also refine ``k1`` and ``k2``, with the calibration as their prior.
+    refine_principal_point : bool
+        Also refine ``cx`` and ``cy``, with the calibration as their prior: a plane seen in
+        perspective fixes the principal point of a camera of known focal length (the
+        constraints of Zhang's method, one view), and a principal point off by ``d`` px
+        turns the camera by ``d / f`` rad.
     intrinsics_sigma : ndarray, shape (9,), optional
-        Std of ``fx, fy, cx, cy, k1, k2, p1, p2, k3`` from the calibration: propagated into
-        :attr:`LineFit.pose_cov` (the terms refined here excepted).
+        Std of ``fx, fy, cx, cy, k1, k2, p1, p2, k3`` from the calibration: the priors of the
+        terms refined, and propagated into :attr:`LineFit.pose_cov` for the others. Without
+        it the priors are 2 px for ``cx, cy`` and 0.02 for ``k1, k2``.
     court : {"doubles", "singles"}
         Which lines are painted (:func:`line_edges.fitted_geometry`).
     progress, cancelled : callables, optional
@@ -250,11 +257,12 @@ def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndar
                              "from this camera at its calibrated resolution")
     gray = luminance(img)
     geometry = fitted_geometry(court)
-    terms = (0, 1) if refine_distortion else ()
-    dsig = np.asarray(dist_sigma if dist_sigma is not None else [0.02, 0.02], float)
+    terms = ((2, 3) if refine_principal_point else ()) + ((4, 5) if refine_distortion else ())
+    sigma = np.asarray(intrinsics_sigma, float) if intrinsics_sigma is not None else \
+        np.array([0.0, 0.0, 2.0, 2.0, 0.02, 0.02, 0.0, 0.0, 0.0])
     prior = np.array([width_prior(g.name) for g in geometry])
     problem = LineProblem(camera, np.asarray(R_cam_court, float), geometry, prior, terms,
-                          dsig if terms else None)
+                          np.maximum(sigma[list(terms)], 1e-9) if terms else None)
     p = problem.start(t_cam_court)
     obs = None
     for k, (search, smooth) in enumerate(STAGES):
@@ -337,9 +345,10 @@ def _finish(problem: LineProblem, p: np.ndarray, obs: Observations,
                                    float(widths[i]), 3.0 * sd, bool(both))
     to_court = np.array([COURT_INDEX[g.name] for g in problem.geometry])
     edges = FittedEdges(obs.uv, res, to_court[samples.line], inlier)
-    dist_cov = cov[6 + problem.L:, 6 + problem.L:] if problem.dist_terms else None
+    camera_cov = cov[6 + problem.L:, 6 + problem.L:] if problem.camera_terms else None
     return LineFit(cam, R, t, 0.5 * (pose_cov + pose_cov.T),
-                   float(np.sqrt(np.mean(res[inlier] ** 2))), noise, lines, edges, dist_cov)
+                   float(np.sqrt(np.mean(res[inlier] ** 2))), noise, lines, edges, camera_cov,
+                   tuple(INTRINSICS[k] for k in problem.camera_terms))
 
 
 def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: np.ndarray,
@@ -353,7 +362,7 @@ def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: 
         raise ValueError(f"intrinsics_sigma must have 9 terms, got shape {sigma.shape}")
     cam0 = problem.camera
     base = np.array([cam0.fx, cam0.fy, cam0.cx, cam0.cy, *cam0.dist])
-    free = [k for k in range(9) if sigma[k] > 0 and (k - 4) not in problem.dist_terms]
+    free = [k for k in range(9) if sigma[k] > 0 and k not in problem.camera_terms]
     cols = []
     for k in free:
         h = max(1e-3 * sigma[k], 1e-9)
@@ -363,8 +372,8 @@ def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: 
             v[k] += sgn * h
             cam = CameraModel(v[0], v[1], v[2], v[3], cam0.skew, v[4:], cam0.image_size)
             trial = LineProblem(cam, problem.R_ref, problem.geometry, problem.prior,
-                                problem.dist_terms, problem.dist_sigma)
-            trial.dist0 = problem.dist0
+                                problem.camera_terms, problem.camera_sigma)
+            trial.camera0 = problem.camera0
             out.append(trial.residuals(p, obs))
         cols.append((out[0] - out[1]) / (2 * h))
     if not cols:

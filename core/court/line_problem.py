@@ -3,16 +3,16 @@ residuals in pixels and their analytic Jacobian.
 
 Parameters, in order: a small rotation ``r`` (3, radians) applied on the left of the
 reference rotation, ``R_cam_court = exp([r]x) @ R_ref``; the translation ``t_cam_court``
-(3, metres); the width of every fitted line (L, metres); and the distortion terms being
-refined (D, none by default).
+(3, metres); the width of every fitted line (L, metres); and the intrinsics being refined
+(D, none by default: indices into :data:`INTRINSICS`, such as the principal point or ``k1,
+k2``).
 
 The residual of a measured edge point ``p`` is its distance to the projected model edge
 along the edge's image normal ``n``, ``n . (project(X) - p)``, with ``X`` the model point
 the measurement was searched from. ``n`` is held fixed during one solve (it is the normal at
 the start of the stage), so the residual is the point-to-line distance to first order and
 its Jacobian is exact: ``n^T A (d xd / d xn) (d xn / d X_cam) (d X_cam / d params)``.
-Priors add one residual per width, ``(w - w_prior) / sigma``, and per refined distortion
-term.
+Priors add one residual per width, ``(w - w_prior) / sigma``, and per refined intrinsic.
 """
 
 from __future__ import annotations
@@ -21,11 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry.camera import CameraModel, distort_jacobians, perspective_jacobian
+from ..geometry.camera import CameraModel, distort, distort_jacobians, perspective_jacobian
 from ..geometry.rotations import rotation_from_rvec
 from .line_edges import EdgeSamples, LineGeometry, ground_points
 
 _EPS_M = 0.01
+#: The intrinsics a fit may refine, by index.
+INTRINSICS = ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3")
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,11 @@ class Observations:
     weight: np.ndarray
 
 
+def intrinsics_vector(camera: CameraModel) -> np.ndarray:
+    """``[fx, fy, cx, cy, k1, k2, p1, p2, k3]`` of a camera, shape (9,)."""
+    return np.array([camera.fx, camera.fy, camera.cx, camera.cy, *camera.dist], dtype=float)
+
+
 class LineProblem:
     """The parameter vector and the residuals of a line fit.
 
@@ -60,22 +67,23 @@ class LineProblem:
     geometry : tuple of LineGeometry
     width_prior : ndarray, shape (L, 2)
         (mean, std) of each line's width, metres.
-    dist_terms : tuple of int
-        Indices into ``[k1, k2, p1, p2, k3]`` of the distortion terms refined.
-    dist_sigma : ndarray, shape (D,), optional
+    camera_terms : tuple of int
+        Indices into :data:`INTRINSICS` of the intrinsics refined.
+    camera_sigma : ndarray, shape (D,), optional
         Std of the prior on each refined term, around the camera's value.
     """
 
     def __init__(self, camera: CameraModel, R_ref: np.ndarray,
                  geometry: tuple[LineGeometry, ...], width_prior: np.ndarray,
-                 dist_terms: tuple[int, ...] = (), dist_sigma: np.ndarray | None = None) -> None:
+                 camera_terms: tuple[int, ...] = (), camera_sigma: np.ndarray | None = None
+                 ) -> None:
         self.camera = camera
         self.R_ref = np.asarray(R_ref, float)
         self.geometry = geometry
         self.prior = np.asarray(width_prior, float)
-        self.dist_terms = tuple(dist_terms)
-        self.dist0 = camera.dist[list(self.dist_terms)].copy()
-        self.dist_sigma = None if dist_sigma is None else np.asarray(dist_sigma, float)
+        self.camera_terms = tuple(camera_terms)
+        self.camera0 = intrinsics_vector(camera)[list(self.camera_terms)]
+        self.camera_sigma = None if camera_sigma is None else np.asarray(camera_sigma, float)
         self.L = len(geometry)
         self._axis_x = np.array([g.axis == "x" for g in geometry])
         self._inward = np.array([g.inward for g in geometry])
@@ -83,32 +91,31 @@ class LineProblem:
 
     @property
     def size(self) -> int:
-        return 6 + self.L + len(self.dist_terms)
+        return 6 + self.L + len(self.camera_terms)
 
     def start(self, t_cam_court: np.ndarray, widths: np.ndarray | None = None) -> np.ndarray:
         """A parameter vector at ``R_ref``, ``t_cam_court``, the given (or prior) widths."""
         w = self.prior[:, 0] if widths is None else np.asarray(widths, float)
         return np.concatenate([np.zeros(3), np.asarray(t_cam_court, float).reshape(3), w,
-                               self.dist0])
+                               self.camera0])
 
     def rebased(self, p: np.ndarray) -> tuple[LineProblem, np.ndarray]:
         """The same problem with its reference rotation moved to ``p``'s, and ``p`` there."""
         _, R, _, _ = self.unpack(p)
         q = p.copy()
         q[:3] = 0.0
-        out = LineProblem(self.camera, R, self.geometry, self.prior, self.dist_terms,
-                          self.dist_sigma)
-        out.dist0 = self.dist0
+        out = LineProblem(self.camera, R, self.geometry, self.prior, self.camera_terms,
+                          self.camera_sigma)
         return out, q
 
     def unpack(self, p: np.ndarray) -> tuple[CameraModel, np.ndarray, np.ndarray, np.ndarray]:
         """``(camera, R_cam_court, t_cam_court, widths)`` of a parameter vector."""
         R = rotation_from_rvec(p[:3]) @ self.R_ref
         cam = self.camera
-        if self.dist_terms:
-            d = cam.dist.copy()
-            d[list(self.dist_terms)] = p[6 + self.L:]
-            cam = cam.with_dist(d)
+        if self.camera_terms:
+            v = intrinsics_vector(cam)
+            v[list(self.camera_terms)] = p[6 + self.L:]
+            cam = CameraModel(v[0], v[1], v[2], v[3], cam.skew, v[4:], cam.image_size)
         return cam, R, p[3:6], p[6:6 + self.L]
 
     def _across_unit(self, samples: EdgeSamples) -> np.ndarray:
@@ -152,8 +159,8 @@ class LineProblem:
 
     def _prior_residuals(self, p: np.ndarray) -> list[np.ndarray]:
         parts = [(p[6:6 + self.L] - self.prior[:, 0]) / self.prior[:, 1]]
-        if self.dist_terms:
-            parts.append((p[6 + self.L:] - self.dist0) / self.dist_sigma)
+        if self.camera_terms:
+            parts.append((p[6 + self.L:] - self.camera0) / self.camera_sigma)
         return parts
 
     def residuals(self, p: np.ndarray, obs: Observations) -> np.ndarray:
@@ -180,15 +187,19 @@ class LineProblem:
         # d Xc / d r = -[R X]x (a rotation applied on the left, at r = 0)
         d_r = np.cross(RX, dXc)
         M = len(s)
-        J = np.zeros((M + self.L + len(self.dist_terms), self.size))
+        J = np.zeros((M + self.L + len(self.camera_terms), self.size))
         J[:M, :3] = d_r
         J[:M, 3:6] = dXc
         off = s.offset[:, None] * self._across_unit(s)                 # dX / dw, (M, 3)
         J[np.arange(M), 6 + s.line] = np.sum(dXc * (off @ R.T), axis=1)
-        for j, term in enumerate(self.dist_terms):
-            J[:M, 6 + self.L + j] = np.einsum("mi,mi->m", nA, d_dist[:, :, term])
+        xd = distort(xn, cam.dist)
+        d_camera = {0: obs.normal[:, 0] * xd[:, 0], 1: obs.normal[:, 1] * xd[:, 1],
+                    2: obs.normal[:, 0], 3: obs.normal[:, 1]}
+        for j, term in enumerate(self.camera_terms):
+            J[:M, 6 + self.L + j] = d_camera[term] if term < 4 else \
+                np.einsum("mi,mi->m", nA, d_dist[:, :, term - 4])
         J[:M] *= obs.weight[:, None]
         J[M + np.arange(self.L), 6 + np.arange(self.L)] = 1.0 / self.prior[:, 1]
-        for j in range(len(self.dist_terms)):
-            J[M + self.L + j, 6 + self.L + j] = 1.0 / self.dist_sigma[j]
+        for j in range(len(self.camera_terms)):
+            J[M + self.L + j, 6 + self.L + j] = 1.0 / self.camera_sigma[j]
         return J

@@ -30,6 +30,27 @@ def default_cache_dir() -> Path:
     return Path(platformdirs.user_cache_dir("courtside"))
 
 
+@contextlib.contextmanager
+def build_lock(root: Path, name: str):
+    """Hold ``root/.name.lock`` exclusively while one process builds a cache entry: a second
+    courtside (another window, a test worker) that wants the same entry waits, then finds it
+    built, instead of building it again beside the first. Where ``fcntl`` is missing (not a
+    POSIX system) there is no lock, and two builders each build their own copy, as before.
+    """
+    try:
+        import fcntl
+    except ImportError:        # pragma: no cover - Windows
+        yield
+        return
+    root.mkdir(parents=True, exist_ok=True)
+    with open(root / f".{name}.lock", "a+b") as handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+
+
 def capture_complete(folder: Path) -> bool:
     try:
         doc = json.loads((folder / "ground_truth.json").read_text(encoding="utf-8"))

@@ -28,7 +28,7 @@ import numpy as np
 from ..court.model import HALF_LENGTH_M, signed_margin
 from ..errors import CourtsideError
 from ..progress import Cancelled, Progress, check, report, sub_progress
-from .cache import default_cache_dir, remove_stale_temps
+from .cache import build_lock, default_cache_dir, remove_stale_temps
 
 DATA_VERSION = 1
 FPS = 340.0
@@ -199,6 +199,22 @@ def review_demo(cache_dir: Path | None = None, *, refresh: bool = False,
         if demo is not None:
             report(progress, 1.0, "review demo loaded from the cache")
             return demo
+    try:
+        with build_lock(root, final.name):
+            if not refresh:          # built by another process while this one waited
+                demo = demo_from(final)
+                if demo is not None:
+                    report(progress, 1.0, "review demo loaded from the cache")
+                    return demo
+            return _build_into(root, final, progress, cancelled)
+    except OSError as exc:
+        raise CourtsideError(f"cannot write the review demo into {root}: "
+                             f"{exc.strerror or exc}; check that the cache folder is "
+                             "writable") from exc
+
+
+def _build_into(root: Path, final: Path, progress: Progress | None,
+                cancelled: Cancelled | None) -> ReviewDemo:
     check(cancelled)
     try:
         root.mkdir(parents=True, exist_ok=True)

@@ -25,7 +25,6 @@ from courtside.widgets.court_overlay import N_RESIDUAL_BINS, residual_bins
 from tests.gui.test_court_widgets import hover, press_move_release
 
 ROOT = Path(__file__).resolve().parents[2]
-DOCS = ROOT / "docs" / "screenshots"
 SHOTS = ROOT / "bench-out" / "screenshots" / "court-page"
 SIZE = (480, 270)
 CLICKED = ("near_baseline_singles_left", "near_baseline_singles_right",
@@ -140,11 +139,11 @@ def test_four_clicks_pose_the_camera_and_the_lines_refine_it(qtbot, installation
     assert not page.view.overlay.has_court("after")
     assert page.picker.view.residual_labels() == {
         k: f"{v:.1f}" for k, v in cam.clicked.click_residuals_px.items()}
-    DOCS.mkdir(parents=True, exist_ok=True)
+    SHOTS.mkdir(parents=True, exist_ok=True)
     u, v = cam.clicks[next(iter(cam.clicks))]
     hover(page.picker.view, page.picker.view.mapFromScene(QPointF(u + 1.5, v - 1.0)))
     assert page.picker.view.loupe.isVisible()             # the loupe, over the first click
-    page.grab().save(str(DOCS / "court-page-before.png"))
+    page.grab().save(str(SHOTS / "court-page-before.png"))
     qtbot.mouseClick(page.refine, Qt.MouseButton.LeftButton)
     idle(qtbot, w)
     assert w.errors == []
@@ -175,7 +174,7 @@ def test_four_clicks_pose_the_camera_and_the_lines_refine_it(qtbot, installation
         len(p) - 1 for p in want)
     # and the camera stands where it was rendered from (core's accuracy, checked loosely)
     assert np.linalg.norm(reg.position_m - installation["north"]["centre"]) < 0.1
-    page.grab().save(str(DOCS / "court-page-after.png"))
+    page.grab().save(str(SHOTS / "court-page-after.png"))
 
 
 def test_a_dragged_click_drops_the_stale_refinement(qtbot, installation):
@@ -307,7 +306,8 @@ def test_two_cameras_save_a_rig_that_opens_in_review_and_stays_in_the_session(
     for m, cam in zip(marks, page.court.cameras, strict=True):
         assert np.allclose(m.position_m, cam.registration.position_m)
     page.view.top.resize(560, 330)
-    page.view.top.grab().save(str(DOCS / "court-page-top-view.png"))
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.view.top.grab().save(str(SHOTS / "court-page-top-view.png"))
     # the Review workspace's Open dialog comes up holding the registered rig
     assert page.open_in_review(ask=False)
     assert page.rig_actions.review_dialog.rig.text() == str(rig_path)
