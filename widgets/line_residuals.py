@@ -40,7 +40,8 @@ class LineRow:
     itf : str
         What the ITF rules allow, millimetres ("50", "50–100").
     measured : bool
-        Whether the width was measured (both edges seen); otherwise it is the prior's and
+        Whether the width was measured across the line (both edges seen); otherwise it is
+        inferred from where the line's centre lies, is less sure than its 3 sigma says, and
         is shown in grey.
     """
 
@@ -108,8 +109,9 @@ class LineResidualTable(ParameterTable):
                 continue
             if not r.measured:
                 self.item(i, 3).setForeground(QBrush(QColor(PALETTE.muted_text)))
-                self.item(i, 3).setToolTip("one edge of this line was not seen: its width is "
-                                           "the prior's, not measured")
+                self.item(i, 3).setToolTip("this line is too thin in the image for its two "
+                                           "edges: its width is inferred from where its "
+                                           "centre lies, not measured across it")
             if math.isfinite(r.rms_px):
                 colour = residual_colour(r.rms_px, scale_px)
                 colour.setAlpha(150)

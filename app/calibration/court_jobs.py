@@ -93,7 +93,7 @@ class CourtJobs:
         self.page.court.set_found(i, detection)
         then = ("the refinement starts from your clicks, which take precedence"
                 if len(cam.clicks) >= tasks.MIN_CLICKS else
-                "check the dashed court over the image, then Refine on the lines")
+                "check the orange court over the image, then Refine on the lines")
         self.page.say(f"{cam.name}: court found (score {detection.score:.2f}); {then}")
 
     def refine_lines(self) -> None:

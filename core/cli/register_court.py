@@ -135,7 +135,7 @@ def _print_installation(result: InstallationRegistration) -> None:
             for n, ln in c.lines.items():
                 if ln.edge_points == 0:
                     continue
-                note = "" if ln.width_measured else "  (one edge seen: the ITF prior)"
+                note = "" if ln.width_measured else "  (centre only: width inferred)"
                 print(f"  {n:<{width}}  {ln.edge_points:6d}  {ln.rms_px:6.3f}  "
                       f"{1000 * ln.width_m:6.1f} +- {1000 * ln.width_3sigma_m:.1f}{note}")
         if c.click_residuals_px:

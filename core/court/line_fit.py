@@ -79,7 +79,10 @@ class LineReport:
     width_3sigma_m : float
         Three standard deviations of that width.
     width_measured : bool
-        Whether both of its edges were measured; otherwise the width is the ITF prior's.
+        Whether both of its edges were measured. Otherwise the line was seen at its centre
+        only (too thin in the image for two edges, or one edge hidden): its width then
+        follows from where that centre lies given the pose and the ITF prior, and is not a
+        measurement of the paint.
     """
 
     edge_points: int

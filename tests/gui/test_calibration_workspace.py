@@ -282,7 +282,8 @@ def test_the_guidance_after_a_capture_runs_on_the_worker(qtbot, window, left_vie
     timer.stop()
     during = [t for t in ticks if t0 <= t <= t0 + took]
     assert returned < 0.25 * took, f"the capture waited {returned:.2f} s of {took:.2f} s"
-    assert len(during) > 10                     # ... while the event loop keeps turning
+    # ... while the event loop keeps turning (a 10 ms timer: most of its ticks arrive)
+    assert len(during) >= max(2, 0.3 * took / 0.010)
     assert np.diff([t0, *during]).max() < max(1.0, 0.3 * took)
     assert page.guidance_runner.runs == runs + 1
     # the advice is what the GUI thread computed before
