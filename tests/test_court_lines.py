@@ -18,6 +18,7 @@ from courtside.core.court.installation import (
 from courtside.core.court.line_fit import LineFitError, refine_on_lines
 from courtside.core.court.rig_fusion import BUMP_SIGMAS, fuse_with_stereo
 from courtside.core.errors import CourtsideError
+from courtside.core.geometry.camera import CameraModel
 from courtside.core.geometry.rig import PosedCamera, Rig, StereoReport
 from courtside.core.geometry.rotations import (
     log_rotation,
@@ -115,8 +116,7 @@ def test_clicks_that_contradict_the_lines_are_named(scene):
 
 
 def test_a_camera_that_sees_one_alley_is_told_which_lines_it_needs():
-    inst = random_installation(np.random.default_rng(1))
-    cam = inst.cameras[0].camera
+    cam = CameraModel(700.0, 700.0, 320.0, 180.0, 0.0, np.zeros(5), (640, 360))
     R, t = look_at(np.array([-3.0, 4.8, 6.0]), np.array([-3.0, 4.8, 0.0]),
                    up=np.array([1.0, 0.0, 0.0]))
     img = render_court_image(cam, R, t, court=standard_court(), seed=1, supersample=1,

@@ -152,3 +152,31 @@ def test_a_pose_change_is_measured_in_sigmas():
     assert change.degrees == pytest.approx(np.degrees(3e-4), rel=1e-6)
     W = whitener(np.zeros((6, 6)))                  # a zero covariance: finite, very stiff
     assert np.all(np.isfinite(W)) and W[0, 0] > 1e6
+
+
+def test_good_clicks_are_rarely_refused_and_a_slip_is_caught():
+    from courtside.core.court.clicked_pose import pose_from_clicks, studentized_chi2
+    from courtside.core.court.model import KEYPOINTS
+
+    R, t = look_at(np.array([-20.0, 6.0, 6.0]), np.array([-6.0, 0.0, 0.0]))
+    names = ["near_baseline_singles_left", "near_baseline_singles_right",
+             "near_service_line_singles_left", "near_service_line_singles_right",
+             "near_service_line_centre"]
+    rng = np.random.default_rng(0)
+    refused = {4: 0, 5: 0}
+    for n in refused:
+        X = np.array([KEYPOINTS[k] for k in names[:n]])
+        for _ in range(300):
+            uv = CAM.project(X, R, t) + rng.normal(0, 1.0, (n, 2))
+            Rf, tf = pose_from_clicks("a", CAM, X, uv)
+            chi2 = dict(zip(names, studentized_chi2(CAM, Rf, tf, X, uv, 1.0), strict=False))
+            errs = {k: 0.0 for k in chi2}
+            refused[n] += bool(contradicting_clicks(errs, 1.0, studentized=chi2))
+    assert refused[4] <= 3 and refused[5] <= 3          # the nominal rate: 1e-3
+    X = np.array([KEYPOINTS[k] for k in names])
+    uv = CAM.project(X, R, t) + rng.normal(0, 1.0, (5, 2))
+    uv[2] += 12.0                                       # a slip of 12 px at 1 px of noise
+    Rf, tf = pose_from_clicks("a", CAM, X, uv)
+    chi2 = dict(zip(names, studentized_chi2(CAM, Rf, tf, X, uv, 1.0), strict=True))
+    bad = contradicting_clicks({k: 0.0 for k in names}, 1.0, studentized=chi2)
+    assert names[2] in [k for k, _ in bad]

@@ -24,6 +24,7 @@ from ..court.line_edges import COURTS
 from ..court.line_fit import position_covariance
 from ..court.model import list_keypoints
 from ..court.registration import load_points, register_court
+from ..court.rig_fusion import BUMP_SIGMAS, pose_change_sigmas
 from ..errors import CourtsideError, InputFileError
 from ..files.court_frame import read_court_frame
 from ..geometry.rig import CameraRegistration, RegistrationReport, Rig
@@ -67,6 +68,9 @@ def _previous(args) -> Rig | None:
         if args.previous:
             raise
         return None          # --out is about to be replaced by a registered rig anyway
+    if rig.frame != "court" and args.previous:
+        raise CourtsideError(f"--previous {args.previous} is a rig in the {rig.frame!r} frame, "
+                             "not a court registration; give a rig written by register-court")
     return rig if rig.frame == "court" else None
 
 
@@ -84,10 +88,12 @@ def _images(args, names: list[str]) -> dict[str, np.ndarray]:
     return {n: read_court_frame(p) for n, p in paths.items()}
 
 
-def _report_points_only(args, rig: Rig, points) -> tuple[Rig, list[str]]:
+def _report_points_only(args, rig: Rig, points, previous: Rig | None
+                        ) -> tuple[Rig, list[str]]:
     """The ``--rig`` form without images: clicks alone, jointly with the stereo prior."""
     sigma = args.point_sigma_px or POINTS_ONLY_SIGMA_PX
-    reg = register_court(rig, points, max_px=args.max_px, point_sigma_px=sigma)
+    reg = register_court(rig, points, max_px=args.max_px, point_sigma_px=sigma,
+                         court=args.court)
     for cam, errs in reg.per_point_px.items():
         print(f"camera {cam}: reprojection error per keypoint (px)")
         width = max(len(k) for k in errs)
@@ -116,7 +122,31 @@ def _report_points_only(args, rig: Rig, points) -> tuple[Rig, list[str]]:
               f"rotation +-{rot3:.3f} deg (3 sigma)")
     out = Rig(reg.rig.cameras, "court", reg.rig.stereo, RegistrationReport("points",
                                                                           tuple(cams)))
-    return out, list(reg.warnings)
+    return out, list(reg.warnings) + _moved(out, previous)
+
+
+def _moved(rig: Rig, previous: Rig | None) -> list[str]:
+    """Warnings for cameras whose clicks-only pose disagrees with the previous registration."""
+    if previous is None:
+        return []
+    out = []
+    names = {c.name for c in previous.cameras}
+    for c in rig.cameras:
+        if c.name not in names:
+            continue
+        old = previous.camera(c.name)
+        cov = rig.registration.camera(c.name).pose_covariance()
+        if previous.registration is not None and c.name in {
+                r.name for r in previous.registration.cameras}:
+            cov = cov + previous.registration.camera(c.name).pose_covariance()
+        change = pose_change_sigmas(old.R_cam_world, old.t_cam_world, c.R_cam_world,
+                                    c.t_cam_world, cov)
+        if change.sigmas > BUMP_SIGMAS:
+            out.append(f"camera {c.name!r} moved since the previous registration: by "
+                       f"{change.degrees:.3f} degrees and {change.mm:.1f} mm "
+                       f"({change.sigmas:.1f} sigma); it was bumped or moved, so calls "
+                       "before and after are not comparable")
+    return out
 
 
 def _print_installation(result: InstallationRegistration) -> None:
@@ -179,17 +209,18 @@ def cmd_register_court(args) -> int:
         if points is None:
             raise CourtsideError("register-court --rig needs --points POINTS.json or "
                                  "--court-image NAME=IMAGE for its cameras")
-        rig, warnings = _report_points_only(args, stereo_rig, points)
+        rig, warnings = _report_points_only(args, stereo_rig, points, previous)
     else:
         if args.max_px is not None:
-            raise CourtsideError("--max-px applies to a registration on clicks alone; with "
-                                 "court images the clicks are tested against the lines at "
-                                 "--point-sigma-px")
+            raise CourtsideError("--max-px applies to a stereo rig registered on clicks alone "
+                                 "(--rig without --court-image); here the clicks are tested "
+                                 "at --point-sigma-px")
         bar = ProgressBar("registering")
         try:
             result = register_installation(
                 cameras, images=images, points=points,
-                point_sigma_px=args.point_sigma_px or LINE_START_SIGMA_PX,
+                point_sigma_px=args.point_sigma_px or (
+                    LINE_START_SIGMA_PX if images else POINTS_ONLY_SIGMA_PX),
                 stereo_rig=stereo_rig, previous=previous,
                 refine_distortion=args.refine_distortion,
                 refine_principal_point=args.refine_principal_point, intrinsics_sigma=sigmas,

@@ -6,11 +6,13 @@ plane (both of its solutions), polished by the iterative (Levenberg-Marquardt) s
 one with the smallest reprojection error kept.
 
 A click is tested against the pose by its reprojection error in units of the stated click
-noise: with ``n`` clicks, a click is refused when its error exceeds the chi-square (2 degrees
-of freedom) quantile at ``1e-3 / n``, corrected for the ``6`` parameters the clicks
-themselves fixed (the residuals of ``2n`` coordinates after fitting 6 have variance
-``(1 - 6 / 2n) sigma^2`` on average). This replaces a fixed pixel limit: it is as strict at
-0.5 px of stated noise as at 3 px.
+noise: with ``n`` clicks, a click is refused when its squared error in sigmas exceeds the
+chi-square (2 degrees of freedom) quantile at ``1e-3 / n`` (Bonferroni over the clicks),
+``-2 ln(1e-3 / n)``. When the pose was fitted to these very clicks, each residual is first
+studentized by its own leverage, ``r_i^T (I - H_ii)^-1 r_i / sigma^2`` with ``H = J (J^T
+J)^-1 J^T`` the hat matrix of the pose fit: a click that alone fixes a direction of the pose
+keeps a small residual whatever its error. This replaces a fixed pixel limit: it is as
+strict at 0.5 px of stated noise as at 3 px.
 """
 
 from __future__ import annotations
@@ -151,7 +153,7 @@ def pose_from_clicks(name: str, camera: CameraModel, X: np.ndarray, uv: np.ndarr
     return best[1], best[2]
 
 
-def click_limit_sigmas(n_clicks: int, *, fitted: bool = True,
+def click_limit_sigmas(n_clicks: int, *, fitted: bool = False,
                        alpha: float = CLICK_TEST_ALPHA) -> float:
     """The largest error, in click sigmas, a click may have (see the module docstring).
 
@@ -159,8 +161,10 @@ def click_limit_sigmas(n_clicks: int, *, fitted: bool = True,
     ----------
     n_clicks : int
     fitted : bool
-        True when the pose was fitted to these clicks (their residuals are smaller than
-        the noise), False when it came from elsewhere (the painted lines).
+        Scale the limit by the average leverage left to each click, ``sqrt(1 - 6 / 2n)``:
+        for a pose fitted to these clicks jointly with other data, where the residuals are
+        not studentized one by one (:func:`studentized_chi2` is the exact test for one
+        camera).
     alpha : float
         False-alarm rate over the ``n_clicks``.
     """
@@ -172,10 +176,71 @@ def click_limit_sigmas(n_clicks: int, *, fitted: bool = True,
 
 
 def contradicting_clicks(errors_px: dict[str, float], sigma_px: float, *,
-                         fitted: bool = True) -> list[tuple[str, float]]:
-    """The clicks whose error fails the test, worst first, as ``(name, error_px)``."""
-    limit = click_limit_sigmas(len(errors_px), fitted=fitted) * sigma_px
-    return sorted(((k, e) for k, e in errors_px.items() if e > limit), key=lambda ke: -ke[1])
+                         studentized: dict[str, float] | None = None,
+                         slack_px: dict[str, float] | None = None) -> list[tuple[str, float]]:
+    """The clicks that fail the test, worst first, as ``(name, error_px)``.
+
+    Parameters
+    ----------
+    errors_px : dict of str to float
+        Each click's reprojection error, pixels.
+    sigma_px : float
+        The clicks' stated noise.
+    studentized : dict of str to float, optional
+        Each click's studentized squared error (:func:`studentized_chi2`), for a pose fitted
+        to these clicks; otherwise the error is taken as it is, against a pose from
+        elsewhere.
+    slack_px : dict of str to float, optional
+        A tolerance added to each click's limit, pixels (one line width: the corner a
+        technician clicks may be the neighbouring one of the same line intersection).
+    """
+    q = click_limit_sigmas(len(errors_px))
+    bad = []
+    for k, e in errors_px.items():
+        if studentized is not None:
+            fails = studentized[k] > q * q
+        else:
+            fails = e > q * sigma_px + (slack_px or {}).get(k, 0.0)
+        if fails:
+            bad.append((k, e))
+    return sorted(bad, key=lambda ke: -ke[1])
+
+
+def studentized_chi2(camera: CameraModel, R: np.ndarray, t: np.ndarray, X: np.ndarray,
+                     uv: np.ndarray, sigma_px: float) -> np.ndarray:
+    """Each click's squared error in sigmas, studentized by its leverage in the pose fit.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``r_i^T (I - H_ii)^-1 r_i / sigma^2``, with ``(I - H_ii)`` floored at 0.05 so that a
+        click of (almost) full leverage is not divided by zero.
+    """
+    r = camera.project(X, R, t) - uv
+    J = _click_jacobian(camera, R, t, X)
+    H = J @ np.linalg.pinv(J.T @ J) @ J.T
+    out = np.empty(len(X))
+    for i in range(len(X)):
+        M = np.eye(2) - H[2 * i:2 * i + 2, 2 * i:2 * i + 2]
+        w, V = np.linalg.eigh(0.5 * (M + M.T))
+        Minv = (V / np.maximum(w, 0.05)) @ V.T
+        out[i] = float(r[i] @ Minv @ r[i]) / sigma_px**2
+    return out
+
+
+def _click_jacobian(camera: CameraModel, R: np.ndarray, t: np.ndarray, X: np.ndarray
+                    ) -> np.ndarray:
+    """d (projections) / d [r, t], shape (2N, 6), by central differences."""
+    def proj(p: np.ndarray) -> np.ndarray:
+        return camera.project(X, rotation_from_rvec(p[:3]) @ R, t + p[3:]).ravel()
+
+    cols = []
+    for i in range(6):
+        h = 1e-7 if i < 3 else 1e-6
+        d = np.zeros(6)
+        d[i] = h
+        cols.append((proj(d) - proj(-d)) / (2 * h))
+    return np.column_stack(cols)
 
 
 def clicks_pose_covariance(camera: CameraModel, R: np.ndarray, t: np.ndarray, X: np.ndarray,
@@ -186,14 +251,5 @@ def clicks_pose_covariance(camera: CameraModel, R: np.ndarray, t: np.ndarray, X:
     :class:`courtside.core.court.line_fit.LineFit` gives it); from the Jacobian of the
     reprojections by central differences.
     """
-    def proj(p: np.ndarray) -> np.ndarray:
-        return camera.project(X, rotation_from_rvec(p[:3]) @ R, t + p[3:]).ravel()
-
-    cols = []
-    for i in range(6):
-        h = 1e-7 if i < 3 else 1e-6
-        d = np.zeros(6)
-        d[i] = h
-        cols.append((proj(d) - proj(-d)) / (2 * h))
-    J = np.column_stack(cols) / sigma_px
+    J = _click_jacobian(camera, R, t, X) / sigma_px
     return np.linalg.pinv(J.T @ J)

@@ -28,6 +28,7 @@ import numpy as np
 from .line_profile import fit_line_profiles
 
 _STEP_PX = 0.25               # profile sampling step along the normal, pixels
+_MAX_WIDTH_PX = 40.0
 
 
 def luminance(image: np.ndarray) -> np.ndarray:
@@ -87,6 +88,10 @@ def measure_steps(gray: np.ndarray, uv: np.ndarray, normal: np.ndarray, kind: np
     StepMeasurements
     """
     M = len(uv)
+    # a line wider than this in the image is measured at its edges alone: the profile of a
+    # near line is not let to make every profile long
+    width_px = np.clip(np.nan_to_num(width_px, nan=1.0, posinf=_MAX_WIDTH_PX), 0.0,
+                       _MAX_WIDTH_PX)
     half = search_px + np.max(width_px, initial=0.0) + 4.0 * smooth_px + 2.0
     s = np.arange(-half, half + 1e-9, _STEP_PX)
     pts = uv[:, None, :] + s[None, :, None] * normal[:, None, :]

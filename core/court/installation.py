@@ -40,6 +40,7 @@ from .clicked_pose import (
     clicks_pose_covariance,
     contradicting_clicks,
     pose_from_clicks,
+    studentized_chi2,
 )
 from .court_finder import find_court
 from .line_fit import LineFit, LineReport, position_covariance, refine_on_lines
@@ -184,7 +185,10 @@ def register_camera(name: str, camera: CameraModel, *, image: np.ndarray | None 
         R, t = pose_from_clicks(name, camera, X, uv)
         start = "clicks"
         errs = dict(zip(names, click_errors(camera, R, t, X, uv), strict=True))
-        _refuse_contradictions(name, errs, point_sigma_px, fitted=True)
+        if image is None:   # with an image the clicks only start the fit: the lines judge them
+            chi2 = dict(zip(names, studentized_chi2(camera, R, t, X, uv, point_sigma_px),
+                            strict=True))
+            _refuse_contradictions(name, errs, point_sigma_px, studentized=chi2)
     elif start_pose is not None:
         R, t = (np.asarray(v, dtype=float) for v in start_pose)
         start = "found"
@@ -208,15 +212,29 @@ def register_camera(name: str, camera: CameraModel, *, image: np.ndarray | None 
     if names:
         errs = dict(zip(names, click_errors(fit.camera, fit.R_cam_court, fit.t_cam_court,
                                             X, uv), strict=True))
-        _refuse_contradictions(name, errs, point_sigma_px, fitted=False, against="lines")
+        slack = dict(zip(names, line_width_px(fit.camera, fit.R_cam_court, fit.t_cam_court,
+                                              X), strict=True))
+        _refuse_contradictions(name, errs, point_sigma_px, slack=slack, against="lines")
     return _summarize(name, fit.camera, fit.R_cam_court, fit.t_cam_court, fit.pose_cov,
                       edge_rms_px=fit.edge_rms_px, lines=dict(fit.lines),
                       click_residuals_px=errs, start=start, line_fit=fit)
 
 
-def _refuse_contradictions(name: str, errs: dict[str, float], sigma: float, *, fitted: bool,
+def line_width_px(camera: CameraModel, R: np.ndarray, t: np.ndarray, X: np.ndarray
+                  ) -> np.ndarray:
+    """How many pixels the widest ITF line (a 10 cm baseline) spans at each keypoint, shape
+    (N,): the slack a click on the neighbouring corner of the intersection needs."""
+    uv = camera.project(X, R, t)
+    steps = [camera.project(X + d, R, t) for d in (np.array([0.1, 0.0, 0.0]),
+                                                   np.array([0.0, 0.1, 0.0]))]
+    return np.max([np.linalg.norm(s - uv, axis=1) for s in steps], axis=0)
+
+
+def _refuse_contradictions(name: str, errs: dict[str, float], sigma: float, *,
+                           studentized: dict[str, float] | None = None,
+                           slack: dict[str, float] | None = None,
                            against: str = "clicks") -> None:
-    bad = contradicting_clicks(errs, sigma, fitted=fitted)
+    bad = contradicting_clicks(errs, sigma, studentized=studentized, slack_px=slack)
     if not bad:
         return
     listed = ", ".join(f"{k} {e:.1f} px" for k, e in bad[:5])
@@ -318,15 +336,25 @@ def register_installation(cameras: Sequence[tuple[str, CameraModel]], *,
             intrinsics_sigma=sig.get(name), court=court, cancelled=cancelled,
             progress=sub_progress(progress, k / len(cameras), (k + 1) / len(cameras))))
     warnings: list[str] = []
-    if stereo_rig is not None and stereo_rig.stereo is not None \
-            and stereo_rig.stereo.relative_pose_cov is not None:
-        fused, moved = fuse_with_stereo(done[0], done[1], stereo_rig)
+    if stereo_rig is not None:
+        pair = [c.name for c in stereo_rig.cameras[:2]]
+        if names[:2] != pair:
+            raise CourtsideError(f"the stereo rig's first two cameras are {', '.join(pair)}, "
+                                 f"but the first two registered are {', '.join(names[:2])}")
+        cov = None
+        if stereo_rig.stereo is None or stereo_rig.stereo.relative_pose_cov is None:
+            cov = np.zeros((6, 6))
+            warnings.append(
+                f"the stereo rig holds no covariance of its relative pose (a file written "
+                f"before it was kept): camera {names[1]!r} keeps its pose relative to "
+                f"{names[0]!r} exactly; calibrate the pair again to weigh the two")
+        fused, moved = fuse_with_stereo(done[0], done[1], stereo_rig, cov)
         done[0], done[1] = (_summarize(c.name, c.camera, R, t, cov,
                                        edge_rms_px=c.edge_rms_px, lines=c.lines,
                                        click_residuals_px=c.click_residuals_px,
                                        start=c.start, line_fit=c.line_fit)
                             for c, (R, t, cov) in zip(done[:2], fused, strict=True))
-        if moved.sigmas > bump_sigmas:
+        if cov is None and moved.sigmas > bump_sigmas:
             warnings.append(
                 f"the registration moved camera {names[1]!r} relative to camera {names[0]!r} "
                 f"by {moved.degrees:.3f} degrees and {moved.mm:.1f} mm, {moved.sigmas:.1f} "

@@ -256,6 +256,11 @@ def edge_samples(camera: CameraModel, R_cam_court: np.ndarray, t_cam_court: np.n
     wmap = {g.name: float(w) for g, w in zip(geometry, widths, strict=True)}
     centre = -R_cam_court.T @ t_cam_court
     w_img, h_img = camera.image_size
+    # beyond the field of the image's corners a lens with k1 < 0 folds back, and points far
+    # off the axis would land inside the image again: they are not seen, so not sampled
+    corners = np.array([[0.0, 0.0], [w_img - 1.0, 0.0], [0.0, h_img - 1.0],
+                        [w_img - 1.0, h_img - 1.0]])
+    max_r2 = 1.1 * float(np.max(np.sum(camera.undistort_normalized(corners) ** 2, axis=1)))
     parts: list[tuple[np.ndarray, ...]] = []
     edge_id = 0
     for k, g in enumerate(geometry):
@@ -267,6 +272,8 @@ def edge_samples(camera: CameraModel, R_cam_court: np.ndarray, t_cam_court: np.n
             ref = ground_points(cand, geometry, widths)
             Xc = ref @ R_cam_court.T + t_cam_court
             front = Xc[:, 2] > 0.1
+            with np.errstate(divide="ignore", invalid="ignore"):
+                front &= np.sum((Xc[:, :2] / Xc[:, 2:3]) ** 2, axis=1) <= max_r2
             if not np.any(front):
                 continue
             uv0 = camera.project(ref, R_cam_court, t_cam_court)

@@ -277,6 +277,8 @@ def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndar
         if len(cand) == 0:
             raise LineFitError("no court line is in view at the start pose; check the clicked "
                                "keypoints and their names")
+        if k == 0:      # before anything moves: can what is in view pose the camera at all?
+            _check_lines_seen(problem, cand, np.ones(len(cand), bool))
         uv, normal, width_px = problem.predict(p, cand)
         meas = measure_steps(gray, uv, normal, cand.kind, width_px, search_px=search,
                              smooth_px=smooth, profile_fit=k >= len(STAGES) - 2)
@@ -386,23 +388,30 @@ def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: 
     return Sk @ Sk.T
 
 
-_ACROSS = ("baseline", "service_line")
-
-
 def _check_posed(problem: LineProblem, samples: EdgeSamples, inlier: np.ndarray,
                  cov: np.ndarray) -> None:
     """Refuse a pose the lines seen leave loose, naming the lines the camera would need."""
-    seen = {problem.geometry[i].name for i in np.unique(samples.line[inlier])
-            if np.sum((samples.line == i) & inlier) >= 15}
-    across = sorted(n for n in seen if n.endswith(_ACROSS))
-    along = sorted(n for n in seen if n not in across)
-    sd = np.sqrt(np.clip(np.diag(cov[:6, :6]), 0, None)) if np.all(np.isfinite(cov)) \
-        else np.full(6, np.inf)
-    loose = not np.all(np.isfinite(sd)) or sd[:3].max() > math.radians(0.5) or \
+    block = cov[:6, :6]
+    finite = bool(np.all(np.isfinite(block)))
+    eig = np.linalg.eigvalsh(0.5 * (block + block.T)) if finite else np.full(6, np.inf)
+    sd = np.sqrt(np.abs(np.diag(block))) if finite else np.full(6, np.inf)
+    loose = not finite or eig.min() < -1e-9 * abs(eig.max()) or \
+        sd[:3].max() > math.radians(0.5) or \
         sd[3:].max() > 0.5
+    _check_lines_seen(problem, samples, inlier, loose)
+
+
+def _check_lines_seen(problem: LineProblem, samples: EdgeSamples, keep: np.ndarray,
+                      loose: bool = False) -> None:
+    """Refuse when the lines seen cannot fix a pose (or the fit left it ``loose``): at least
+    one line across the court (constant ``x``) and two along it (constant ``y``)."""
+    seen = {int(i) for i in np.unique(samples.line[keep])
+            if np.sum((samples.line == i) & keep) >= 15}
+    across = sorted(problem.geometry[i].name for i in seen if problem.geometry[i].axis == "x")
+    along = sorted(problem.geometry[i].name for i in seen if problem.geometry[i].axis == "y")
     if len(across) >= 1 and len(along) >= 2 and not loose:
         return
-    seen_txt = ", ".join(sorted(seen)) or "no line"
+    seen_txt = ", ".join(sorted(across + along)) or "no line"
     raise LineFitError(
         f"the camera sees too little of the court to be posed on its lines (it sees "
         f"{seen_txt}); it needs at least one line across the court (a baseline or a service "

@@ -114,7 +114,7 @@ def _relative_to_first(rig: Rig) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], *,
                    max_px: float | None = None, point_sigma_px: float = POINT_SIGMA_PX,
-                   bump_sigmas: float = BUMP_SIGMAS) -> Registration:
+                   bump_sigmas: float = BUMP_SIGMAS, court: str = "doubles") -> Registration:
     """Pose a calibrated rig in the court frame from clicked court keypoints.
 
     Parameters
@@ -141,6 +141,8 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
     bump_sigmas : float
         A relative pose that moves by more than this Mahalanobis distance gives a warning
         that the rig was probably bumped. Default :data:`BUMP_SIGMAS` (about 5.3).
+    court : {"doubles", "singles"}
+        A singles court has no doubles sidelines: its keypoints on them do not exist.
 
     Returns
     -------
@@ -168,7 +170,7 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
             raise CourtsideError(f"keypoints are given for camera {cam_name!r}, which is not "
                                  f"in the rig (its cameras: {', '.join(rig_names)})")
         cam = rig.camera(cam_name)
-        names, X, uv = check_camera_points(cam_name, pts)
+        names, X, uv = check_camera_points(cam_name, pts, court=court)
         data[cam_name] = (cam, names, X, uv)
 
     rel0 = _relative_to_first(rig)
@@ -226,7 +228,7 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
         limit = f"above {max_px:g} px"
     else:
         n_all = sum(len(d) for d in per_point.values())
-        lim = click_limit_sigmas(n_all, fitted=True) * point_sigma_px
+        lim = click_limit_sigmas(n_all, fitted=True) * point_sigma_px   # joint: average
         bad = sorted(((e, n, k) for n, d in per_point.items() for k, e in d.items()
                       if e > lim), reverse=True)
         limit = (f"above {lim:.1f} px, more than clicks of {point_sigma_px:g} px noise "

@@ -22,7 +22,6 @@ from ..geometry.rotations import (
     log_rotation,
     rotation_angle,
     rotation_from_rvec,
-    rvec_from_rotation,
 )
 
 #: A pose that moves by more than this many sigmas (a Mahalanobis distance) is reported as
@@ -72,7 +71,7 @@ def pose_change_sigmas(R_old: np.ndarray, t_old: np.ndarray, R_new: np.ndarray,
                       float(np.linalg.norm(whitener(cov) @ d)))
 
 
-def fuse_with_stereo(first, second, stereo_rig: Rig
+def fuse_with_stereo(first, second, stereo_rig: Rig, relative_pose_cov: np.ndarray | None = None
                      ) -> tuple[list[tuple[np.ndarray, np.ndarray, np.ndarray]], PoseChange]:
     """Combine two cameras' own court poses with the stereo calibration's relative pose.
 
@@ -83,6 +82,9 @@ def fuse_with_stereo(first, second, stereo_rig: Rig
         ``t_cam_court``, ``pose_cov``).
     stereo_rig : Rig
         The calibrated pair, with ``stereo.relative_pose_cov``.
+    relative_pose_cov : ndarray, shape (6, 6), optional
+        The prior's covariance instead of the rig's (a zero one holds the relative pose
+        fixed, to :data:`PRIOR_FLOOR_SIGMA`).
 
     Returns
     -------
@@ -94,8 +96,9 @@ def fuse_with_stereo(first, second, stereo_rig: Rig
     a, b = stereo_rig.cameras[0], stereo_rig.cameras[1]
     R_ba = b.R_cam_world @ a.R_cam_world.T
     t_ba = b.t_cam_world - R_ba @ a.t_cam_world
-    prior = np.concatenate([rvec_from_rotation(R_ba), t_ba])
-    Ws = whitener(stereo_rig.stereo.relative_pose_cov)
+    prior = np.concatenate([log_rotation(R_ba), t_ba])
+    Ws = whitener(stereo_rig.stereo.relative_pose_cov if relative_pose_cov is None
+                  else relative_pose_cov)
     W = [whitener(first.pose_cov), whitener(second.pose_cov)]
     hat = [(first.R_cam_court, first.t_cam_court), (second.R_cam_court, second.t_cam_court)]
 
@@ -106,7 +109,7 @@ def fuse_with_stereo(first, second, stereo_rig: Rig
     def relative(q: np.ndarray) -> np.ndarray:
         (R0, t0), (R1, t1) = poses(q)
         R10 = R1 @ R0.T
-        return np.concatenate([rvec_from_rotation(R10), t1 - R10 @ t0])
+        return np.concatenate([log_rotation(R10), t1 - R10 @ t0])
 
     def residuals(q: np.ndarray) -> np.ndarray:
         own = [W[i] @ np.concatenate([q[6 * i:6 * i + 3], q[6 * i + 3:6 * i + 6] - hat[i][1]])

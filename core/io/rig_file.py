@@ -114,6 +114,10 @@ def _registration_from_fields(f: Fields, names: set[str]) -> RegistrationReport:
     if method not in ("lines", "points"):
         f.fail("method", f'must be "lines" or "points", got {method!r}')
     cams_f, covs_f = f.sub("cameras"), f.sub("pose_cov")
+    for name in covs_f.data:
+        if name not in cams_f.data:
+            covs_f.fail(name, "is the covariance of a camera the registration does not list "
+                        "under \"cameras\"")
     cameras = []
     for name in cams_f.data:
         if name not in names:
