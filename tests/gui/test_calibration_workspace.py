@@ -214,9 +214,10 @@ def test_live_preview_captures_steady_new_poses_from_a_video(qtbot, window, tmp_
     page = window.cal.capture_page
     window.cal.go(1)
     live = page.start_live(VideoFileSource(str(video)))
-    qtbot.waitUntil(lambda: live.detections_done > 30, timeout=30_000)
+    # waits, not speed claims: a loaded machine may take a while to get through the video
+    qtbot.waitUntil(lambda: live.detections_done > 30, timeout=120_000)
     shoot(window, "2-capture-live")
-    qtbot.waitUntil(lambda: page.live is None, timeout=30_000)  # the video ends by itself
+    qtbot.waitUntil(lambda: page.live is None, timeout=120_000)  # the video ends by itself
     cam = window.cal.model.camera("left")
     assert 2 <= len(cam) <= 3  # one capture per steady pose, none twice
     assert live.detections_done > 0 and live.frames_shown >= 60
