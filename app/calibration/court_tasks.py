@@ -52,13 +52,6 @@ def read_court_image(path: str | Path, frame: int | None = None) -> np.ndarray:
     return read_court_frame(p, frame)
 
 
-def intrinsics_sigma(calibration: CalibrationResult) -> np.ndarray:
-    """Std of ``fx, fy, cx, cy, k1, k2, p1, p2, k3`` from a calibration's 3 sigma, shape
-    (9,), for core to propagate into the pose covariance."""
-    s = calibration.sigma3
-    return np.array([s.fx, s.fy, s.cx, s.cy, *np.asarray(s.dist, float)]) / 3.0
-
-
 def found_pose(found: CourtDetection | None) -> tuple[np.ndarray, np.ndarray] | None:
     """The pose of a court found before, for a fit to start from without searching again."""
     return None if found is None else (found.R_cam_court, found.t_cam_court)
@@ -101,7 +94,7 @@ def refine_camera(name: str, calibration: CalibrationResult, image: np.ndarray,
                            points=start_clicks(clicks), start_pose=found_pose(found),
                            point_sigma_px=point_sigma_px,
                            refine_distortion=refine_distortion,
-                           intrinsics_sigma=intrinsics_sigma(calibration),
+                           intrinsics_sigma=calibration.intrinsics_sigma(),
                            progress=progress, cancelled=cancelled)
 
 
@@ -141,7 +134,7 @@ def installation_request(cameras: list[CourtCamera], *, stereo_rig: Rig | None,
               if c.name not in points and (pose := found_pose(c.found)) is not None}
     return InstallationRequest(
         tuple((c.name, c.camera) for c in chosen), {c.name: c.image for c in chosen}, points,
-        {c.name: intrinsics_sigma(c.calibration) for c in chosen}, stereo_rig, previous,
+        {c.name: c.calibration.intrinsics_sigma() for c in chosen}, stereo_rig, previous,
         left_out, starts)
 
 

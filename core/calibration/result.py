@@ -80,6 +80,12 @@ class CalibrationResult:
     corners: tuple[np.ndarray, ...] = ()
     notes: tuple[str, ...] = field(default=())
 
+    def intrinsics_sigma(self) -> np.ndarray:
+        """One standard deviation of ``fx, fy, cx, cy, k1, k2, p1, p2, k3``, shape (9,):
+        what court registration propagates into a camera's pose covariance."""
+        s = self.sigma3
+        return np.array([s.fx, s.fy, s.cx, s.cy, *np.asarray(s.dist, float)]) / 3.0
+
     @property
     def used_images(self) -> tuple[str, ...]:
         return tuple(v.image for v in self.views if v.used)

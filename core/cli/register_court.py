@@ -19,12 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..court.installation import InstallationRegistration, register_installation
+from ..court.installation import InstallationRegistration, pose_moves, register_installation
 from ..court.line_edges import COURTS
 from ..court.line_fit import position_covariance
 from ..court.model import list_keypoints
 from ..court.registration import load_points, register_court
-from ..court.rig_fusion import BUMP_SIGMAS, pose_change_sigmas
 from ..errors import CourtsideError, InputFileError
 from ..files.court_frame import read_court_frame
 from ..geometry.rig import CameraRegistration, RegistrationReport, Rig
@@ -72,11 +71,6 @@ def _previous(args) -> Rig | None:
         raise CourtsideError(f"--previous {args.previous} is a rig in the {rig.frame!r} frame, "
                              "not a court registration; give a rig written by register-court")
     return rig if rig.frame == "court" else None
-
-
-def _intrinsics_sigma(result) -> np.ndarray:
-    s = result.sigma3
-    return np.array([s.fx, s.fy, s.cx, s.cy, *np.asarray(s.dist, float)]) / 3.0
 
 
 def _images(args, names: list[str]) -> dict[str, np.ndarray]:
@@ -129,24 +123,9 @@ def _moved(rig: Rig, previous: Rig | None) -> list[str]:
     """Warnings for cameras whose clicks-only pose disagrees with the previous registration."""
     if previous is None:
         return []
-    out = []
-    names = {c.name for c in previous.cameras}
-    for c in rig.cameras:
-        if c.name not in names:
-            continue
-        old = previous.camera(c.name)
-        cov = rig.registration.camera(c.name).pose_covariance()
-        if previous.registration is not None and c.name in {
-                r.name for r in previous.registration.cameras}:
-            cov = cov + previous.registration.camera(c.name).pose_covariance()
-        change = pose_change_sigmas(old.R_cam_world, old.t_cam_world, c.R_cam_world,
-                                    c.t_cam_world, cov)
-        if change.sigmas > BUMP_SIGMAS:
-            out.append(f"camera {c.name!r} moved since the previous registration: by "
-                       f"{change.degrees:.3f} degrees and {change.mm:.1f} mm "
-                       f"({change.sigmas:.1f} sigma); it was bumped or moved, so calls "
-                       "before and after are not comparable")
-    return out
+    return pose_moves([(c.name, c.R_cam_world, c.t_cam_world,
+                        rig.registration.camera(c.name).pose_covariance())
+                       for c in rig.cameras], previous)
 
 
 def _print_installation(result: InstallationRegistration) -> None:
@@ -202,7 +181,7 @@ def cmd_register_court(args) -> int:
                                      "file written by courtside calibrate")
             result = load_camera(path)
             cameras.append((name, result.camera))
-            sigmas[name] = _intrinsics_sigma(result)
+            sigmas[name] = result.intrinsics_sigma()
     names = [n for n, _ in cameras]
     images = _images(args, names)
     if stereo_rig is not None and not images:

@@ -371,31 +371,39 @@ def register_installation(cameras: Sequence[tuple[str, CameraModel]], *,
 
 def moved_since(cameras: Sequence[RegisteredCamera], previous: Rig,
                 bump_sigmas: float = BUMP_SIGMAS) -> list[str]:
+    """Warnings for the cameras whose pose disagrees with a previous registration
+    (:func:`pose_moves` of their poses and covariances)."""
+    return pose_moves([(c.name, c.R_cam_court, c.t_cam_court, c.pose_cov) for c in cameras],
+                      previous, bump_sigmas)
+
+
+def pose_moves(poses: Sequence[tuple[str, np.ndarray, np.ndarray, np.ndarray]],
+               previous: Rig, bump_sigmas: float = BUMP_SIGMAS) -> list[str]:
     """Warnings for the cameras whose pose disagrees with a previous registration.
 
-    The change is measured in the sigmas of both registrations' pose covariances (the
-    previous one's when its file holds it); a camera the previous rig does not have is
-    skipped.
+    Parameters
+    ----------
+    poses : sequence of (name, R_cam_court, t_cam_court, pose_cov)
+    previous : Rig
+        The previous registration. The change is measured in the sigmas of both
+        registrations' pose covariances (the previous one's when its file holds it); a
+        camera the previous rig does not have is skipped.
+    bump_sigmas : float
     """
     out = []
     prev_names = {c.name for c in previous.cameras}
-    for c in cameras:
-        if c.name not in prev_names:
+    prev_covs = {} if previous.registration is None else {
+        c.name: c.pose_covariance() for c in previous.registration.cameras}
+    for name, R, t, cov in poses:
+        if name not in prev_names:
             continue
-        old = previous.camera(c.name)
-        cov = c.pose_cov
-        if previous.registration is not None:
-            try:
-                cov = cov + previous.registration.camera(c.name).pose_covariance()
-            except KeyError:
-                pass
-        change = pose_change_sigmas(old.R_cam_world, old.t_cam_world, c.R_cam_court,
-                                    c.t_cam_court, cov)
+        old = previous.camera(name)
+        cov = cov + prev_covs.get(name, np.zeros((6, 6)))
+        change = pose_change_sigmas(old.R_cam_world, old.t_cam_world, R, t, cov)
         if change.sigmas > bump_sigmas:
             out.append(
-                f"camera {c.name!r} moved since the previous registration: by "
+                f"camera {name!r} moved since the previous registration: by "
                 f"{change.degrees:.3f} degrees and {change.mm:.1f} mm ({change.sigmas:.1f} "
                 f"sigma, more than {bump_sigmas:.1f}); it was bumped or moved, so calls "
                 "before and after are not comparable")
     return out
-

@@ -199,15 +199,6 @@ def _variance_inflation(residual: np.ndarray, edge: np.ndarray) -> np.ndarray:
     return vif
 
 
-def _numeric_jacobian(fun, p: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    cols = []
-    for i, h in enumerate(steps):
-        dp = np.zeros_like(p)
-        dp[i] = h
-        cols.append((fun(p + dp) - fun(p - dp)) / (2 * h))
-    return np.column_stack(cols)
-
-
 def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndarray,
                     t_cam_court: np.ndarray, *, refine_distortion: bool = False,
                     refine_principal_point: bool = False,
