@@ -9,8 +9,9 @@ not the model the fit uses.
 
 For each installation, as a technician would:
 
-1. each camera is calibrated on its own from 15 rendered checkerboard views by
-   ``courtside calibrate --method refined``;
+1. each camera is calibrated on its own from 20 rendered checkerboard views, the board
+   filling 40-80 % of the image width and tilted up to 50 degrees (the capture the
+   technician's guide asks of a court camera), by ``courtside calibrate --method refined``;
 2. the cameras are registered by ``courtside register-court --camera ... --court-image ...``:
    - **lines, 4 clicks**: 4 clicked keypoints per camera with 3 px of noise (every other
      installation, one click on the neighbouring corner, one line width off), refined on
@@ -75,6 +76,9 @@ from courtside.core.tracking.line_call import contact_radius
 from courtside.core.tracking.physics import simulate_shot
 from courtside.core.tracking.pipeline import track_frames
 
+#: The calibration capture: how many views, and how they fill and tilt (the guide's advice).
+CAL_VIEWS = 20
+CAL_POSES = {"fill": (0.4, 0.8), "max_tilt_deg": 50.0}
 MODES = ("lines, 4 clicks", "lines, no clicks", "clicks only, 0.5 px", "clicks only, 1 px",
          "exact rig")
 LINE_MODES = MODES[:2]
@@ -140,7 +144,9 @@ def run(k: int) -> dict:
     images = render_installation_images(inst)
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
-        views = write_calibration_views(render_calibration_views(inst), tmp / "views")
+        views = write_calibration_views(
+            render_calibration_views(inst, n_views=CAL_VIEWS, pose_options=CAL_POSES),
+            tmp / "views")
         cam_args, image_args = [], []
         cams = {}
         for c in inst.cameras:
@@ -156,6 +162,9 @@ def run(k: int) -> dict:
             cv2.imwrite(str(tmp / f"{c.name}.png"), images[c.name].image)
             image_args += ["--court-image", f"{c.name}={tmp / (c.name + '.png')}"]
         out["intrinsics_fx_err"] = [abs(cams[c.name].fx - c.camera.fx) for c in inst.cameras]
+        out["intrinsics_pp_err"] = [float(np.hypot(cams[c.name].cx - c.camera.cx,
+                                                   cams[c.name].cy - c.camera.cy))
+                                    for c in inst.cameras]
         clicks = {c.name: clicked_points(images[c.name], rng, 4, 3.0, wrong_corner=k % 2 == 0)
                   for c in inst.cameras}
         every = {s: {c.name: all_visible_points(images[c.name], rng, s) for c in inst.cameras}
@@ -260,12 +269,16 @@ def main() -> int:
     print(f"camera rotation error of {MODES[0]} with the true intrinsics instead of the "
           f"calibrated ones: median {own:.4f} deg (the rest is the calibration's: a principal "
           "point off by d px turns the camera by d/f rad)")
+    pp = float(np.median([x for r in rows for x in r["intrinsics_pp_err"]])) \
+        if rows else float("nan")
+    print(f"the calibrated principal point's error: median {pp:.3f} px ({CAL_VIEWS} views)")
     ratio = summaries[MODES[0]]["bounce_mean_mm"] / summaries[MODES[3]]["bounce_mean_mm"]
     print(f"bounce error, lines with 4 clicks / every keypoint clicked at 1 px: {ratio:.2f}")
     print(f"in {time.perf_counter() - t0:.0f} s")
     bench.figure("installations", rows)
     bench.figure("summaries", summaries)
     bench.figure("rotation_median_true_intrinsics_deg", own)
+    bench.figure("principal_point_error_median_px", pp)
     for mode in LINE_MODES:
         s = summaries[mode]
         key = "clicks" if "4 clicks" in mode else "found"

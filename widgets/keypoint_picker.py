@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 from PySide6.QtCore import QPointF, Qt, Signal
-from PySide6.QtGui import QBrush, QColor, QFont, QKeyEvent, QMouseEvent
+from PySide6.QtGui import QBrush, QColor, QFont, QFontMetrics, QKeyEvent, QMouseEvent
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QApplication,
@@ -272,12 +272,12 @@ class KeypointPicker(QWidget):
         side.addWidget(self.count)
         side.addWidget(self.remove_button)
         side.addWidget(hint)
-        holder = QWidget()
-        holder.setLayout(side)
-        holder.setMaximumWidth(250)
+        self._side = QWidget()
+        self._side.setLayout(side)
+        self._side.setMaximumWidth(250)
         lay = QHBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
-        lay.addWidget(holder)
+        lay.addWidget(self._side)
         lay.addWidget(self.view, 1)
         self.names.currentItemChanged.connect(self._chosen)
         self.remove_button.clicked.connect(lambda: self.view.remove())
@@ -295,8 +295,16 @@ class KeypointPicker(QWidget):
         for name in names:
             item = QListWidgetItem(name)
             item.setData(Qt.ItemDataRole.UserRole, name)
+            item.setToolTip(name)
             self.names.addItem(item)
         self.names.blockSignals(False)
+        # wide enough for the longest name with its tick and residual, in bold
+        bold = QFont(self.names.font())
+        bold.setBold(True)
+        text = max((f"✓ 99.9 px  {n}" for n in names), key=len, default="")
+        width = max(200, QFontMetrics(bold).horizontalAdvance(text) + 40)
+        self.names.setMinimumWidth(width)
+        self._side.setMaximumWidth(width + 10)
         self.set_current(current if current in names else (names[0] if names else None))
 
     def keypoints(self) -> list[str]:

@@ -90,8 +90,12 @@ class LineResidualTable(ParameterTable):
             What the table says when ``rows`` is empty.
         """
         self._rows = list(rows)
-        if not self._rows:
+        self.clearSpans()
+        if not self._rows:     # the message across the whole row, the columns as headed
             self.set_rows(HEADERS, [(message, "", "", "", "")])
+            self.item(0, 0).setForeground(QBrush(QColor(PALETTE.muted_text)))
+            self.setSpan(0, 0, 1, self.columnCount())
+            self.resizeColumnsToContents()
             return
         cells = []
         for r in self._rows:

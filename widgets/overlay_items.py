@@ -176,7 +176,9 @@ class SegmentsItem(QGraphicsPathItem):
 
     ``drawLines`` strokes each segment on its own, which stays fast for wide antialiased
     cosmetic pens even when the segments cross (stroking the joined path does not); square
-    caps keep consecutive segments looking joined. ``path()`` holds the same segments.
+    caps keep consecutive segments looking joined. ``path()`` holds the same segments,
+    consecutive ones joined into polylines; a dashed pen strokes that path instead, so that
+    its dashes run along a polyline rather than restarting at every short segment.
 
     Parameters
     ----------
@@ -187,17 +189,28 @@ class SegmentsItem(QGraphicsPathItem):
 
     def __init__(self, segments: np.ndarray, pen: QPen) -> None:
         path = QPainterPath()
-        for u0, v0, u1, v1 in segments:
-            path.moveTo(u0, v0)
+        end = None
+        for u0, v0, u1, v1 in segments.tolist():
+            if end != (u0, v0):
+                path.moveTo(u0, v0)
             path.lineTo(u1, v1)
+            end = (u1, v1)
         super().__init__(path)
         self.setPen(pen)
         self._lines = [QLineF(*seg) for seg in segments.tolist()]
+        self._segments = np.array(segments, float).reshape(-1, 4)
+
+    def segments(self) -> np.ndarray:
+        """The segments drawn, ``(u0, v0, u1, v1)`` each, shape (S, 4)."""
+        return self._segments.copy()
 
     def paint(self, painter: QPainter, option: QStyleOptionGraphicsItem,
               widget: QWidget | None = None) -> None:
         painter.setPen(self.pen())
-        painter.drawLines(self._lines)
+        if self.pen().style() == Qt.PenStyle.SolidLine:
+            painter.drawLines(self._lines)
+        else:
+            painter.drawPath(self.path())
 
 
 class LabelItem(QGraphicsItem):

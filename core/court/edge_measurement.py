@@ -109,7 +109,9 @@ def measure_steps(gray: np.ndarray, uv: np.ndarray, normal: np.ndarray, kind: np
     found = np.zeros(M, bool)
     contrast = np.zeros(M)
     # a robust noise level of the derivative, from the whole set of profiles
-    noise = 1.4826 * np.median(np.abs(deriv - np.median(deriv))) + 1e-6
+    # (every fourth sample along the profiles: the smoothed samples are correlated anyway)
+    sub = deriv[:, ::4]
+    noise = 1.4826 * np.median(np.abs(sub - np.median(sub))) + 1e-6
 
     edge = kind == 0
     if np.any(edge):
@@ -147,7 +149,7 @@ def measure_steps(gray: np.ndarray, uv: np.ndarray, normal: np.ndarray, kind: np
         near = np.abs(s[None, :] - centre[:, None]) <= reach[:, None]
         ring = (np.abs(s[None, :] - centre[:, None]) > reach[:, None] + 1.0) & \
             (np.abs(s[None, :] - centre[:, None]) <= reach[:, None] + 4.0)
-        bg = np.nanmedian(np.where(ring, prof[thin], np.nan), axis=1)
+        bg = _row_medians(prof[thin], ring)
         mass = np.clip(prof[thin] - bg[:, None], 0, None) * near
         total = mass.sum(axis=1)
         pos = (mass * s[None, :]).sum(axis=1) / np.maximum(total, 1e-9)
@@ -171,3 +173,14 @@ def _sample(rows: np.ndarray, s: np.ndarray, at: np.ndarray) -> np.ndarray:
     w = f - i
     r = np.arange(len(rows))
     return (1 - w) * rows[r, i] + w * rows[r, i + 1]
+
+
+def _row_medians(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """The median of each row of ``values`` (M, S) over its ``mask``ed entries; NaN where
+    a row has none. (``np.nanmedian`` along an axis, without its masked arrays.)"""
+    k = mask.sum(axis=1)
+    ordered = np.sort(np.where(mask, values, np.inf), axis=1)
+    rows = np.arange(len(values))
+    lo = ordered[rows, np.clip((k - 1) // 2, 0, None)]
+    hi = ordered[rows, np.clip(k // 2, 0, values.shape[1] - 1)]
+    return np.where(k > 0, 0.5 * (lo + hi), np.nan)

@@ -8,7 +8,8 @@ the two sides (the court's colour often changes at a boundary line's outer edge)
 
 The levels ``b1, p, b2`` enter linearly: for given ``(e1, e2, sigma)`` they are solved in
 closed form, and Gauss-Newton runs over the three others only (variable projection, Golub
-and Pereyra 1973). Every profile is fitted at once (vectorized over the samples).
+and Pereyra 1973), with the exact Jacobian of the projected residual in closed form
+(:meth:`_Profiles.jacobian`). Every profile is fitted at once (vectorized over the samples).
 """
 
 from __future__ import annotations
@@ -20,21 +21,61 @@ _ITERATIONS = 5
 _MAX_STEP_PX = 0.5
 _FIT_STEP_PX = 0.5      # the profile is fitted at this spacing
 _WINDOW_PX = 30.0       # and over at most this length
+_INV_SQRT_2PI = 1.0 / np.sqrt(2.0 * np.pi)
 
 
-def _levels_and_residual(prof: np.ndarray, mask: np.ndarray, s: np.ndarray,
-                         theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Residuals (M, S) (zero outside the mask) and levels (M, 3) for ``theta`` (M, 3)."""
-    e1, e2, sig = theta[:, 0:1], theta[:, 1:2], np.exp(theta[:, 2:3])
-    F1 = ndtr((s - e1) / sig)
-    F2 = ndtr((s - e2) / sig)
-    B = np.stack([1.0 - F1, F1 - F2, F2], axis=2) * mask[..., None]     # (M, S, 3)
-    Bt = B.transpose(0, 2, 1)
-    A = Bt @ B + 1e-9 * np.eye(3)
-    rhs = Bt @ (prof * mask)[..., None]
-    c = np.linalg.solve(A, rhs)[..., 0]
-    r = (prof - (B @ c[..., None])[..., 0]) * mask
-    return r, c
+class _Profiles:
+    """The model at ``theta`` (M, 3): residuals ``r`` (M, S), zero outside the mask, the
+    levels ``c`` (M, 3) solved in closed form, and what the Jacobian needs. The basis
+    ``B = (1 - F1, F1 - F2, F2)`` is stored as shape (3, M, S)."""
+
+    def __init__(self, prof: np.ndarray, mask: np.ndarray, s: np.ndarray, theta: np.ndarray):
+        sig = np.exp(theta[:, 2:3])
+        self.z1 = (s - theta[:, 0:1]) / sig
+        self.z2 = (s - theta[:, 1:2]) / sig
+        self.sig = sig
+        F1, F2 = ndtr(self.z1), ndtr(self.z2)
+        self.B = np.stack([1.0 - F1, F1 - F2, F2]) * mask
+        self.A_inv = _inverse_sym3(np.einsum("ims,jms->mij", self.B, self.B)
+                                   + 1e-9 * np.eye(3))
+        self.c = np.einsum("mij,jms,ms->mi", self.A_inv, self.B, prof, optimize=True)
+        self.r = (prof - np.einsum("ims,mi->ms", self.B, self.c)) * mask
+        self.cost = np.sum(self.r * self.r, axis=1)
+
+    def jacobian(self, mask: np.ndarray) -> np.ndarray:
+        """``d r / d (e1, e2, log sigma)`` of the projected residual, shape (M, S, 3).
+
+        The exact derivative of variable projection (Golub and Pereyra 1973), with the
+        levels re-solved at every ``theta``::
+
+            dr/dtheta_k = -(I - B A^-1 B^T) D_k c - B A^-1 D_k^T r,     D_k = dB/dtheta_k,
+
+        where ``dFk/dek = -phi(zk) / sigma`` and ``dFk/dlog sigma = -phi(zk) zk``: the
+        columns of ``D_k`` are ``(g1, -g1, 0)`` for ``e1``, ``(0, g2, -g2)`` for ``e2`` and
+        ``(h1, h2 - h1, -h2)`` for ``log sigma``, with ``gk = phi(zk) / sigma`` and
+        ``hk = phi(zk) zk``.
+        """
+        phi1 = _INV_SQRT_2PI * np.exp(-0.5 * self.z1 * self.z1) * mask
+        phi2 = _INV_SQRT_2PI * np.exp(-0.5 * self.z2 * self.z2) * mask
+        g1, g2 = phi1 / self.sig, phi2 / self.sig
+        h1, h2 = phi1 * self.z1, phi2 * self.z2
+        c0, c1, c2 = (self.c[:, k:k + 1] for k in range(3))
+        r = self.r
+
+        def dot(x: np.ndarray) -> np.ndarray:
+            return np.sum(x * r, axis=1)
+
+        q1, q2, q3, q4 = dot(g1), dot(g2), dot(h1), dot(h2)
+        zero = np.zeros_like(q1)
+        v = (g1 * (c0 - c1), g2 * (c1 - c2), h1 * (c0 - c1) + h2 * (c1 - c2))   # D_k c
+        Dtr = (np.stack([q1, -q1, zero], 1), np.stack([zero, q2, -q2], 1),
+               np.stack([q3, q4 - q3, -q4], 1))                                  # D_k^T r
+        J = np.empty(r.shape + (3,))
+        for k in range(3):
+            Btv = np.einsum("ims,ms->mi", self.B, v[k])
+            back = np.einsum("mij,mj->mi", self.A_inv, Btv - Dtr[k])
+            J[..., k] = np.einsum("ims,mi->ms", self.B, back) - v[k]
+        return J
 
 
 def fit_line_profiles(prof: np.ndarray, s: np.ndarray, edge: np.ndarray, width_px: np.ndarray,
@@ -79,30 +120,41 @@ def fit_line_profiles(prof: np.ndarray, s: np.ndarray, edge: np.ndarray, width_p
     rows = np.arange(M)[:, None]
     prof, s = prof[rows, cols], s[cols]                               # (M, n) each
     mask = ((s >= lo[:, None]) & (s <= hi[:, None])).astype(float)
-    steps = np.array([0.02, 0.02, 0.02])
-    r, c = _levels_and_residual(prof, mask, s, theta)
-    cost = np.sum(r * r, axis=1)
+    fit = _Profiles(prof, mask, s, theta)
+    damping = 1e-6 * np.eye(3)
     for _ in range(_ITERATIONS):
-        J = np.empty(r.shape + (3,))
-        for k in range(3):
-            d = np.zeros(3)
-            d[k] = steps[k]
-            rk, _ = _levels_and_residual(prof, mask, s, theta + d)
-            J[..., k] = (rk - r) / steps[k]
+        J = fit.jacobian(mask)
         Jt = J.transpose(0, 2, 1)
-        H = Jt @ J + 1e-6 * np.eye(3)
-        delta = -np.linalg.solve(H, Jt @ r[..., None])[..., 0]
+        delta = -np.linalg.solve(Jt @ J + damping, Jt @ fit.r[..., None])[..., 0]
         delta[:, :2] = np.clip(delta[:, :2], -_MAX_STEP_PX, _MAX_STEP_PX)
         delta[:, 2] = np.clip(delta[:, 2], -0.5, 0.5)
-        trial = theta + delta
-        r_new, c_new = _levels_and_residual(prof, mask, s, trial)
-        cost_new = np.sum(r_new * r_new, axis=1)
-        better = cost_new < cost
-        theta = np.where(better[:, None], trial, theta)
-        r = np.where(better[:, None], r_new, r)
-        c = np.where(better[:, None], c_new, c)
-        cost = np.where(better, cost_new, cost)
+        trial = _Profiles(prof, mask, s, theta + delta)
+        better = trial.cost < fit.cost
+        theta = np.where(better[:, None], theta + delta, theta)
+        fit = _merge(better, trial, fit)
+    c = fit.c
     b1, p, b2 = c[:, 0], c[:, 1], c[:, 2]
     ok = (p > np.maximum(b1, b2) + 8.0) & (theta[:, 1] - theta[:, 0] > 0.3) & \
         (np.abs(theta[:, 0] - edge) < 1.5) & (np.exp(theta[:, 2]) < 4.0)
     return np.where(ok, theta[:, 0], edge), theta[:, 1], ok
+
+
+def _merge(take: np.ndarray, new: _Profiles, old: _Profiles) -> _Profiles:
+    """``new`` where ``take`` (M,), ``old`` elsewhere, in place of ``old``."""
+    for name in ("z1", "z2", "sig", "A_inv", "c", "r", "cost"):
+        a = getattr(new, name)
+        setattr(old, name, np.where(take.reshape((-1,) + (1,) * (a.ndim - 1)), a,
+                                    getattr(old, name)))
+    old.B = np.where(take[None, :, None], new.B, old.B)
+    return old
+
+
+def _inverse_sym3(A: np.ndarray) -> np.ndarray:
+    """Inverses of symmetric 3x3 matrices, shape (M, 3, 3), by their adjugates."""
+    a, b, c = A[:, 0, 0], A[:, 0, 1], A[:, 0, 2]
+    d, e, f = A[:, 1, 1], A[:, 1, 2], A[:, 2, 2]
+    c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
+    c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * c00 + b * c01 + c * c02
+    out = np.stack([c00, c01, c02, c01, c11, c12, c02, c12, c22], axis=1).reshape(-1, 3, 3)
+    return out / det[:, None, None]

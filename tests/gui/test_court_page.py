@@ -123,7 +123,9 @@ def click_keypoints(qtbot, page, installation, name: str, names=None, noise_px=1
 
 
 def layer_segments(view, layer: str) -> int:
-    return sum(len(item.path().toSubpathPolygons()) for item in view.layer_items(layer))
+    """The straight segments a layer draws (its polylines are joined into subpaths)."""
+    return sum(len(poly) - 1 for item in view.layer_items(layer)
+               for poly in item.path().toSubpathPolygons())
 
 
 # ------------------------------------------------------------------ one camera, by clicks

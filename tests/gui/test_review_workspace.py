@@ -109,10 +109,8 @@ def test_a_click_draws_the_epipolar_line_core_computes(qtbot, window, rally):
     assert np.max(d) < 0.5
     # exactly at the projection of X, the line passes through X's pixel in the other view
     left.pointClicked.emit(float(uv[0][0]), float(uv[0][1]))
-    path = player.views[1].layer_items("epipolar")[0].path()
-    pts = np.array([[path.elementAt(i).x, path.elementAt(i).y]
-                    for i in range(path.elementCount())])
-    seg_a, seg_b = pts[0::2], pts[1::2]
+    segments = player.views[1].layer_items("epipolar")[0].segments()
+    seg_a, seg_b = segments[:, :2], segments[:, 2:]
     t = np.clip(np.einsum("ij,ij->i", uv[1] - seg_a, seg_b - seg_a)
                 / np.maximum(np.einsum("ij,ij->i", seg_b - seg_a, seg_b - seg_a), 1e-12), 0, 1)
     miss = np.min(np.linalg.norm(seg_a + t[:, None] * (seg_b - seg_a) - uv[1], axis=1))
