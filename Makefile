@@ -46,7 +46,7 @@ demo: $(STAMP)
 	fi
 
 test: $(STAMP)
-	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
+	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench tools)
 	$(VENV)/bin/lint-imports
 	QT_QPA_PLATFORM=offscreen $(PY) -m pytest -q -n $(TEST_JOBS) --dist loadfile --durations=15
 
@@ -56,7 +56,7 @@ fuzz: $(STAMP)
 	  --hypothesis-show-statistics tests/test_fuzz_loaders.py
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench)
+	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench tools)
 	$(VENV)/bin/lint-imports
 
 # Every benchmark in turn (their shared modules are in bench/support/); each writes

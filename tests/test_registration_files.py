@@ -13,6 +13,7 @@ from courtside.core.court.clicked_pose import (
     click_limit_sigmas,
     clicks_pose_covariance,
     contradicting_clicks,
+    studentized_from_fit,
 )
 from courtside.core.court.rig_fusion import pose_change_sigmas, whitener
 from courtside.core.errors import FormatError, ImageError
@@ -122,7 +123,27 @@ def test_the_click_limit_scales_with_the_stated_noise_and_the_count():
     assert contradicting_clicks(errs, 1.0) == [("c", 7.0)]
     assert contradicting_clicks(errs, 3.0) == []           # rough clicks: 7 px is fine
     assert click_limit_sigmas(20) > click_limit_sigmas(4)  # more clicks, a higher maximum
-    assert click_limit_sigmas(8, fitted=False) > click_limit_sigmas(8, fitted=True)
+
+
+def test_a_click_is_studentized_by_its_leverage_in_the_whole_fit():
+    # a straight-line fit of 12 "clicks" (2 rows each) with a prior row on the slope
+    rng = np.random.default_rng(1)
+    x = np.linspace(-1, 1, 24)
+    J = np.column_stack([np.ones_like(x), x])
+    J = np.vstack([J, [[0.0, 3.0]]])                     # the prior, whitened
+    r = rng.normal(0, 1, 25)
+    r -= J @ np.linalg.lstsq(J, r, rcond=None)[0]        # residuals at the solution
+    chi2 = studentized_from_fit(J, r, 12)
+    H = J @ np.linalg.pinv(J.T @ J) @ J.T
+    for i in (0, 5, 11):
+        M = np.eye(2) - H[2 * i:2 * i + 2, 2 * i:2 * i + 2]
+        want = r[2 * i:2 * i + 2] @ np.linalg.solve(M, r[2 * i:2 * i + 2])
+        assert chi2[i] == pytest.approx(want)
+    # the end clicks have the most leverage: the same residual weighs more there
+    flat = np.zeros(25)
+    flat[0] = flat[12] = 1.0
+    s = studentized_from_fit(J, flat, 12)
+    assert s[0] > s[6] > 1.0
 
 
 def test_clicks_are_checked_by_name_count_and_shape():

@@ -41,6 +41,11 @@ CLICK_COLOUR = "#ffe600"
 SELECTED_COLOUR = "#ff3bd4"
 #: A press this close (screen pixels) to a click grabs it for dragging.
 GRAB_RADIUS_PX = 10.0
+#: How far an arrow key moves the selected click (image pixels); with Shift, the coarse step.
+NUDGE_FINE_PX = 0.25
+NUDGE_COARSE_PX = 2.0
+_NUDGES = {Qt.Key.Key_Left: (-1, 0), Qt.Key.Key_Right: (1, 0), Qt.Key.Key_Up: (0, -1),
+           Qt.Key.Key_Down: (0, 1)}
 _CLICKS_LAYER = "keypoint clicks"
 _SELECTED_LAYER = "keypoint selected"
 
@@ -50,8 +55,9 @@ class KeypointView(LayeredImageView):
 
     A left click places the current keypoint (:meth:`set_current`) there, or moves it
     there when it was already placed. A press on a click (within :data:`GRAB_RADIUS_PX`)
-    selects that keypoint; dragging it moves it. Delete or Backspace removes the current
-    keypoint's click. Elsewhere, dragging pans and the wheel zooms, as in any image view.
+    selects that keypoint; dragging it moves it. The arrow keys move the current keypoint's
+    click by :data:`NUDGE_FINE_PX` (with Shift, :data:`NUDGE_COARSE_PX`); Delete or
+    Backspace removes it. Elsewhere, dragging pans and the wheel zooms, as in any image view.
 
     Signals
     -------
@@ -219,7 +225,32 @@ class KeypointView(LayeredImageView):
             self.remove()
             event.accept()
             return
+        if event.key() in _NUDGES and self._current in self._clicks:
+            coarse = bool(event.modifiers() & Qt.KeyboardModifier.ShiftModifier)
+            dx, dy = _NUDGES[event.key()]
+            self.nudge(dx * (NUDGE_COARSE_PX if coarse else NUDGE_FINE_PX),
+                       dy * (NUDGE_COARSE_PX if coarse else NUDGE_FINE_PX))
+            event.accept()
+            return
         super().keyPressEvent(event)
+
+    def nudge(self, du: float, dv: float) -> None:
+        """Move the current keypoint's click by ``(du, dv)`` image pixels (the arrow keys),
+        finer than a mouse can place it when the image is shown smaller than its pixels."""
+        name = self._current
+        if name is None or name not in self._clicks:
+            return
+        rect = self.image_rect()
+        u, v = self._clicks[name]
+        u = float(min(max(u + du, rect.left()), rect.right()))
+        v = float(min(max(v + dv, rect.top()), rect.bottom()))
+        self._clicks[name] = (u, v)
+        self._residuals.pop(name, None)
+        self._redraw()
+        self.keypointPlaced.emit(name, u, v)
+        if self.loupe_enabled and self.image() is not None:
+            at = self.mapFromScene(QPointF(u, v))
+            self.loupe.show_at(QPointF(u, v), at)
 
     def leaveEvent(self, event) -> None:
         self.loupe.hide()
@@ -262,7 +293,9 @@ class KeypointPicker(QWidget):
         self.count = QLabel()
         self.count.setWordWrap(True)
         hint = QLabel("Choose a keypoint, then click it on the image (the loupe follows the "
-                      "cursor). Drag a click to adjust it; Delete removes it.")
+                      f"cursor). Drag a click, or nudge it with the arrow keys "
+                      f"({NUDGE_FINE_PX:g} px; Shift: {NUDGE_COARSE_PX:g} px); Delete "
+                      "removes it.")
         hint.setWordWrap(True)
         hint.setStyleSheet(f"color: {PALETTE.muted_text};")
         side = QVBoxLayout()

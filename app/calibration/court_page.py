@@ -84,6 +84,11 @@ class CourtPage(QWidget):
         self.distortion = QCheckBox("also refine k1, k2")
         self.distortion.setToolTip("refine the lens distortion on the lines too, with the "
                                    "checkerboard calibration as its prior")
+        self.principal = QCheckBox("and cx, cy")
+        self.principal.setToolTip("refine the principal point on the lines too, with the "
+                                  "checkerboard calibration as its prior (the court is flat: "
+                                  "it tells the principal point from a turn of the camera "
+                                  "only weakly)")
         self.noise = QDoubleSpinBox(minimum=0.1, maximum=20.0, value=tasks.CLICK_SIGMA_PX,
                                     singleStep=0.5)
         self.noise.setSuffix(" px")
@@ -117,7 +122,8 @@ class CourtPage(QWidget):
             r2.addWidget(w)
         r2.addWidget(self.source, 1)
         r3 = QHBoxLayout()
-        for w in (self.find, self.refine, self.distortion, QLabel("click noise"), self.noise):
+        for w in (self.find, self.refine, self.distortion, self.principal,
+                  QLabel("click noise"), self.noise):
             r3.addWidget(w)
         r3.addStretch(1)
         r3.addWidget(self.save)

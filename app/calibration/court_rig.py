@@ -54,7 +54,9 @@ class CourtRigActions:
         page.say("registering the cameras together …")
         page.window.run_task(
             "registering the installation", tasks.register_all, request,
-            refine_distortion=page.distortion.isChecked(), point_sigma_px=page.noise.value(),
+            refine_distortion=page.distortion.isChecked(),
+            refine_principal_point=page.principal.isChecked(),
+            point_sigma_px=page.noise.value(),
             on_done=lambda result: self._registered(result, request, path),
             on_failed=lambda m: page.failed(-1, "Save registered rig", m),
             on_cancelled=lambda: page.say("registering: cancelled; nothing was written"))

@@ -99,6 +99,7 @@ def court_state(page, folder: Path) -> dict | None:
     return {"cameras": cams, "current": page.camera.currentIndex(),
             "point_sigma_px": float(page.noise.value()),
             "refine_distortion": bool(page.distortion.isChecked()),
+            "refine_principal_point": bool(page.principal.isChecked()),
             "rig": to_jsonable(m.rig),
             "rig_path": None if m.rig_path is None else relative_media(m.rig_path, folder),
             "previous_rig": to_jsonable(m.previous_rig if m.previous_rig is not m.rig
@@ -178,6 +179,7 @@ def restore_court(page, state: dict, folder: Path, find: Find) -> list[str]:
     if isinstance(sigma, int | float) and not isinstance(sigma, bool):
         page.noise.setValue(float(sigma))
     page.distortion.setChecked(bool(state.get("refine_distortion", False)))
+    page.principal.setChecked(bool(state.get("refine_principal_point", False)))
     current = state.get("current", 0)
     if isinstance(current, int) and 0 <= current < len(cameras):
         page.camera.setCurrentIndex(current)

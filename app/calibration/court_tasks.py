@@ -84,7 +84,8 @@ def find_court(camera: CameraModel, image: np.ndarray, *, progress: Progress | N
 
 def refine_camera(name: str, calibration: CalibrationResult, image: np.ndarray,
                   clicks: dict[str, tuple[float, float]], *, refine_distortion: bool,
-                  point_sigma_px: float, found: CourtDetection | None = None,
+                  point_sigma_px: float, refine_principal_point: bool = False,
+                  found: CourtDetection | None = None,
                   progress: Progress | None = None,
                   cancelled: Cancelled | None = None) -> RegisteredCamera:
     """Worker body: one camera refined on the painted lines of its image, starting from
@@ -94,6 +95,7 @@ def refine_camera(name: str, calibration: CalibrationResult, image: np.ndarray,
                            points=start_clicks(clicks), start_pose=found_pose(found),
                            point_sigma_px=point_sigma_px,
                            refine_distortion=refine_distortion,
+                           refine_principal_point=refine_principal_point,
                            intrinsics_sigma=calibration.intrinsics_sigma(),
                            progress=progress, cancelled=cancelled)
 
@@ -139,7 +141,8 @@ def installation_request(cameras: list[CourtCamera], *, stereo_rig: Rig | None,
 
 
 def register_all(request: InstallationRequest, *, refine_distortion: bool,
-                 point_sigma_px: float, progress: Progress | None = None,
+                 point_sigma_px: float, refine_principal_point: bool = False,
+                 progress: Progress | None = None,
                  cancelled: Cancelled | None = None) -> InstallationRegistration:
     """Worker body: every camera of the request posed on the court, as
     ``courtside register-court --camera ...`` does (with a stereo pair's relative pose as
@@ -148,7 +151,8 @@ def register_all(request: InstallationRequest, *, refine_distortion: bool,
         request.cameras, images=request.images, points=request.points,
         start_poses=request.start_poses, point_sigma_px=point_sigma_px,
         stereo_rig=request.stereo_rig, previous=request.previous,
-        refine_distortion=refine_distortion, intrinsics_sigma=request.sigmas,
+        refine_distortion=refine_distortion, refine_principal_point=refine_principal_point,
+        intrinsics_sigma=request.sigmas,
         progress=progress, cancelled=cancelled)
 
 

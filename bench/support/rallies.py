@@ -45,6 +45,6 @@ def aimed_shot(rng: np.random.Generator, k: int, *, serve_speed=(40.0, 60.0),
     mag = rng.uniform(*spin)
     d = target - p0[:2]
     horiz = np.array([d[0], d[1], 0.0]) / np.linalg.norm(d)
-    axis = np.cross(horiz, [0, 0, 1.0])  # topspin axis
+    axis = np.cross([0, 0, 1.0], horiz)  # topspin axis: w x v points down
     shot, miss = aim(p0, speed, (1 if top else -1) * mag * axis, target)
     return shot, miss, line, bool(top), speed

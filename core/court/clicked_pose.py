@@ -153,26 +153,19 @@ def pose_from_clicks(name: str, camera: CameraModel, X: np.ndarray, uv: np.ndarr
     return best[1], best[2]
 
 
-def click_limit_sigmas(n_clicks: int, *, fitted: bool = False,
-                       alpha: float = CLICK_TEST_ALPHA) -> float:
-    """The largest error, in click sigmas, a click may have (see the module docstring).
+def click_limit_sigmas(n_clicks: int, *, alpha: float = CLICK_TEST_ALPHA) -> float:
+    """The largest error, in click sigmas, a click may have (see the module docstring):
+    for a pose fitted to the clicks, the limit of the studentized error
+    (:func:`studentized_chi2`, :func:`studentized_from_fit`).
 
     Parameters
     ----------
     n_clicks : int
-    fitted : bool
-        Scale the limit by the average leverage left to each click, ``sqrt(1 - 6 / 2n)``:
-        for a pose fitted to these clicks jointly with other data, where the residuals are
-        not studentized one by one (:func:`studentized_chi2` is the exact test for one
-        camera).
     alpha : float
         False-alarm rate over the ``n_clicks``.
     """
     # the chi-square quantile for 2 degrees of freedom has a closed form: -2 ln(p)
-    q = math.sqrt(-2.0 * math.log(alpha / max(n_clicks, 1)))
-    if fitted:
-        q *= math.sqrt(max(1.0 - 6.0 / (2.0 * n_clicks), 0.1))
-    return q
+    return math.sqrt(-2.0 * math.log(alpha / max(n_clicks, 1)))
 
 
 def contradicting_clicks(errors_px: dict[str, float], sigma_px: float, *,
@@ -216,15 +209,42 @@ def studentized_chi2(camera: CameraModel, R: np.ndarray, t: np.ndarray, X: np.nd
         ``r_i^T (I - H_ii)^-1 r_i / sigma^2``, with ``(I - H_ii)`` floored at 0.05 so that a
         click of (almost) full leverage is not divided by zero.
     """
-    r = camera.project(X, R, t) - uv
-    J = _click_jacobian(camera, R, t, X)
-    H = J @ np.linalg.pinv(J.T @ J) @ J.T
-    out = np.empty(len(X))
-    for i in range(len(X)):
-        M = np.eye(2) - H[2 * i:2 * i + 2, 2 * i:2 * i + 2]
+    r = (camera.project(X, R, t) - uv).ravel() / sigma_px
+    J = _click_jacobian(camera, R, t, X) / sigma_px
+    return studentized_from_fit(J, r, len(X))
+
+
+def studentized_from_fit(jac: np.ndarray, residuals: np.ndarray, n_clicks: int) -> np.ndarray:
+    """Each click's squared studentized residual in a whitened least-squares fit.
+
+    Parameters
+    ----------
+    jac : ndarray, shape (M, P)
+        The whitened Jacobian at the solution; its first ``2 n_clicks`` rows are the clicks'
+        ``(u, v)`` in click order (the rows after them, priors or other cameras' data, count
+        in the leverage but are not tested).
+    residuals : ndarray, shape (M,)
+        The whitened residuals, in the same order.
+    n_clicks : int
+
+    Returns
+    -------
+    ndarray, shape (n_clicks,)
+        ``r_i^T (I - H_ii)^-1 r_i`` with ``H = J (J^T J)^+ J^T`` (the hat matrix; Cook and
+        Weisberg 1982, "Residuals and Influence in Regression", ch. 2) and ``(I - H_ii)``
+        floored at 0.05, so that a click of (almost) full leverage is not divided by zero.
+    """
+    J = np.asarray(jac, dtype=float)
+    r = np.asarray(residuals, dtype=float)
+    A = np.linalg.pinv(J.T @ J)
+    out = np.empty(n_clicks)
+    for i in range(n_clicks):
+        Ji = J[2 * i:2 * i + 2]
+        M = np.eye(2) - Ji @ A @ Ji.T
         w, V = np.linalg.eigh(0.5 * (M + M.T))
         Minv = (V / np.maximum(w, 0.05)) @ V.T
-        out[i] = float(r[i] @ Minv @ r[i]) / sigma_px**2
+        ri = r[2 * i:2 * i + 2]
+        out[i] = float(ri @ Minv @ ri)
     return out
 
 

@@ -47,6 +47,7 @@ from .clicked_pose import (
     click_errors,
     click_limit_sigmas,
     pose_from_clicks,
+    studentized_from_fit,
 )
 from .rig_fusion import BUMP_SIGMAS, whitener
 
@@ -227,12 +228,14 @@ def register_court(rig: Rig, points: dict[str, dict[str, tuple[float, float]]], 
                       if e > max_px), reverse=True)
         limit = f"above {max_px:g} px"
     else:
-        n_all = sum(len(d) for d in per_point.values())
-        lim = click_limit_sigmas(n_all, fitted=True) * point_sigma_px   # joint: average
-        bad = sorted(((e, n, k) for n, d in per_point.items() for k, e in d.items()
-                      if e > lim), reverse=True)
-        limit = (f"above {lim:.1f} px, more than clicks of {point_sigma_px:g} px noise "
-                 "allow")
+        # each click studentized by its leverage in the joint fit (the prior rows count)
+        order = [(n, k) for n, d in per_point.items() for k in d]
+        q = click_limit_sigmas(len(order))
+        chi2 = studentized_from_fit(fit.jac, fit.fun, len(order))
+        bad = sorted(((per_point[n][k], n, k) for (n, k), c in zip(order, chi2, strict=True)
+                      if c > q * q), reverse=True)
+        limit = (f"more than clicks of {point_sigma_px:g} px noise allow, by a test "
+                 "studentized by each click's leverage")
     if bad:
         listed = ", ".join(f"{n}/{k} {e:.1f} px" for e, n, k in bad[:5])
         more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""

@@ -279,8 +279,8 @@ def rally_html(r: RallyDemo, figures: dict[str, str]) -> str:
     src = "loaded from the cache" if r.from_cache else "rendered, tracked and cached"
     return f"""<h2 id="rally">3. A rally with a disputed bounce</h2>
 <div class="box"><p><b>What the demo did.</b> A groundstroke from the far baseline at
-27 m/s with topspin, aimed so that the ball's footprint lands 4 mm beyond the outside edge
-of the near baseline, rendered by the rig of section 2 at 1280x720 and 340 frames per
+27 m/s with backspin (a slice), aimed so that the ball's footprint lands 4 mm beyond the
+outside edge of the near baseline, rendered by the rig of section 2 at 1280x720 and 340 frames per
 second ({r.frames} frames, {src}: {html.escape(r.folder)}). The tracking engine detected
 the ball in both views, triangulated {r.points} 3D points, fitted the flight, found the
 bounce and called it.</p>

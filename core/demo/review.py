@@ -97,7 +97,7 @@ def _aimed_shot():
     y_target = -0.8
     d = np.array([-HALF_LENGTH_M, y_target]) - p0[:2]
     horiz = np.array([d[0], d[1], 0.0]) / np.linalg.norm(d)
-    spin = 150.0 * np.cross(horiz, [0.0, 0.0, 1.0])   # topspin
+    spin = 150.0 * np.cross(horiz, [0.0, 0.0, 1.0])   # backspin: w x v points up (a slice)
     r = 0.02
     for _ in range(3):   # the footprint depends on the impact speed, hence on the target
         target = np.array([-HALF_LENGTH_M - r + DEMO_MARGIN_M, y_target])

@@ -183,10 +183,14 @@ def test_a_dragged_click_drops_the_stale_refinement(qtbot, installation):
     w = make_window(qtbot)
     page = add_camera(qtbot, w, installation, "north")
     click_keypoints(qtbot, page, installation, "north")
+    page.principal.setChecked(True)          # the principal point refined too, not k1, k2
     page.refine_lines()
     idle(qtbot, w)
     cam = page.current()
     assert cam.registration is not None
+    calibrated, refined = cam.calibration.camera, cam.registration.camera
+    assert (refined.cx, refined.cy) != (calibrated.cx, calibrated.cy)
+    assert np.array_equal(refined.dist, calibrated.dist) and refined.fx == calibrated.fx
     view = page.picker.view
     first = next(iter(cam.clicks))
     u, v = cam.clicks[first]

@@ -24,7 +24,7 @@ from courtside.widgets.court_overlay import (
     residual_bins,
 )
 from courtside.widgets.court_top_view import CameraMark, CourtTopView, ellipse_axes, round_factor
-from courtside.widgets.keypoint_picker import KeypointPicker
+from courtside.widgets.keypoint_picker import NUDGE_COARSE_PX, NUDGE_FINE_PX, KeypointPicker
 from courtside.widgets.line_residuals import HEADERS, LineResidualTable, LineRow
 from courtside.widgets.loupe import LOUPE_ZOOM
 from courtside.widgets.style import view_colour
@@ -153,6 +153,28 @@ def test_a_press_on_a_click_selects_it_and_delete_removes_it(qtbot, picker):
         qtbot.mouseClick(picker.remove_button, Qt.MouseButton.LeftButton)
     assert picker.clicks() == {}
     assert not picker.remove_button.isEnabled()
+
+
+def test_the_arrow_keys_nudge_the_selected_click_finer_than_the_mouse(qtbot, picker):
+    view = picker.view
+    picker.set_clicks({NAMES[0]: (120.0, 330.0), NAMES[1]: (520.0, 330.0)})
+    picker.set_current(NAMES[0])
+    picker.set_residuals({NAMES[0]: 1.5, NAMES[1]: 0.5})
+    view.setFocus()
+    with qtbot.waitSignal(picker.keypointPlaced) as placed:
+        qtbot.keyClick(view, Qt.Key.Key_Right)
+    assert placed.args == [NAMES[0], 120.0 + NUDGE_FINE_PX, 330.0]
+    qtbot.keyClick(view, Qt.Key.Key_Up, Qt.KeyboardModifier.ShiftModifier)
+    qtbot.keyClick(view, Qt.Key.Key_Left)
+    qtbot.keyClick(view, Qt.Key.Key_Down)
+    assert picker.clicks()[NAMES[0]] == (120.0, 330.0 - NUDGE_COARSE_PX + NUDGE_FINE_PX)
+    assert picker.clicks()[NAMES[1]] == (520.0, 330.0)          # the others stay
+    assert NAMES[0] not in view.residual_labels()               # a moved click's is stale
+    assert view.loupe.isVisible()
+    # never off the image
+    for _ in range(400):
+        view.nudge(-NUDGE_COARSE_PX, 0.0)
+    assert picker.clicks()[NAMES[0]][0] == view.image_rect().left()
 
 
 def test_each_click_shows_its_residual_beside_it_and_in_the_list(qtbot, picker):
