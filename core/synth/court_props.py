@@ -299,7 +299,8 @@ def net_hit(ox, oy, oz, dx, dy, dz):
     inside = (s > 0.0) & (np.abs(y) <= POST_Y) & (z >= 0.0) & (z <= top)
     opaque = inside & ((z >= top - NET_BAND_M) | (np.abs(y) <= STRAP_HALF_WIDTH_M))
     kind = np.where(inside, np.where(opaque, 2, 1), 0).astype(np.int8)
-    gy = np.cos(2.0 * np.pi * y / MESH_PITCH_M)
-    gz = np.cos(2.0 * np.pi * z / MESH_PITCH_M)
+    # (rays parallel to the net's plane have no crossing: y, z are not finite there)
+    gy = np.cos(2.0 * np.pi * np.where(inside, y, 0.0) / MESH_PITCH_M)
+    gz = np.cos(2.0 * np.pi * np.where(inside, z, 0.0) / MESH_PITCH_M)
     mesh_alpha = 0.75 + 0.25 * np.maximum(gy, gz)
     return np.where(inside, s, np.inf), kind, mesh_alpha
