@@ -19,6 +19,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from .overlay_items import LabelItem
 from .qt_images import numpy_to_qimage
 from .style import TICK_FONT_PT, font
 
@@ -123,10 +124,12 @@ class Loupe(QWidget):
 
     def _paint_overlays(self, p: QPainter, to_loupe: QTransform) -> None:
         """The scene's visible items other than the image, magnified like the pixels
-        (cosmetic pens and constant-size markers keep their screen size)."""
+        (cosmetic pens and constant-size markers keep their screen size). Text labels are
+        left out: beside a point at the loupe's size they would cover its cross hair, and
+        the view beneath shows them."""
         scene = self._view.scene()
         items = [i for i in scene.items() if i.isVisible()
-                 and not isinstance(i, QGraphicsPixmapItem)]
+                 and not isinstance(i, QGraphicsPixmapItem | LabelItem)]
         option = QStyleOptionGraphicsItem()
         ignores = QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations
         for item in sorted(items, key=lambda i: i.zValue()):

@@ -214,6 +214,14 @@ def test_the_loupe_follows_the_cursor_with_the_image_pixels_magnified(qtbot, pic
         x = int(c + (iu + du - centre.x()) * mag)
         y = int(c + (iv + dv - centre.y()) * mag)
         assert np.abs(pix[y, x].astype(int) - image[iv + dv, iu + du]).max() <= 2
+    # a click's residual label is drawn in the view, not over the loupe's cross hair
+    picker.set_clicks({NAMES[0]: (u + 1.0, v)})
+    hover(view, pos)
+    without = grab_rgb(loupe)
+    picker.set_residuals({NAMES[0]: 12.5})
+    assert picker.view.residual_labels() == {NAMES[0]: "12.5"}
+    hover(view, pos)
+    assert np.array_equal(grab_rgb(loupe), without)
     hover(view, view.mapFromScene(QPointF(-40.0, -40.0)))     # off the image
     assert not loupe.isVisible()
 
