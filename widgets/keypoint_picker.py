@@ -211,9 +211,7 @@ class KeypointView(LayeredImageView):
                 self.keypointSelected.emit(name)
                 return
             scene = self.mapToScene(event.position().toPoint())
-            rect = self.image_rect()
-            u = float(min(max(scene.x(), rect.left()), rect.right()))
-            v = float(min(max(scene.y(), rect.top()), rect.bottom()))
+            u, v = self._on_image(scene.x(), scene.y())
             self._clicks[name] = (u, v)
             self._redraw()
             self.keypointPlaced.emit(name, u, v)
@@ -240,10 +238,8 @@ class KeypointView(LayeredImageView):
         name = self._current
         if name is None or name not in self._clicks:
             return
-        rect = self.image_rect()
         u, v = self._clicks[name]
-        u = float(min(max(u + du, rect.left()), rect.right()))
-        v = float(min(max(v + dv, rect.top()), rect.bottom()))
+        u, v = self._on_image(u + du, v + dv)
         self._clicks[name] = (u, v)
         self._residuals.pop(name, None)
         self._redraw()
@@ -251,6 +247,12 @@ class KeypointView(LayeredImageView):
         if self.loupe_enabled and self.image() is not None:
             at = self.mapFromScene(QPointF(u, v))
             self.loupe.show_at(QPointF(u, v), at)
+
+    def _on_image(self, u: float, v: float) -> tuple[float, float]:
+        """``(u, v)`` moved onto the image's rectangle, if it lies outside."""
+        rect = self.image_rect()
+        return (float(min(max(u, rect.left()), rect.right())),
+                float(min(max(v, rect.top()), rect.bottom())))
 
     def leaveEvent(self, event) -> None:
         self.loupe.hide()

@@ -112,9 +112,7 @@ class CourtJobs:
         page.window.run_task(
             f"refining {cam.name} on the painted lines", tasks.refine_camera, cam.name,
             cam.calibration, image, clicks,
-            refine_distortion=page.distortion.isChecked(),
-            refine_principal_point=page.principal.isChecked(),
-            point_sigma_px=page.noise.value(),
+            **page.fit_options(),
             found=cam.found, on_done=lambda reg: self._refined(i, reg, image, clicks),
             on_failed=lambda m: self.failed(i, "Refine on the lines", m),
             on_cancelled=lambda: page.say("refining: cancelled; nothing was changed"))

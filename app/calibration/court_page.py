@@ -184,6 +184,12 @@ class CourtPage(QWidget):
         self.show_camera()
         self.show_top_view()
 
+    def fit_options(self) -> dict:
+        """The line fit's options as chosen on the page, for the worker bodies."""
+        return {"refine_distortion": self.distortion.isChecked(),
+                "refine_principal_point": self.principal.isChecked(),
+                "point_sigma_px": self.noise.value()}
+
     def select_camera(self, name: str) -> None:
         self.camera.setCurrentIndex(self.court.index(name))
 

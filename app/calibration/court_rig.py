@@ -54,9 +54,7 @@ class CourtRigActions:
         page.say("registering the cameras together …")
         page.window.run_task(
             "registering the installation", tasks.register_all, request,
-            refine_distortion=page.distortion.isChecked(),
-            refine_principal_point=page.principal.isChecked(),
-            point_sigma_px=page.noise.value(),
+            **page.fit_options(),
             on_done=lambda result: self._registered(result, request, path),
             on_failed=lambda m: page.failed(-1, "Save registered rig", m),
             on_cancelled=lambda: page.say("registering: cancelled; nothing was written"))
