@@ -37,8 +37,6 @@ rotation error median <= 0.003 degrees; every call right where the true margin e
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import itertools
 import json
 import sys
@@ -52,9 +50,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from support.common import Bench
+from support.installations import CAL_POSES, CAL_VIEWS, quiet
 from support.rallies import aimed_shot
 
-from courtside.core.cli.main import main as courtside
 from courtside.core.court.installation import register_camera, register_installation
 from courtside.core.court.model import signed_margin
 from courtside.core.errors import CourtsideError
@@ -76,9 +74,6 @@ from courtside.core.tracking.line_call import contact_radius
 from courtside.core.tracking.physics import simulate_shot
 from courtside.core.tracking.pipeline import track_frames
 
-#: The calibration capture: how many views, and how they fill and tilt (the guide's advice).
-CAL_VIEWS = 20
-CAL_POSES = {"fill": (0.4, 0.8), "max_tilt_deg": 50.0}
 MODES = ("lines, 4 clicks", "lines, no clicks", "clicks only, 0.5 px", "clicks only, 1 px",
          "exact rig")
 LINE_MODES = MODES[:2]
@@ -94,13 +89,6 @@ def _shot(rng: np.random.Generator, k: int):
                          shot.velocities(np.array([shot.t_start]))[0], shot.spins[0],
                          b.t + 0.2, n_bounces_max=1)
     return shot, ("near_left" if line == "service" else None)
-
-
-def _quiet(argv: list[str]) -> tuple[int, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = courtside(argv)
-    return code, err.getvalue().strip().splitlines()[-1] if code else ""
 
 
 def _pose_errors(rig: Rig, inst) -> dict:
@@ -150,7 +138,7 @@ def run(k: int) -> dict:
         cam_args, image_args = [], []
         cams = {}
         for c in inst.cameras:
-            code, err = _quiet(["calibrate", str(views[c.name][0].parent), "--board",
+            code, err = quiet(["calibrate", str(views[c.name][0].parent), "--board",
                                 f"{CALIBRATION_BOARD.cols}x{CALIBRATION_BOARD.rows}",
                                 "--square", str(CALIBRATION_BOARD.square_m),
                                 "--method", "refined", "--out", str(tmp / f"{c.name}.json")])
@@ -180,7 +168,7 @@ def run(k: int) -> dict:
         shot, box = _shot(rng, k)
         for mode, args in runs.items():
             t0 = time.perf_counter()
-            code, err = _quiet(["register-court", *args, "--out", str(tmp / "rig.json")])
+            code, err = quiet(["register-court", *args, "--out", str(tmp / "rig.json")])
             seconds = time.perf_counter() - t0
             if code:
                 out["modes"][mode] = {"error": err, "seconds": seconds}

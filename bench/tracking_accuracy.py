@@ -1,26 +1,42 @@
-"""Tracking accuracy on rendered rallies with ground truth (two courtside cameras, 340 fps,
-1280x720, motion blur, sensor noise, a moving player and a resting spare ball).
+"""Line calls end to end on rallies from the truth simulator, with cameras that are not
+genlocked.
 
-Each rally is a serve or a groundstroke of 20-60 m/s with topspin or slice, aimed (by a
-shooting method on the flight model) to bounce within 10 cm of a line of the near half: the
-baseline, a singles sideline, or for serves the service line. Reported: the mean and maximum
-bounce-point error (mm), the call accuracy where the true |margin| exceeds 10 mm, the RMS
-error of the 3D points, and the detection recall and precision per camera.
+The rallies (:mod:`support.truth_rallies`) fly and bounce by the truth simulator
+(:mod:`courtside.core.synth.ball_truth`: DOP853, Reynolds- and spin-dependent drag, spin
+that decays, a 0-3 m/s wind, a bounce with a finite contact during which the ball slides
+and grips), not by the model the tracker fits. Each is a serve or a groundstroke bouncing
+within 10 cm of a line of the near half, filmed at 340 fps by the two cameras of a random
+installation (:func:`courtside.core.synth.installation.random_installation`: corners,
+behind the baseline, beside a sideline; focal lengths 1200-2200 px, barrel distortion),
+each camera with its own exposure (0.5-2 ms). Half the rallies are genlocked, half have a
+random offset of -3 to 3 frames (whole frames plus a fraction); half are written as PNG
+folders (a quarter of those with a frame dropped by one camera), half as MJPG videos.
 
-The rallies are tracked with the exact rig, the one they were rendered with: the figures
-leave out every calibration and court-registration error, so they are not end-to-end
-figures and are not to be set beside a line-calling system's published accuracy.
+Each rally is tracked four ways: with the **exact rig** and **end to end** (the
+installation's cameras calibrated from 20 rendered checkerboard views by ``courtside
+calibrate``, registered on the painted lines from 4 rough clicks by ``courtside
+register-court``), each by the **pixel fit** (``--offset auto``, the default) and by the
+earlier **point fit** (triangulate, then fit; given the offset rounded to whole frames, the
+best its ``--offset`` could take).
 
-Targets: every bounce located; bounce-point error mean <= 5 mm and max <= 10 mm; no wrong
-call where the true |margin| exceeds 10 mm; detection recall and precision >= 99 %.
+Reported per way: the bounce error (the fitted first touch against the true one), the
+margin error (against the true footprint, every contact patch from touch to lift-off), the
+estimated offset's error, the RMS of error/sigma along each court axis, the share of true
+first touches inside the reported 95 % ellipse, and the wrong calls.
 
-    .venv/bin/python bench/tracking_accuracy.py [--rallies 30] [--jobs 2]
+Targets (pixel fit): exact rig mean <= 1 mm, max <= 3 mm; end to end mean <= 2 mm, max
+<= 5 mm; offset error <= 0.05 frame; error/sigma RMS in 0.7-1.4 on each axis; 95 % ellipses
+cover 90-98 %; no wrong call where the true margin exceeds 10 mm; no wrong call with
+confidence >= 0.99.
+
+    .venv/bin/python bench/tracking_accuracy.py [--installations 10] [--rallies 4] [--jobs 2]
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -29,124 +45,200 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from support.common import Bench
-from support.rallies import aimed_shot
+from support.installations import register_end_to_end, true_rig
+from support.truth_rallies import true_margin, truth_rally, write_rally
 
-from courtside.core.court.model import signed_margin
-from courtside.core.synth.rally import RallyRenderer, courtside_rig
-from courtside.core.tracking.detection import BallDetector
-from courtside.core.tracking.line_call import contact_radius
+from courtside.core.errors import CourtsideError
+from courtside.core.synth.installation import random_installation
+from courtside.core.synth.rally import RallyRenderer
+from courtside.core.tracking.frames import FrameStream
 from courtside.core.tracking.pipeline import track_frames
 
+FPS = 340.0
+WAYS = ("exact rig, pixel fit", "exact rig, point fit", "end to end, pixel fit",
+        "end to end, point fit")
+CHI2_95_2DOF = 5.991
 
-def make_rally(k: int):
-    return aimed_shot(np.random.default_rng(100 + k), k)
 
-
-def run(k: int) -> dict:
-    shot, miss, line, top, speed = make_rally(k)
-    rig = courtside_rig()
-    b = shot.bounces[0]
-    # end the rally a quarter second after the bounce
-    from courtside.core.tracking.physics import simulate_shot as sim
-
-    shot = sim(shot.positions(np.array([shot.t_start]))[0], shot.velocities(
-        np.array([shot.t_start]))[0], shot.spins[0], b.t + 0.25, n_bounces_max=1)
-    rend = RallyRenderer(rig, shot, fps=340, seed=k)
-    left, right, truth = [], [], []
-    det = {c.name: BallDetector(image_size=c.camera.image_size) for c in rig.cameras}
-    hits = {c.name: [0, 0, 0] for c in rig.cameras}  # visible, found, reported
-    for frames, tr in rend.frames():
-        left.append((tr.frame, frames["left"]))
-        right.append((tr.frame, frames["right"]))
-        truth.append(tr)
-        for c in rig.cameras:
-            cands = det[c.name].detect(frames[c.name], tr.frame)
-            if tr.frame == 0:
-                continue
-            vis = tr.visible[c.name]
-            hits[c.name][0] += vis
-            if cands:
-                hits[c.name][2] += 1
-                ok = np.hypot(cands[0].u - tr.uv[c.name][0], cands[0].v - tr.uv[c.name][1]) < 2
-                hits[c.name][1] += bool(vis and ok)
+def _track(rig, left: Path, right: Path, offset, method: str, box) -> dict:
     t0 = time.perf_counter()
-    box = "near_left" if line == "service" else None  # the serve goes cross-court
-    track = track_frames(rig, left, right, 340.0, serve_box=box)
-    dt = time.perf_counter() - t0
-    tx = {t.frame: t.xyz for t in truth}
-    e3 = np.array([np.linalg.norm(p.xyz - tx[p.frame]) for p in track.points])
-    r = contact_radius(abs(b.v_in[2]))
-    true_margin, _true_line = signed_margin(b.xy, "singles", serve_box=box,
-                                            footprint_radius_m=r)
-    out = {"k": k, "line": line, "top": top, "speed": speed, "aim_miss": miss,
-           "true_margin": true_margin, "rms3d": float(np.sqrt(np.mean(e3 ** 2))),
-           "n_points": len(track.points), "frames": len(left), "track_s": dt,
-           "recall": sum(h[1] for h in hits.values()) / max(sum(h[0] for h in hits.values()),
-                                                             1),
-           "precision": sum(h[1] for h in hits.values()) / max(sum(h[2] for h in
-                                                                   hits.values()), 1)}
-    near = [bb for bb in track.bounces if abs(bb.t - b.t) < 0.05]
-    if near:
-        bb = near[0]
-        lc = bb.call
-        out.update(err=float(np.linalg.norm(bb.xy - b.xy)), call=lc.call,
-                   margin=lc.margin_m, sigma=float(lc.sigma_m))
-    else:
-        out.update(err=np.nan, call=None, margin=np.nan, sigma=np.nan)
-    return out
+    try:
+        tr = track_frames(rig, iter(FrameStream(left)), iter(FrameStream(right)), FPS,
+                          offset=offset, method=method, serve_box=box)
+    except CourtsideError as exc:
+        return {"error": str(exc)}
+    return {"track": tr, "seconds": time.perf_counter() - t0}
+
+
+def _score(res: dict, rally, t_true: float, offset_true: float, margin_true: float) -> dict:
+    if "error" in res:
+        return {"error": res["error"]}
+    tr = res["track"]
+    b0 = rally.shot.bounces[0]
+    near = [b for b in tr.bounces if abs(b.t - t_true) < 0.05]
+    out = {"seconds": res["seconds"], "offset_est": tr.sync.offset_frames if tr.sync else 0.0,
+           "offset_err": abs((tr.sync.offset_frames if tr.sync else 0.0) - offset_true),
+           "warnings": list(tr.warnings)}
+    if not near:
+        return {**out, "found": False}
+    b = near[0]
+    e = np.asarray(b.xy) - b0.xy
+    cov = np.asarray(b.cov_xy)
+    right = (b.call.call == "IN") == (margin_true >= 0)
+    return {**out, "found": True, "err_mm": 1000 * float(np.linalg.norm(e)),
+            "e": e.tolist(), "sigma": [float(np.sqrt(cov[0, 0])), float(np.sqrt(cov[1, 1]))],
+            "d2": float(e @ np.linalg.solve(cov, e)),
+            "margin_err_mm": 1000 * abs(b.call.margin_m - margin_true),
+            "margin": b.call.margin_m, "margin_sigma": b.call.sigma_m,
+            "call_right": bool(right), "confidence": b.call.confidence}
+
+
+def run(j: int, rallies: int) -> list[dict]:
+    rng = np.random.default_rng(5000 + j)
+    inst = random_installation(rng)
+    exact = true_rig(inst)
+    names = (inst.cameras[0].name, inst.cameras[1].name)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp_name:
+        tmp = Path(tmp_name)
+        t0 = time.perf_counter()
+        e2e, err = register_end_to_end(inst, tmp, rng, wrong_corner=j % 2 == 0)
+        setup_s = time.perf_counter() - t0
+        for r in range(rallies):
+            k = j * rallies + r
+            rally = truth_rally(np.random.default_rng(9000 + k), k)
+            genlocked = k % 2 == 0
+            offset = 0.0 if genlocked else float(rng.uniform(-3, 3))
+            codec = "png" if (k // 2) % 2 == 0 else "mjpg"
+            drop = {names[1]: int(rng.integers(40, 120))} if codec == "png" and k % 4 == 0 \
+                else None
+            rend = RallyRenderer(exact, rally.shot, fps=FPS, seed=k,
+                                 offsets_frames={names[1]: offset},
+                                 exposures_s={n: float(rng.uniform(0.5e-3, 2e-3))
+                                              for n in names})
+            left, right, n = write_rally(rend.frames(), tmp / f"rally{r}", codec, FPS, names,
+                                         drop)
+            b0 = rally.shot.bounces[0]
+            margin = true_margin(rally.shot, rally.serve_box)
+            row = {"k": k, "inst": j, "line": rally.line, "speed": rally.speed,
+                   "wind": float(np.linalg.norm(rally.wind_mps)), "offset": offset,
+                   "codec": codec, "dropped": drop is not None, "frames": n,
+                   "true_margin": margin, "skid_m": float(np.linalg.norm(b0.xy_end - b0.xy)),
+                   "contact_s": b0.contact_time_s, "setup_s": setup_s, "ways": {}}
+            for way in WAYS:
+                rig = exact if way.startswith("exact") else e2e
+                if rig is None:
+                    row["ways"][way] = {"error": err}
+                    continue
+                pixel = way.endswith("pixel fit")
+                res = _track(rig, left, right, None if pixel else float(round(offset)),
+                             "pixels" if pixel else "points", rally.serve_box)
+                row["ways"][way] = _score(res, rally, b0.t, offset, margin)
+            rows.append(row)
+    return rows
+
+
+def _summary(rows: list[dict], way: str) -> dict:
+    done = [r["ways"][way] for r in rows]
+    ok = [w for w in done if w.get("found")]
+    err = np.array([w["err_mm"] for w in ok]) if ok else np.array([np.nan])
+    e = np.array([w["e"] for w in ok]).reshape(-1, 2)
+    s = np.array([w["sigma"] for w in ok]).reshape(-1, 2)
+    z = e / s if len(ok) else np.full((1, 2), np.nan)
+    d2 = np.array([w["d2"] for w in ok])
+    decided = [(w, r) for w, r in zip(done, rows, strict=True)
+               if w.get("found") and abs(r["true_margin"]) > 0.010]
+    return {"located": len(ok), "tried": len(done),
+            "errors": sorted({w["error"] for w in done if "error" in w}),
+            "err_mean_mm": float(np.mean(err)), "err_max_mm": float(np.max(err)),
+            "margin_err_mean_mm": float(np.mean([w["margin_err_mm"] for w in ok]))
+            if ok else float("nan"),
+            "margin_err_max_mm": float(np.max([w["margin_err_mm"] for w in ok]))
+            if ok else float("nan"),
+            "z_rms": [float(np.sqrt(np.mean(z[:, 0] ** 2))),
+                      float(np.sqrt(np.mean(z[:, 1] ** 2)))],
+            "ellipse95": float(np.mean(d2 <= CHI2_95_2DOF)) if d2.size else float("nan"),
+            "wrong_decided": sum(not w["call_right"] for w, _ in decided),
+            "decided": len(decided),
+            "wrong_confident": sum(1 for w in ok if not w["call_right"]
+                                   and w["confidence"] >= 0.99),
+            "offset_err_max": float(max((w["offset_err"] for w in done if "offset_err" in w),
+                                        default=np.nan)),
+            "offset_err_median": float(np.median([w["offset_err"] for w in done
+                                                  if "offset_err" in w] or [np.nan])),
+            "seconds_median": float(np.median([w["seconds"] for w in done if "seconds" in w]
+                                              or [np.nan]))}
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--rallies", type=int, default=30)
+    ap.add_argument("--installations", type=int, default=10)
+    ap.add_argument("--rallies", type=int, default=4, help="rallies per installation")
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args()
     bench = Bench(__file__, a)
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as ex:
-        rows = list(ex.map(run, range(a.rallies)))
-    found = [r for r in rows if np.isfinite(r["err"])]
-    err = np.array([r["err"] for r in found]) * 1000
-    err_mean, err_max = (float(err.mean()), float(err.max())) if len(err) else (np.nan, np.nan)
-    decided = [r for r in found if abs(r["true_margin"]) > 0.010]
-    correct = [r for r in decided if r["call"] == ("IN" if r["true_margin"] >= 0 else "OUT")]
-    allc = [r for r in found if r["call"] == ("IN" if r["true_margin"] >= 0 else "OUT")]
-    print(f"{len(rows)} rendered rallies ({sum(r['line'] == 'service' for r in rows)} serves), "
-          f"speeds {min(r['speed'] for r in rows):.0f}-{max(r['speed'] for r in rows):.0f} "
-          f"m/s, |true margin| <= {1000 * max(abs(r['true_margin']) for r in rows):.0f} mm")
-    print(f"  bounces located        {len(found)} of {len(rows)}")
-    print(f"  bounce-point error     mean {err_mean:.2f} mm, max {err_max:.2f} mm   "
-          "(targets 5 and 10 mm; exact rig: no calibration or registration error)")
-    print(f"  call accuracy          {len(correct)} of {len(decided)} where |margin| > 10 mm "
-          f"({100 * len(correct) / max(len(decided), 1):.1f}%), {len(allc)} of {len(found)} "
-          "overall")
-    rms3d = 1000 * float(np.mean([r["rms3d"] for r in rows]))
-    recall = 100 * float(np.mean([r["recall"] for r in rows]))
-    precision = 100 * float(np.mean([r["precision"] for r in rows]))
-    print(f"  3D point RMS error     {rms3d:.2f} mm")
-    print(f"  detection recall       {recall:.2f}%, precision {precision:.2f}%  (targets 99%)")
-    worst = sorted(found, key=lambda r: -r["err"])[:3]
-    for r in worst:
-        print(f"    rally {r['k']:2d} ({r['line']}, {'topspin' if r['top'] else 'slice'}, "
-              f"{r['speed']:.0f} m/s): error {1000 * r['err']:.2f} mm, margin "
-              f"{1000 * r['true_margin']:+.1f} mm, called {r['call']} "
-              f"({1000 * r['margin']:+.1f} ± {1000 * r['sigma']:.1f} mm)")
+        rows = [row for chunk in ex.map(run, range(a.installations),
+                                        [a.rallies] * a.installations) for row in chunk]
+    n = len(rows)
+    print(f"{n} truth rallies on {a.installations} installations "
+          f"({sum(r['line'] == 'service' for r in rows)} serves; "
+          f"{sum(r['offset'] != 0 for r in rows)} not genlocked; "
+          f"{sum(r['codec'] == 'mjpg' for r in rows)} MJPG, "
+          f"{sum(r['dropped'] for r in rows)} with a dropped frame), speeds "
+          f"{min(r['speed'] for r in rows):.0f}-{max(r['speed'] for r in rows):.0f} m/s, "
+          f"wind up to {max(r['wind'] for r in rows):.1f} m/s, skid "
+          f"{100 * min(r['skid_m'] for r in rows):.0f}-{100 * max(r['skid_m'] for r in rows):.0f}"
+          f" cm, |true margin| <= {1000 * max(abs(r['true_margin']) for r in rows):.0f} mm")
+    summaries = {}
+    for way in WAYS:
+        s = summaries[way] = _summary(rows, way)
+        print(f"  {way}:")
+        print(f"    bounces located        {s['located']} of {s['tried']}"
+              + (f"  ({'; '.join(s['errors'])})" if s["errors"] else ""))
+        print(f"    bounce error           mean {s['err_mean_mm']:.2f} mm, max "
+              f"{s['err_max_mm']:.2f} mm (first touch)")
+        print(f"    margin error           mean {s['margin_err_mean_mm']:.2f} mm, max "
+              f"{s['margin_err_max_mm']:.2f} mm (true footprint)")
+        print(f"    error/sigma RMS        x {s['z_rms'][0]:.2f}, y {s['z_rms'][1]:.2f}; "
+              f"inside the 95% ellipse {100 * s['ellipse95']:.0f}%")
+        print(f"    wrong calls            {s['wrong_decided']} of {s['decided']} where "
+              f"|margin| > 10 mm; {s['wrong_confident']} wrong at confidence >= 0.99")
+        if way.endswith("pixel fit"):
+            print(f"    offset error           median {s['offset_err_median']:.4f}, max "
+                  f"{s['offset_err_max']:.4f} frames")
+        print(f"    track time             median {s['seconds_median']:.1f} s per rally")
     print(f"in {time.perf_counter() - t0:.0f} s")
     bench.figure("rallies", rows)
-    bench.figure("calls_right_decided", [len(correct), len(decided)])
-    bench.figure("calls_right_all", [len(allc), len(found)])
-    bench.figure("rms3d_mm", rms3d)
-    bench.target("bounces_missed", "rallies whose bounce was not located",
-                 len(rows) - len(found), "<=", 0)
-    bench.target("bounce_error_mean_mm", "bounce-point error, mean (exact rig)", err_mean,
-                 "<=", 5.0, "mm")
-    bench.target("bounce_error_max_mm", "bounce-point error, max (exact rig)", err_max,
-                 "<=", 10.0, "mm")
-    bench.target("wrong_calls", "wrong calls where the true |margin| > 10 mm",
-                 len(decided) - len(correct), "<=", 0)
-    bench.target("recall_pct", "detection recall, both cameras", recall, ">=", 99.0, "%")
-    bench.target("precision_pct", "detection precision, both cameras", precision, ">=", 99.0,
-                 "%")
+    bench.figure("summaries", summaries)
+    ex, e2e = summaries[WAYS[0]], summaries[WAYS[2]]
+    bench.target("exact_mean_mm", "bounce error, mean, exact rig", ex["err_mean_mm"], "<=",
+                 1.0, "mm")
+    bench.target("exact_max_mm", "bounce error, max, exact rig", ex["err_max_mm"], "<=", 3.0,
+                 "mm")
+    bench.target("e2e_mean_mm", "bounce error, mean, end to end", e2e["err_mean_mm"], "<=",
+                 2.0, "mm")
+    bench.target("e2e_max_mm", "bounce error, max, end to end", e2e["err_max_mm"], "<=", 5.0,
+                 "mm")
+    bench.target("missed", "bounces not located (pixel fit, both rigs)",
+                 ex["tried"] - ex["located"] + e2e["tried"] - e2e["located"], "<=", 0)
+    bench.target("offset_err_frames", "estimated offset error, max",
+                 max(ex["offset_err_max"], e2e["offset_err_max"]), "<=", 0.05, "frames")
+    for name, s in (("exact", ex), ("e2e", e2e)):
+        for axis, v in zip("xy", s["z_rms"], strict=True):
+            bench.target(f"{name}_z_rms_{axis}_low", f"error/sigma RMS along {axis}, {name}",
+                         v, ">=", 0.7)
+            bench.target(f"{name}_z_rms_{axis}_high", f"error/sigma RMS along {axis}, {name}",
+                         v, "<=", 1.4)
+        bench.target(f"{name}_ellipse95_low", f"share inside the 95% ellipse, {name}",
+                     100 * s["ellipse95"], ">=", 90.0, "%")
+        bench.target(f"{name}_ellipse95_high", f"share inside the 95% ellipse, {name}",
+                     100 * s["ellipse95"], "<=", 98.0, "%")
+        bench.target(f"{name}_wrong_decided", f"wrong calls where |margin| > 10 mm, {name}",
+                     s["wrong_decided"], "<=", 0)
+        bench.target(f"{name}_wrong_confident", f"wrong calls at confidence >= 0.99, {name}",
+                     s["wrong_confident"], "<=", 0)
     return bench.finish()
 
 

@@ -92,9 +92,14 @@ def test_track_round_trips_through_its_file(tmp_path):
     b, b0 = back.bounces[0], track.bounces[0]
     assert (b.call.call, b.call.line) == (b0.call.call, b0.call.line)
     assert b.call.margin_m == pytest.approx(b0.call.margin_m)
-    assert np.allclose(b.cov_xy, np.diag(b0.sigma_m ** 2))
+    assert np.allclose(b.cov_xy, b0.cov_xy)      # cov_m2 keeps the correlation
     assert track_to_dict(load_track(save_track(tmp_path / "u.json", back))) == \
         track_to_dict(back)
+    # a file without cov_m2 (another tool's) gets the variances of sigma_m
+    doc = json.loads(p.read_text())
+    del doc["bounces"][0]["cov_m2"]
+    p.write_text(json.dumps(doc))
+    assert np.allclose(load_track(p).bounces[0].cov_xy, np.diag(b0.sigma_m ** 2))
 
 
 def test_track_file_without_optional_fields_loads(tmp_path):

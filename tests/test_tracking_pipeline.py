@@ -12,6 +12,7 @@ from courtside.core.cli.main import main
 from courtside.core.errors import CourtsideError
 from courtside.core.geometry.rig import Rig
 from courtside.core.io import save_rig
+from courtside.core.io.track_file import load_track
 from courtside.core.synth.rally import RallyRenderer, courtside_rig
 from courtside.core.tracking.physics import simulate_shot
 from courtside.core.tracking.pipeline import track_frames
@@ -85,9 +86,30 @@ def test_courtside_track_writes_the_track_file(tmp_path, capsys, rally):
     assert doc["format"] == "courtside.track/1" and doc["fps"] == 340
     assert doc["points"] and set(doc["points"][0]) >= {"frame", "t", "xyz", "reproj_px"}
     assert doc["bounces"] and doc["bounces"][0]["call"] in ("IN", "OUT")
-    assert set(doc["bounces"][0]) >= {"t", "xy", "sigma_m", "call", "line", "margin_m",
-                                      "confidence"}
-    assert "bounce at" in capsys.readouterr().out
+    assert set(doc["bounces"][0]) >= {"t", "xy", "sigma_m", "cov_m2", "call", "line",
+                                      "margin_m", "confidence"}
+    cov = np.array(doc["bounces"][0]["cov_m2"])
+    assert np.allclose(np.sqrt(np.diag(cov)), doc["bounces"][0]["sigma_m"])
+    # --offset auto is the default: genlocked renders give an offset of 0
+    sync = doc["sync"]
+    assert sync["method"] == "estimated" and abs(sync["offset_frames"]) < 0.05
+    assert 0 < sync["offset_3sigma_frames"] < 0.1
+    printed = capsys.readouterr().out
+    assert "bounce at" in printed and "camera offset" in printed
+    back = load_track(out)
+    assert back.sync.offset_frames == pytest.approx(sync["offset_frames"])
+    assert np.allclose(back.bounces[0].cov_xy, cov)
+
+
+@pytest.mark.parametrize("bad", ["soon", "nan", "inf"])
+def test_courtside_track_refuses_an_offset_that_is_not_a_number(tmp_path, capsys, bad):
+    rig_path = tmp_path / "rig.json"
+    save_rig(rig_path, RIG)
+    with pytest.raises(SystemExit) as exc:
+        main(["track", "--rig", str(rig_path), "--left", str(tmp_path), "--right",
+              str(tmp_path), "--fps", "340", "--offset", bad, "--out", str(tmp_path / "t.json")])
+    assert exc.value.code == 2
+    assert "auto" in capsys.readouterr().err
 
 
 def test_courtside_track_refuses_a_corrupt_video(tmp_path, capsys):

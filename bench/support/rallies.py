@@ -10,9 +10,10 @@ from courtside.core.synth.aiming import aim
 
 
 def aimed_shot(rng: np.random.Generator, k: int, *, serve_speed=(40.0, 60.0),
-               stroke_speed=(20.0, 38.0), spin=(80.0, 300.0)):
+               stroke_speed=(20.0, 38.0), spin=(80.0, 300.0), simulate=None):
     """Shot ``k``: every third a serve at the service line, the others a groundstroke at the
-    baseline or a singles sideline, with topspin or slice.
+    baseline or a singles sideline, with topspin or slice; aimed with ``simulate`` when
+    given (see :func:`courtside.core.synth.aiming.aim`).
 
     Returns
     -------
@@ -46,5 +47,5 @@ def aimed_shot(rng: np.random.Generator, k: int, *, serve_speed=(40.0, 60.0),
     d = target - p0[:2]
     horiz = np.array([d[0], d[1], 0.0]) / np.linalg.norm(d)
     axis = np.cross([0, 0, 1.0], horiz)  # topspin axis: w x v points down
-    shot, miss = aim(p0, speed, (1 if top else -1) * mag * axis, target)
+    shot, miss = aim(p0, speed, (1 if top else -1) * mag * axis, target, simulate=simulate)
     return shot, miss, line, bool(top), speed

@@ -1,7 +1,9 @@
-"""``courtside track``: the ball in two synchronized videos, and its bounces called."""
+"""``courtside track``: the ball in two videos, and its bounces called."""
 
 from __future__ import annotations
 
+import argparse
+import math
 import sys
 
 from ..errors import CourtsideError
@@ -12,10 +14,24 @@ from ..tracking.parallel import track_videos
 from .progress_bar import ProgressBar
 
 
+def parse_offset(text: str) -> float | None:
+    """``--offset``: ``auto`` (None) or a finite number of frames."""
+    if text.strip().lower() == "auto":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected 'auto' or a number of frames, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"the offset must be finite, got {text!r}")
+    return value
+
+
 def cmd_track(args) -> int:
     rig = load_rig(args.rig)
     left = FrameStream(args.left)
-    right = FrameStream(args.right, offset=args.offset)
+    right = FrameStream(args.right)
     if left.size != rig.cameras[0].camera.image_size or \
             right.size != rig.cameras[1].camera.image_size:
         raise CourtsideError(
@@ -35,6 +51,11 @@ def cmd_track(args) -> int:
         sys.stderr.write(f"courtside: warning: {w}\n")
     print(f"{len(track.points)} 3D points over {track.frames} frame pairs, "
           f"{len(track.gaps)} gaps")
+    if track.sync is not None:
+        sy = track.sync
+        told = (f"estimated from the ball, +- {sy.offset_3sigma_frames:.3f} (3 sigma)"
+                if sy.method == "estimated" else "given")
+        print(f"  camera offset {sy.offset_frames:+.3f} frames ({told})")
     for g in track.gaps:
         print(f"  gap frames {g.first_frame}-{g.last_frame}: {g.reason}")
     for b in track.bounces:
@@ -54,8 +75,11 @@ def add_parser(sub) -> None:
     q.add_argument("--left", required=True, metavar="VIDEO_OR_DIR")
     q.add_argument("--right", required=True, metavar="VIDEO_OR_DIR")
     q.add_argument("--fps", required=True, type=float)
-    q.add_argument("--offset", type=int, default=0,
-                   help="frames the right camera is ahead of the left (default 0)")
+    q.add_argument("--offset", type=parse_offset, default=None, metavar="auto|FRAMES",
+                   help="the right camera's frame i + FRAMES shows the instant of the left "
+                   "camera's frame i (fractional when the cameras are not genlocked, "
+                   "negative when the right one started later); 'auto' (the default) "
+                   "estimates it from the ball")
     q.add_argument("--court", choices=("singles", "doubles"), default="singles")
     q.add_argument("--serve-box", choices=("near_left", "near_right", "far_left", "far_right"),
                    default=None, help="the rally starts with a serve: call its first bounce "

@@ -30,7 +30,7 @@ from ..geometry.rig import (
     StereoReport,
 )
 from ..tracking.line_call import LineCall
-from ..tracking.pipeline import BounceCall, Gap, Track, TrackPoint
+from ..tracking.pipeline import BounceCall, Gap, SyncEstimate, Track, TrackPoint
 
 #: tag -> (type, the ``module:qualname`` that courtside 0.1 wrote for it; "" for types added
 #: since)
@@ -57,6 +57,7 @@ _REGISTRY: dict[str, tuple[type, str]] = {
     "bounce-call/1": (BounceCall, "core.tracking.pipeline:BounceCall"),
     "track-gap/1": (Gap, "core.tracking.pipeline:Gap"),
     "track/1": (Track, "core.tracking.pipeline:Track"),
+    "track-sync/1": (SyncEstimate, ""),
     "beacon-run-spec/1": (RunSpec, "core.beacons.spec:RunSpec"),
     "beacon-trial/1": (TrialOutcome, "core.beacons.experiments:TrialOutcome"),
 }

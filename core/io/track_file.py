@@ -1,9 +1,11 @@
 """``courtside.track/1``: the 3D ball path and the called bounces (docs/design.md).
 
 :func:`save_track` writes a :class:`courtside.core.tracking.pipeline.Track`; :func:`load_track`
-reads it back. Besides the contract's fields, the writer adds ``frames``, ``gaps``,
-``warnings`` and, per bounce, ``contact_radius_m``, ``speed_in_kmh`` and
-``speed_out_kmh``; the reader tolerates their absence (files written by other tools).
+reads it back. Besides the contract's fields (``sync``, each bounce's ``cov_m2``), the writer
+adds ``frames``, ``gaps``, ``warnings`` and, per bounce, ``contact_radius_m``,
+``speed_in_kmh``, ``speed_out_kmh`` and, from the pixel fit, ``xy_end`` (the centre at
+lift-off) and ``contact_time_s``; the reader tolerates their absence (files written by other
+tools).
 """
 
 from __future__ import annotations
@@ -23,8 +25,8 @@ KIND = "track"
 _HINT = "write the track again with `courtside track`"
 
 
-def _speed(value: float) -> float | None:
-    """A speed for the file: ``null`` when unknown (NaN)."""
+def _finite_or_none(value: float) -> float | None:
+    """A number for the file: ``null`` when unknown (NaN)."""
     return float(value) if value is not None and math.isfinite(value) else None
 
 
@@ -41,18 +43,33 @@ def track_to_dict(track) -> dict:
         "points": [{"frame": p.frame, "t": round(p.t, 6),
                     "xyz": [float(v) for v in p.xyz],
                     "reproj_px": [float(v) for v in p.reproj_px]} for p in track.points],
-        "bounces": [{"t": b.t, "xy": [float(v) for v in b.xy],
-                     "sigma_m": [float(v) for v in b.sigma_m], "call": b.call.call,
-                     "line": b.call.line, "margin_m": b.call.margin_m,
-                     "confidence": b.call.confidence,
-                     "contact_radius_m": b.call.contact_radius_m,
-                     "speed_in_kmh": _speed(b.speed_in_kmh),
-                     "speed_out_kmh": _speed(b.speed_out_kmh)}
-                    for b in track.bounces],
+        "bounces": [_bounce(b) for b in track.bounces],
         "gaps": [{"first_frame": g.first_frame, "last_frame": g.last_frame,
                   "reason": g.reason} for g in track.gaps],
         "warnings": list(track.warnings),
+        **({"sync": _sync(track.sync)} if track.sync is not None else {}),
     }
+
+
+def _bounce(b) -> dict:
+    out = {"t": b.t, "xy": [float(v) for v in b.xy],
+           "sigma_m": [float(v) for v in b.sigma_m],
+           "cov_m2": [[float(v) for v in row] for row in np.asarray(b.cov_xy)],
+           "call": b.call.call, "line": b.call.line, "margin_m": b.call.margin_m,
+           "confidence": b.call.confidence, "contact_radius_m": b.call.contact_radius_m,
+           "speed_in_kmh": _finite_or_none(b.speed_in_kmh),
+           "speed_out_kmh": _finite_or_none(b.speed_out_kmh)}
+    if b.xy_end is not None:
+        out["xy_end"] = [float(v) for v in b.xy_end]
+    if math.isfinite(b.contact_time_s):
+        out["contact_time_s"] = float(b.contact_time_s)
+    return out
+
+
+def _sync(sy) -> dict:
+    return {"offset_frames": float(sy.offset_frames),
+            "offset_3sigma_frames": _finite_or_none(sy.offset_3sigma_frames),
+            "method": sy.method}
 
 
 def save_track(path: str | os.PathLike, track) -> Path:
@@ -91,8 +108,7 @@ def track_from_dict(doc: dict, source: str | os.PathLike = "<track>"):
     -----
     The file holds less than the track in memory; what it lacks is derived:
 
-    - ``BounceCall.cov_xy`` is ``diag(sigma_m ** 2)`` (the file keeps the standard
-      deviations only, not their correlation);
+    - ``BounceCall.cov_xy`` is ``cov_m2``, or ``diag(sigma_m ** 2)`` in a file without it;
     - ``LineCall.sigma_m`` (the margin's uncertainty) is ``sigma_m`` projected on the
       deciding line's normal, as :func:`courtside.core.tracking.line_call.call_bounce` computes it;
     - a missing ``contact_radius_m`` is 0 (a point footprint), missing or ``null`` speeds
@@ -100,7 +116,7 @@ def track_from_dict(doc: dict, source: str | os.PathLike = "<track>"):
       missing ``gaps`` and ``warnings`` are empty.
     """
     from ..tracking.line_call import LineCall
-    from ..tracking.pipeline import BounceCall, Gap, Track, TrackPoint
+    from ..tracking.pipeline import BounceCall, Gap, SyncEstimate, Track, TrackPoint
 
     f = Fields(doc, source, hint=_HINT)
     fps = f.number("fps", positive=True)
@@ -121,12 +137,19 @@ def track_from_dict(doc: dict, source: str | os.PathLike = "<track>"):
         if confidence > 1.0:
             b.fail("confidence", f"is a probability, at most 1, got {confidence:g}")
         cov = np.diag(sigma ** 2)
+        if b.has("cov_m2"):
+            cov = b.array("cov_m2", (2, 2))
+            if not np.allclose(cov, cov.T, rtol=1e-6, atol=1e-15) or \
+                    np.any(np.linalg.eigvalsh(0.5 * (cov + cov.T)) < -1e-15):
+                b.fail("cov_m2", "must be a symmetric positive semi-definite 2x2 matrix")
         lc = LineCall(call, line, b.number("margin_m"), _margin_sigma(line, cov), confidence,
                       b.number("contact_radius_m", minimum=0.0, optional=True, default=0.0))
         bounces.append(BounceCall(
             b.number("t"), b.array("xy", (2,)), sigma, lc, cov,
             b.number("speed_in_kmh", minimum=0.0, optional=True, default=math.nan),
-            b.number("speed_out_kmh", minimum=0.0, optional=True, default=math.nan)))
+            b.number("speed_out_kmh", minimum=0.0, optional=True, default=math.nan),
+            b.array("xy_end", (2,)) if b.has("xy_end") else None,
+            b.number("contact_time_s", minimum=0.0, optional=True, default=math.nan)))
     gaps = []
     if f.has("gaps"):
         for g in f.items("gaps"):
@@ -138,8 +161,17 @@ def track_from_dict(doc: dict, source: str | os.PathLike = "<track>"):
     named = [p.frame for p in points] + [g.last_frame for g in gaps]
     frames = f.integer("frames", minimum=0, optional=True,
                        default=(max(named) + 1) if named else 0)
+    sync = None
+    if f.has("sync"):
+        sy = f.sub("sync")
+        method = sy.string("method")
+        if method not in ("estimated", "given"):
+            sy.fail("method", f'must be "estimated" or "given", got {method!r}')
+        sync = SyncEstimate(sy.number("offset_frames"),
+                            sy.number("offset_3sigma_frames", minimum=0.0, optional=True,
+                                      default=math.nan), method)
     return Track(float(fps), tuple(points), tuple(bounces), tuple(gaps), int(frames),
-                 f.strings("warnings"))
+                 f.strings("warnings"), sync)
 
 
 def load_track(path: str | os.PathLike):

@@ -7,14 +7,12 @@ chosen ball is how an official sees a distractor that was (rightly) not taken.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 from ..geometry.rig import Rig
 from ..progress import Cancelled, Progress, check, report
 from ..tracking.detection import BallDetector, Candidate, DetectorConfig
-from ..tracking.pipeline import Track, track_detections
-from ..tracking.sync import SyncReport, pair_by_slot
+from ..tracking.pipeline import Track, track_candidates
 
 
 @dataclass(frozen=True)
@@ -75,14 +73,13 @@ def track_from_candidates(rig: Rig, candidates: FrameCandidates, fps: float, *,
                           line_set: str = "singles", serve_box: str | None = None,
                           progress: Progress | None = None, cancelled: Cancelled | None = None
                           ) -> Track:
-    """The track the engine makes from these candidates (as ``courtside track`` would)."""
-    def stream(found: dict[int, tuple[Candidate, ...]]) -> Iterator:
-        for slot in sorted(found):
-            yield slot, list(found[slot])
+    """The track the engine makes from these candidates (as ``courtside track`` would,
+    with ``--offset auto``: the cameras' offset beyond the frames the review skipped is
+    estimated from the ball)."""
+    def listed(found: dict[int, tuple[Candidate, ...]]) -> list:
+        return [(slot, list(found[slot])) for slot in sorted(found)]
 
-    sync = SyncReport()
-    pairs = pair_by_slot(stream(candidates.left), stream(candidates.right), sync)
     n = max(len(candidates.left), len(candidates.right))
-    return track_detections(rig, pairs, fps, n_frames=n, line_set=line_set,
-                            serve_box=serve_box, sync=sync, progress=progress,
-                            cancelled=cancelled)
+    return track_candidates(rig, listed(candidates.left), listed(candidates.right), fps,
+                            offset=None, n_frames=n, line_set=line_set, serve_box=serve_box,
+                            progress=progress, cancelled=cancelled)

@@ -9,7 +9,7 @@ thousands of frames renders at hundreds of frames per second.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 
 import cv2
@@ -20,6 +20,7 @@ from ..geometry.camera import CameraModel
 from ..geometry.rig import PosedCamera, Rig
 from ..geometry.rotations import look_at
 from ..tracking.physics import BALL_RADIUS, Shot
+from .lens import project_points
 
 COURT_BGR = np.array([140, 95, 55], float)      # blue hard court
 SURROUND_BGR = np.array([80, 120, 60], float)   # green surround
@@ -103,13 +104,24 @@ class RallyRenderer:
     fps : float
     exposure_s : float
         Shutter time: the ball is drawn at ``blur_steps`` positions across it.
+    offsets_frames : mapping of str to float, optional
+        Per camera, how late its clock runs, in frames: its frame ``j`` shows the instant
+        ``(j - offset) / fps`` after the start (docs/design.md's ``offset_frames`` for the
+        right camera; fractional for cameras that are not genlocked). 0 by default.
+    exposures_s : mapping of str to float, optional
+        Per camera shutter times overriding ``exposure_s``.
     """
 
     def __init__(self, rig: Rig, shot: Shot, *, fps: float = 340.0, exposure_s: float = 1e-3,
                  blur_steps: int = 6, noise_std: float = 2.5, distractors: bool = True,
-                 seed: int = 0) -> None:
+                 seed: int = 0, offsets_frames: Mapping[str, float] | None = None,
+                 exposures_s: Mapping[str, float] | None = None) -> None:
         self.rig, self.shot, self.fps = rig, shot, float(fps)
         self.exposure_s, self.blur_steps = exposure_s, blur_steps
+        self.offsets_frames = {c.name: float((offsets_frames or {}).get(c.name, 0.0))
+                               for c in rig.cameras}
+        self.exposures_s = {c.name: float((exposures_s or {}).get(c.name, exposure_s))
+                            for c in rig.cameras}
         self.noise_std, self.distractors = noise_std, distractors
         self.rng = np.random.default_rng(seed)
         self.background = {c.name: _render_background(c) for c in rig.cameras}
@@ -122,7 +134,8 @@ class RallyRenderer:
 
     def _project(self, pc: PosedCamera, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Xc = X @ pc.R_cam_world.T + pc.t_cam_world
-        uv = pc.camera.project(X, pc.R_cam_world, pc.t_cam_world)
+        # the synth's own lens, not the camera model the tracker projects with
+        uv, _ = project_points(pc.camera, pc.R_cam_world, pc.t_cam_world, X)
         r = pc.camera.fx * BALL_RADIUS / Xc[:, 2]
         return uv, r
 
@@ -153,13 +166,15 @@ class RallyRenderer:
     def frames(self) -> Iterator[tuple[dict[str, np.ndarray], RallyFrameTruth]]:
         """Yield ``({camera: BGR uint8 frame}, truth)`` for every frame."""
         offsets = (np.arange(self.blur_steps) + 0.5) / self.blur_steps - 0.5
+        span = (self.shot.t_start, self.shot.t_end)
         for i in range(self.n_frames):
             t = self.shot.t_start + i / self.fps  # mid-exposure; frame i is at i / fps
-            ts = np.clip(t + offsets * self.exposure_s, self.shot.t_start, self.shot.t_end)
-            X = self.shot.positions(ts)
             Xmid = self.shot.positions(np.array([t]))[0]
             out, uvs, vis = {}, {}, {}
             for pc in self.rig.cameras:
+                tc = t - self.offsets_frames[pc.name] / self.fps   # this camera's instant
+                ts = np.clip(tc + offsets * self.exposures_s[pc.name], *span)
+                X = self.shot.positions(ts)
                 img = self.background[pc.name].copy()
                 if self.distractors:
                     self._distract(img, pc, i)
@@ -168,7 +183,8 @@ class RallyRenderer:
                 if self.noise_std > 0 and img.shape == self._noise[0].shape:
                     img += self._noise[(i + len(out)) % len(self._noise)]
                 out[pc.name] = np.clip(img, 0, 255).astype(np.uint8)
-                uvm, _ = self._project(pc, Xmid[None, :])
+                uvm, _ = self._project(
+                    pc, self.shot.positions(np.array([np.clip(tc, *span)])))
                 uvs[pc.name] = uvm[0]
                 w, h = pc.camera.image_size
                 vis[pc.name] = bool(0 <= uvm[0, 0] < w and 0 <= uvm[0, 1] < h)

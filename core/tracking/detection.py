@@ -34,6 +34,7 @@ from ..errors import CourtsideError, ImageError
 
 _KERNEL3 = np.ones((3, 3), np.uint8)
 _GROW = 2   # pixels by which a blob is grown for the weighted centroid
+_RING = 4   # and the ring beyond that which shows the background round it
 
 
 class FrameError(ImageError):
@@ -278,7 +279,6 @@ class BallDetector:
             return []
         b, g, r = cv2.split(roi)
         yellow = cv2.subtract(cv2.min(g, r), b)
-        rh, rw = mask.shape
         out = []
         for k in keep:
             bx, by, bw, bh, area = (int(s) for s in stats[k])
@@ -316,20 +316,23 @@ class BallDetector:
             if motion < c.min_motion_fraction:
                 continue
             # sub-pixel centre: yellowness-weighted centroid over the blob grown by _GROW px
-            wx0, wy0 = max(bx - _GROW, 0), max(by - _GROW, 0)
-            wx1, wy1 = min(bx + bw + _GROW, rw), min(by + bh + _GROW, rh)
-            win_mask = (labels[wy0:wy1, wx0:wx1] == k).astype(np.uint8)
-            win_mask = cv2.dilate(win_mask, _KERNEL3, iterations=_GROW)
-            win_y = yellow[wy0:wy1, wx0:wx1]
-            outside = cv2.bitwise_not(win_mask * 255)
-            level = cv2.mean(win_y, mask=outside)[0] if cv2.countNonZero(outside) else 0.0
-            weights = cv2.subtract(win_y, level + 4.0)
-            weights = cv2.bitwise_and(weights, weights, mask=win_mask)
-            mw = cv2.moments(weights)
-            if mw["m00"] <= 0:
+            # (a window of the whole frame, wider than the blob by the ring that shows the
+            # background round it)
+            fh, fw = frame.shape[:2]
+            pad = _GROW + _RING
+            fx0, fy0 = max(x0 + bx - pad, 0), max(y0 + by - pad, 0)
+            fx1, fy1 = min(x0 + bx + bw + pad, fw), min(y0 + by + bh + pad, fh)
+            core_mask = np.zeros((fy1 - fy0, fx1 - fx0), bool)
+            core_mask[y0 + by - fy0:y0 + by + bh - fy0, x0 + bx - fx0:x0 + bx + bw - fx0] = \
+                labels[by:by + bh, bx:bx + bw] == k
+            win_mask = cv2.dilate(core_mask.astype(np.uint8), _KERNEL3, iterations=_GROW)
+            win = frame[fy0:fy1, fx0:fx1]
+            wb, wg, wr = cv2.split(win)
+            centre = _coverage_centroid(win, core_mask, win_mask,
+                                        cv2.subtract(cv2.min(wg, wr), wb))
+            if centre is None:
                 continue
-            u = x0 + wx0 + mw["m10"] / mw["m00"]
-            v = y0 + wy0 + mw["m01"] / mw["m00"]
+            u, v = fx0 + centre[0], fy0 + centre[1]
             colour = min(1.0, cv2.mean(yellow[by:by + bh, bx:bx + bw], mask=comp)[0]
                          / c.yellowness_ref)
             size = 1.0 if rmin <= radius <= rmax else 0.5
@@ -340,6 +343,68 @@ class BallDetector:
                                  elongation=float(elongation), angle_rad=float(angle),
                                  frame_index=frame_index))
         return out
+
+
+def _coverage_centroid(win: np.ndarray, core: np.ndarray, grown: np.ndarray,
+                       yellow: np.ndarray) -> tuple[float, float] | None:
+    """The ball's sub-pixel centre in a window around its blob, weighted by coverage.
+
+    A pixel the ball covers by a fraction ``a`` has the colour ``a ball + (1 - a) bg``. Its
+    coverage is read by a linear functional of the colour that is 0 on the background and 1
+    on the ball. The background round a ball on a court is often two colours, the court and
+    a line, mixed at the line's edges: the functional is taken orthogonal to the ring's main
+    direction of colour spread when it spreads (so the court, the line and any mix of them all
+    read 0), else along the ball's difference to the ring's mean colour. Weighting by the
+    ``min(R, G) - B`` yellowness instead counts a partly covered pixel over a white line more
+    than one over the court, and pulls the centre towards the line by a tenth of a pixel.
+    Falls back to that yellowness when the ring is too small to read the background.
+
+    Parameters
+    ----------
+    win : ndarray, shape (h, w, 3), uint8
+        BGR window round the blob.
+    core, grown : ndarray, shape (h, w)
+        The blob, and the blob grown by a few pixels (the weighted region).
+    yellow : ndarray, shape (h, w), uint8
+        The window's yellowness, for the ball's own colour and the fallback.
+
+    Returns
+    -------
+    (u, v) in window pixels, or None when nothing weighs.
+    """
+    ys, xs = np.mgrid[0:win.shape[0], 0:win.shape[1]]
+    col = win.reshape(-1, 3).astype(np.float64)
+    ring = ~grown.ravel().astype(bool)
+    inside = core.ravel()
+    yv = yellow.ravel().astype(np.float64)
+    if np.count_nonzero(inside) >= 1:
+        yi = yv[inside]
+        y_ball = float(np.percentile(yi, 75))
+        ring &= yv < 0.25 * y_ball        # not the ball's own blurred rim
+    if np.count_nonzero(ring) >= 8 and np.count_nonzero(inside) >= 1:
+        bg = col[ring]
+        m = bg.mean(axis=0)
+        evals, evecs = np.linalg.eigh(np.cov((bg - m).T) + 1e-9 * np.eye(3))
+        ball = col[inside][yi >= y_ball].mean(axis=0)
+        e = ball - m
+        d = evecs[:, -1]
+        if evals[-1] > 16.0 * max(evals[0], 1.0) and \
+                abs(e @ d) < 0.8 * np.sqrt(e @ e):     # two background colours: a line
+            e = e - (e @ d) * d
+        if e @ e > 100.0:                              # the ball stands out of the ring
+            a = (col - m) @ (e / (e @ e))
+            w = a * grown.ravel()
+            total = w.sum()
+            if total > 0:
+                return (float(w @ xs.ravel() / total), float(w @ ys.ravel() / total))
+    outside = cv2.bitwise_not(grown * 255)
+    level = cv2.mean(yellow, mask=outside)[0] if cv2.countNonZero(outside) else 0.0
+    weights = cv2.subtract(yellow, level + 4.0)
+    weights = cv2.bitwise_and(weights, weights, mask=grown)
+    mw = cv2.moments(weights)
+    if mw["m00"] <= 0:
+        return None
+    return mw["m10"] / mw["m00"], mw["m01"] / mw["m00"]
 
 
 def _best_distinct(found: list[Candidate], limit: int) -> list[Candidate]:

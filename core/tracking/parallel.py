@@ -13,11 +13,11 @@ import numpy as np
 
 from ..errors import CourtsideError
 from ..geometry.rig import Rig
-from ..progress import Cancelled, Progress
+from ..progress import Cancelled, Progress, check, report
 from .detection import BallDetector, DetectorConfig
 from .frames import FrameStream
-from .pipeline import Track, check_inputs, track_detections
-from .sync import SyncReport, pair_by_slot
+from .pipeline import Track, check_inputs, check_offset, track_candidates
+from .sync import SyncReport
 
 BATCH = 64
 
@@ -50,55 +50,95 @@ def _detect_worker(source: FrameSource, offset: int, image_size, config, out) ->
         out.put(("error", f"internal error in the detector process: {exc!r}"))
 
 
+def _next_message(q, proc, timeout: float, notes: list[str]):
+    """The next ``(kind, payload)`` from a detector process, ``kind`` "frames" or "end", or
+    None when none came within ``timeout``; a warning it sent goes to ``notes``, an error
+    it sent, or its death, is raised."""
+    try:
+        kind, payload = q.get(timeout=timeout)
+    except queue.Empty:
+        if not proc.is_alive():
+            raise CourtsideError("a detector process died unexpectedly") from None
+        return None
+    if kind == "error":
+        raise CourtsideError(payload)
+    if kind == "warning":
+        notes.append(str(payload))
+        return None
+    return kind, payload
+
+
 def _frames_of(q, proc, notes: list[str]):
     while True:
-        try:
-            kind, payload = q.get(timeout=5.0)
-        except queue.Empty:
-            if not proc.is_alive():
-                raise CourtsideError("a detector process died unexpectedly") from None
-            continue
-        if kind == "error":
-            raise CourtsideError(payload)
-        if kind == "warning":
-            notes.append(str(payload))
-            continue
-        if kind == "end":
-            return
-        yield from payload
+        msg = _next_message(q, proc, 5.0, notes)
+        if msg is not None:
+            if msg[0] == "end":
+                return
+            yield from msg[1]
+
+
+def _collect(queues, procs, notes: list[str], n_frames: int | None,
+             progress: Progress | None, cancelled: Cancelled | None) -> list[list]:
+    """Every camera's candidates, read from both processes in turn (so both keep working)."""
+    out: list[list] = [[] for _ in queues]
+    open_ = set(range(len(queues)))
+    while open_:
+        check(cancelled)
+        for k in sorted(open_):
+            msg = _next_message(queues[k], procs[k], 0.05, notes)
+            if msg is not None and msg[0] == "end":
+                open_.discard(k)
+            elif msg is not None:
+                out[k].extend(msg[1])
+        if n_frames:
+            done = min(len(c) for c in out)
+            report(progress, min(0.9 * done / n_frames, 0.9),
+                   f"detecting the ball, frame {done} of {n_frames}")
+    return out
 
 
 def track_videos(rig: Rig, left: FrameSource, right: FrameSource, fps: float, *,
-                 offset: int = 0, n_frames: int | None = None, line_set: str = "singles",
-                 serve_box: str | None = None, config: DetectorConfig | None = None,
-                 progress: Progress | None = None, cancelled: Cancelled | None = None
-                 ) -> Track:
+                 offset: float | None = None, n_frames: int | None = None,
+                 line_set: str = "singles", serve_box: str | None = None,
+                 config: DetectorConfig | None = None, progress: Progress | None = None,
+                 cancelled: Cancelled | None = None) -> Track:
     """:func:`~.pipeline.track_frames` on two videos (or frame folders), with each camera's
     reading and detection in its own process.
 
     ``left`` and ``right`` are paths, or picklable callables returning an iterable of
-    ``(frame slot, BGR frame)`` (a capture card's stream, frames already in memory); a
-    callable's frames are taken as they come, ``offset`` applies to paths only.
+    ``(frame slot, BGR frame)`` (a capture card's stream, frames already in memory).
+    ``offset`` is as for :func:`~.pipeline.track_frames`: None (``--offset auto``) reads
+    both cameras' candidates in full before pairing them; a given offset pairs them as they
+    come, so memory stays flat.
     """
     check_inputs(rig, fps, line_set)
+    check_offset(offset)
     ctx = mp.get_context("spawn")
     qs, procs = [], []
-    for path, off, cam in ((left, 0, rig.cameras[0]), (right, offset, rig.cameras[1])):
+    for path, cam in ((left, rig.cameras[0]), (right, rig.cameras[1])):
         q = ctx.Queue(maxsize=8)  # bounded: a fast reader waits, memory stays flat
         src = str(path) if isinstance(path, str | Path) else path
         p = ctx.Process(target=_detect_worker,
-                        args=(src, off, cam.camera.image_size, config, q), daemon=True)
+                        args=(src, 0, cam.camera.image_size, config, q), daemon=True)
         p.start()
         qs.append(q)
         procs.append(p)
 
     sync = SyncReport()
-    pairs = pair_by_slot(_frames_of(qs[0], procs[0], sync.notes),
-                         _frames_of(qs[1], procs[1], sync.notes), sync)
     try:
-        return track_detections(rig, pairs, fps, n_frames=n_frames, line_set=line_set,
-                                serve_box=serve_box, sync=sync, progress=progress,
-                                cancelled=cancelled)
+        if offset is None:
+            found_l, found_r = _collect(qs, procs, sync.notes, n_frames, progress, cancelled)
+
+            def later(value, text):
+                report(progress, 0.9 + 0.1 * value, text)
+            return track_candidates(rig, found_l, found_r, fps, offset=None, sync=sync,
+                                    n_frames=n_frames, line_set=line_set,
+                                    serve_box=serve_box, progress=later if progress else None,
+                                    cancelled=cancelled)
+        return track_candidates(rig, _frames_of(qs[0], procs[0], sync.notes),
+                                _frames_of(qs[1], procs[1], sync.notes), fps, offset=offset,
+                                sync=sync, n_frames=n_frames, line_set=line_set,
+                                serve_box=serve_box, progress=progress, cancelled=cancelled)
     finally:
         for p in procs:
             p.terminate()

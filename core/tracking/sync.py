@@ -47,7 +47,8 @@ class SyncReport:
 
 
 def pair_by_slot(left: Iterable[tuple[int, Any]], right: Iterable[tuple[int, Any]],
-                 report: SyncReport | None = None) -> Iterator[tuple[int, Any, Any]]:
+                 report: SyncReport | None = None, *, shift: int = 0
+                 ) -> Iterator[tuple[int, Any, Any]]:
     """Merge two streams of ``(slot, item)`` into ``(slot, left item, right item)``.
 
     A slot that only one stream has yields ``None`` for the other side and is recorded in
@@ -60,10 +61,22 @@ def pair_by_slot(left: Iterable[tuple[int, Any]], right: Iterable[tuple[int, Any
         Increasing slots.
     report : SyncReport, optional
         Filled in as the streams are consumed.
+    shift : int
+        The right camera's slot ``i + shift`` is paired with the left camera's slot ``i``
+        (the whole frames of the cameras' offset); the slots yielded are the left
+        camera's. The frames of the camera that started first, before the other's first
+        frame, are left out (not counted as dropped).
     """
     rep = report if report is not None else SyncReport()
-    it_l, it_r = iter(left), iter(right)
+    it_l = iter(left)
+    it_r = ((j - shift, item) for j, item in right) if shift else iter(right)
     a, b = next(it_l, None), next(it_r, None)
+    if shift:
+        while a is not None and b is not None and a[0] != b[0]:
+            if a[0] < b[0]:
+                a = next(it_l, None)
+            else:
+                b = next(it_r, None)
     while a is not None and b is not None:
         if a[0] == b[0]:
             yield a[0], a[1], b[1]
@@ -76,7 +89,19 @@ def pair_by_slot(left: Iterable[tuple[int, Any]], right: Iterable[tuple[int, Any
             rep.dropped["left"].append(b[0])
             yield b[0], None, b[1]
             b = next(it_r, None)
-    if a is not None:
+    # The camera that started later ends later too: up to |shift| frames of the other are
+    # past the overlap, not a shorter video.
+    if a is not None and not _ends_within(it_l, abs(shift)):
         rep.ended_first = "right"
-    elif b is not None:
+    elif b is not None and not _ends_within(it_r, abs(shift)):
         rep.ended_first = "left"
+
+
+def _ends_within(it: Iterator, n: int) -> bool:
+    """Whether ``it`` (one item already taken from it) ends within ``n`` more items."""
+    if n == 0:
+        return False
+    for _ in range(n):
+        if next(it, None) is None:
+            return True
+    return False

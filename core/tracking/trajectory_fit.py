@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, least_squares
+from scipy.optimize import least_squares
 
 from .physics import DEFAULT_BALL, BallParams, acceleration
 from .propagation import propagate
@@ -150,23 +150,50 @@ class SegmentFit:
             raise ValueError(f"side must be 'auto', 'after' or 'before', got {side!r}")
         start = self.t_end if side == "after" else self.t0
         sign = 1.0 if side == "after" else -1.0
-        grid = start + sign * np.linspace(0.0, horizon_s, int(np.ceil(horizon_s / 2e-3)) + 1)
-        z = self.position(grid)[:, 2] - r
-        below = np.flatnonzero(z <= 0)
+        t_c = self._crossing(start, sign * horizon_s, r)
+        if t_c is None:
+            return None
+        if t_c == start:
+            # The data already reach the ground at the end searched from: look inwards.
+            t_c = self._crossing(start, -sign * (self.t_end - self.t0), r, upward=True)
+            if t_c is None or t_c == start:
+                return None
+        return self._contact_uncertainty(t_c)
+
+    def _crossing(self, start: float, span: float, r: float, *, upward: bool = False,
+                  step: float = 5e-3) -> float | None:
+        """The first time from ``start`` towards ``start + span`` at which the centre comes
+        down to height ``r`` (with ``upward``: rises above it); ``start`` itself when it is
+        already there; None when it never gets there. One integration over a grid of
+        ``step``, then the root of the cubic Hermite interpolant of the bracketing step
+        (exact ``z`` and ``vz`` at its ends), polished by a Newton step on the integrated
+        flight."""
+        y0 = self._states_for(self.theta[None], np.array([start]))[0, 0]
+        n = max(int(np.ceil(abs(span) / step)), 1)
+        grid = np.linspace(0.0, span, n + 1)
+        st = propagate(y0[:3], y0[3:], self.w0, 0.0, grid, self.params,
+                       drag_scale=self.drag_scale)[0]
+        z = st[:, 2] - r
+        below = np.flatnonzero(z > 0 if upward else z <= 0)
         if below.size == 0:
             return None
-        i = below[0]
+        i = int(below[0])
         if i == 0:
-            # The data already reach the ground at the end searched from: look inwards.
-            grid = start - sign * np.linspace(0.0, self.t_end - self.t0, 200)
-            z = self.position(grid)[:, 2] - r
-            above = np.flatnonzero(z > 0)
-            if above.size == 0:
-                return None
-            i = above[0]
-        a, b = sorted((grid[i - 1], grid[i]))
-        t_c = brentq(lambda s: self.position(s)[2] - r, a, b, xtol=1e-12)
-        return self._contact_uncertainty(t_c)
+            return start
+        h = grid[i] - grid[i - 1]
+        z0, z1 = z[i - 1], z[i]
+        d0, d1 = st[i - 1, 5] * h, st[i, 5] * h
+        # Hermite cubic in s in [0, 1]: coefficients of s^3, s^2, s, 1.
+        coef = [2 * z0 - 2 * z1 + d0 + d1, -3 * z0 + 3 * z1 - 2 * d0 - d1, d0, z0]
+        roots = np.roots(coef)
+        real = np.sort(roots[np.abs(roots.imag) < 1e-9].real)
+        inside = real[(real >= -1e-9) & (real <= 1 + 1e-9)]
+        s = float(inside[0]) if inside.size else float(z0 / (z0 - z1))
+        t_c = start + grid[i - 1] + s * h
+        y = self._states_for(self.theta[None], np.array([t_c]))[0, 0]
+        if abs(y[5]) > 1e-6:
+            t_c -= (y[2] - r) / y[5]
+        return float(t_c)
 
     def _contact_uncertainty(self, t_c: float) -> GroundContact:
         theta = self.theta
@@ -202,7 +229,7 @@ def _fd_steps(theta: np.ndarray) -> np.ndarray:
     return 1e-6 * np.maximum(np.abs(theta), 1.0)
 
 
-def _perpendicular_basis(v: np.ndarray) -> np.ndarray:
+def perpendicular_basis(v: np.ndarray) -> np.ndarray:
     """Two orthonormal rows perpendicular to ``v``, shape (2, 3)."""
     u = np.asarray(v, float) / max(float(np.linalg.norm(v)), 1e-12)
     helper = np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
@@ -305,7 +332,7 @@ def fit_segment(
     basis = None
     lower, upper = [np.full(6, -np.inf)], [np.full(6, np.inf)]
     if fit_spin:
-        basis = _perpendicular_basis(coef[1])
+        basis = perpendicular_basis(coef[1])
         w_guess = w_start if w0 is not None else _spin_guess(coef, s, params)
         start.append(basis @ w_guess)
         lower.append(np.full(2, -MAX_SPIN))
@@ -348,3 +375,19 @@ def fit_segment(
         model=model, t_end=float(t[-1]), drag_scale=float(cd[0]), params=params,
         n_points=int(t.size), spin_basis=basis,
     )
+
+
+def fit_segments(t: np.ndarray, points: np.ndarray, segments, *, sigma: float = 0.01,
+                 min_points: int = 6) -> list[SegmentFit | None]:
+    """:func:`fit_segment` with spin on each index range ``[a, b)`` of ``segments``; None for
+    a range shorter than ``min_points`` or that cannot be fitted."""
+    fits: list[SegmentFit | None] = []
+    for a, b in segments:
+        if b - a < min_points:
+            fits.append(None)
+            continue
+        try:
+            fits.append(fit_segment(t[a:b], points[a:b], sigma=sigma, fit_spin=True))
+        except (ValueError, np.linalg.LinAlgError):
+            fits.append(None)
+    return fits

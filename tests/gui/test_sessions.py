@@ -87,7 +87,7 @@ def test_a_saved_session_reopens_every_workspace_without_recomputing(qtbot, env,
     idle(qtbot, w)
     means = [r.error[0] for r in w.beacons.model.summary.rows]
     path = w.sessions.save_as(str(env / "work" / "session.json"))
-    assert path is not None and path.is_file() and not w.errors
+    assert path is not None and path.is_file() and not w.errors, w.errors
     doc = json.loads(path.read_text())
     assert doc["format"] == "courtside.session/1" and doc["schema"] == 1
     assert not Path(doc["workspaces"]["calibration"]["cameras"][0]["paths"][0]).is_absolute()

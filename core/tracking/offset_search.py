@@ -1,0 +1,121 @@
+"""The whole-frame part of the cameras' time offset, from the ball candidates themselves.
+
+Cameras that are not genlocked start their recordings at different moments. Before the
+flights can be fitted (which then estimates the fraction, :mod:`.pixel_fit`), the frames must
+be paired to within half a frame. For each candidate shift ``n`` (the right camera's frame
+``i + n`` paired with the left camera's frame ``i``), every pair of frames is scored by the
+smallest symmetric epipolar distance between their candidates: a moving ball seen at the same
+instant lies on its epipolar line, seen at different instants it lies off it by the distance
+it moved across the line. The shift is the one with the most consistent frames, counting
+only frames that hold a *moving* candidate in both views (a ball at rest, such as a spare one
+by the net post, agrees at every shift and says nothing).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry.epipolar import fundamental_matrix, symmetric_epipolar_distance
+from ..geometry.rig import Rig
+from .detection import Candidate
+
+CONSISTENT_PX = 2.0
+"""A frame pair is consistent when two of its candidates lie this close to each other's
+epipolar lines (undistorted px)."""
+MAX_SHIFT_FRAMES = 60
+"""Shifts searched each way (0.18 s at 340 fps; two hand-started recordings are further apart
+than that and want a clap or a flash to align them first)."""
+MOVED_PX = 1.0
+"""A candidate is moving when no candidate of the camera's neighbouring frames lies closer."""
+
+
+@dataclass(frozen=True)
+class WholeOffset:
+    """The chosen whole-frame shift and the evidence for it.
+
+    Attributes
+    ----------
+    shift : int
+        Right frame ``i + shift`` is paired with left frame ``i``.
+    shifts : ndarray of int, shape (S,)
+        The shifts tried.
+    consistent : ndarray of int, shape (S,)
+        Consistent frame pairs at each.
+    runner_up : int
+        The best count at a shift other than ``shift`` and its neighbours.
+    """
+
+    shift: int
+    shifts: np.ndarray
+    consistent: np.ndarray
+    runner_up: int
+
+    @property
+    def ambiguous(self) -> bool:
+        """The best shift is not clearly better than one two or more frames away."""
+        best = int(self.consistent.max()) if self.consistent.size else 0
+        return best == 0 or self.runner_up >= 0.8 * best
+
+
+def _moving(found: Mapping[int, Sequence[Candidate]]) -> dict[int, np.ndarray]:
+    """Per frame slot, the undistorted-later centres (K, 2) of the candidates that moved."""
+    slots = sorted(found)
+    out: dict[int, np.ndarray] = {}
+    for s in slots:
+        cands = found[s]
+        if not cands:
+            continue
+        uv = np.array([(c.u, c.v) for c in cands], float)
+        others = [np.array([(c.u, c.v) for c in found[q]], float)
+                  for q in (s - 1, s + 1) if found.get(q)]
+        if others:
+            near = np.vstack(others)
+            d = np.min(np.linalg.norm(uv[:, None] - near[None], axis=2), axis=1)
+            uv = uv[d > MOVED_PX]
+        if len(uv):
+            out[s] = uv
+    return out
+
+
+def estimate_whole_offset(rig: Rig, left: Mapping[int, Sequence[Candidate]],
+                          right: Mapping[int, Sequence[Candidate]], *,
+                          max_shift: int = MAX_SHIFT_FRAMES) -> WholeOffset:
+    """The shift that makes the most frame pairs epipolar-consistent (see the module).
+
+    Parameters
+    ----------
+    rig : Rig
+        Its first two cameras are the left and the right.
+    left, right : mapping of int to sequence of Candidate
+        Each camera's candidates by frame slot.
+    max_shift : int
+        Shifts ``-max_shift .. max_shift`` are tried.
+    """
+    a, b = rig.cameras[0], rig.cameras[1]
+    F = fundamental_matrix(a.camera, b.camera, rig.R_right_left, rig.t_right_left)
+    ml, mr = _moving(left), _moving(right)
+    # Undistort every moving candidate once.
+    ul = {s: a.camera.undistort_pixels(uv) for s, uv in ml.items()}
+    ur = {s: b.camera.undistort_pixels(uv) for s, uv in mr.items()}
+    shifts = np.arange(-int(max_shift), int(max_shift) + 1)
+    counts = np.zeros(shifts.size, int)
+    for k, n in enumerate(shifts):
+        pl, pr, owner = [], [], []
+        for s, uvl in ul.items():
+            uvr = ur.get(s + int(n))
+            if uvr is None:
+                continue
+            pl.append(np.repeat(uvl, len(uvr), axis=0))
+            pr.append(np.tile(uvr, (len(uvl), 1)))
+            owner.append(np.full(len(uvl) * len(uvr), s))
+        if not pl:
+            continue
+        d = symmetric_epipolar_distance(F, np.vstack(pl), np.vstack(pr))
+        counts[k] = np.unique(np.concatenate(owner)[d <= CONSISTENT_PX]).size
+    best = int(np.argmax(counts)) if counts.size else 0
+    far = np.abs(shifts - shifts[best]) >= 2
+    runner = int(counts[far].max()) if far.any() else 0
+    return WholeOffset(int(shifts[best]), shifts, counts, runner)

@@ -1,0 +1,233 @@
+"""From a stereo track to bounce calls by the pixel fit (:mod:`.pixel_fit`).
+
+The triangulated points find the flights and start them (:mod:`.segments`,
+:func:`~.trajectory_fit.fit_segment`); every flight is then refitted, jointly with the
+bounces that join them and, when asked, the cameras' time offset, to the two cameras'
+pixel centres, each at its own camera's time. Centres seen by one camera only join the flight
+they fall on (within :data:`SINGLE_GATE_PX` of its prediction).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import CourtsideError
+from ..geometry.rig import Rig
+from .line_call import LineCall, call_skidding_bounce
+from .pixel_fit import FittedBounce, FlightSpec, Observations, PixelFit, fit_rally
+from .segments import find_events, split
+from .trajectory_fit import fit_segments
+
+POINT_SIGMA_M = 0.01
+SINGLE_GATE_PX = 4.0
+WINDOW_S = 0.15
+"""How much of a flight next to a bounce is fitted, s: the flight model (constant drag and
+spin) drifts from a real ball by millimetres over half a second, while the last tenth of a
+second before the bounce is what places it."""
+EDGE_FRAMES = 10
+"""A one-camera centre up to this many frames beyond the track's first or last point still
+joins the first or last flight."""
+
+
+@dataclass(frozen=True)
+class SingleView:
+    """A ball centre seen by one camera in a frame without a stereo pair.
+
+    ``camera`` is 0 (left) or 1 (right); ``slot`` the frame slot; ``uv`` (2,) the pixel."""
+
+    camera: int
+    slot: int
+    uv: np.ndarray
+
+
+@dataclass(frozen=True)
+class PixelBounce:
+    """One bounce, fitted in the pixels, and its call."""
+
+    fitted: FittedBounce
+    call: LineCall
+
+
+@dataclass(frozen=True)
+class PixelAnalysis:
+    fit: PixelFit | None
+    bounces: tuple[PixelBounce, ...]
+    flights: int
+
+
+def _windows(t: np.ndarray, segs: list[tuple[int, int]], events, window_s: float
+             ) -> list[tuple[int, int]]:
+    """Each segment cut to its points within ``window_s`` of the bounces it touches; a
+    segment that touches none is kept whole only when the rally has no bounce (its flights
+    then still date the cameras), else dropped (``(a, a)``)."""
+    any_bounce = any(e.kind == "bounce" for e in events)
+    out = []
+    for k, (a, b) in enumerate(segs):
+        if b <= a or not np.isfinite(window_s):
+            out.append((a, b))
+            continue
+        before = k > 0 and events[k - 1].kind == "bounce"
+        after = k < len(events) and events[k].kind == "bounce"
+        if not (before or after):
+            out.append((a, a) if any_bounce else (a, b))
+            continue
+        lo = a if before else int(np.searchsorted(t, t[b - 1] - window_s))
+        hi = b if after else int(np.searchsorted(t, t[a] + window_s, side="right"))
+        if before and after and t[b - 1] - t[a] > 2 * window_s:
+            lo, hi = a, b   # a flight between two bounces: both ends (kept whole)
+        out.append((lo, hi))
+    return out
+
+
+def _specs(events, fits) -> tuple[list[FlightSpec], list[int]]:
+    """The flights to fit and, for each, the segment it is."""
+    specs: list[FlightSpec] = []
+    seg_of: list[int] = []
+    index_of: dict[int, int] = {}
+    n = len(fits)
+    for k in range(n):
+        f = fits[k]
+        if f is None:
+            continue
+        ends_in_bounce = k < len(events) and events[k].kind == "bounce" and \
+            f.ground_contact(side="after") is not None
+        starts_at_bounce = k > 0 and events[k - 1].kind == "bounce"
+        prev = index_of.get(k - 1)
+        prev_anchored = prev is not None and specs[prev].kind == "contact" and \
+            specs[prev].contact_side == "end"
+        if ends_in_bounce:
+            spec = FlightSpec("contact", f, contact_side="end")
+        elif starts_at_bounce and prev_anchored and f.ground_contact(side="before"):
+            spec = FlightSpec("bounce", f, link=prev)
+        elif starts_at_bounce and prev is None and f.ground_contact(side="before"):
+            spec = FlightSpec("contact", f, contact_side="start")
+        else:
+            spec = FlightSpec("free", f)
+        index_of[k] = len(specs)
+        specs.append(spec)
+        seg_of.append(k)
+    return specs, seg_of
+
+
+def _pose_covs(rig: Rig) -> list[np.ndarray | None]:
+    """The registration's pose covariance of the first two cameras (None where unknown)."""
+    out: list[np.ndarray | None] = []
+    for pc in rig.cameras[:2]:
+        cov = None
+        if rig.registration is not None:
+            try:
+                cov = rig.registration.camera(pc.name).pose_covariance()
+            except KeyError:
+                cov = None
+        if cov is not None and (cov.shape != (6, 6) or not np.all(np.isfinite(cov))):
+            cov = None
+        out.append(cov)
+    return out
+
+
+def _prepare(rig: Rig, frames: np.ndarray, t: np.ndarray, xyz: np.ndarray, uv: np.ndarray,
+             singles: Sequence[SingleView], fps: float, events, offset_frames: float,
+             window_s: float) -> tuple[list[FlightSpec], Observations] | None:
+    """The flights to fit (within ``window_s`` of the bounces) and their observations, or
+    None when no flight can be fitted."""
+    # The flights start from the points clear of the bounces; the pixel fit then takes
+    # every observation up to the contact it fits (:meth:`PixelFit.in_flight`).
+    fits = fit_segments(t, xyz, _windows(t, split(t, xyz, events), events, window_s),
+                        sigma=POINT_SIGMA_M)
+    segs = _windows(t, split(t, xyz, events, guard=0), events, window_s)
+    specs, seg_of = _specs(events, fits)
+    if not specs:
+        return None
+    cams, slots, uvs, flight = [], [], [], []
+    spans = []
+    for j, k in enumerate(seg_of):
+        a, b = segs[k]
+        for c in (0, 1):
+            cams.append(np.full(b - a, c))
+            slots.append(frames[a:b].astype(float))
+            uvs.append(uv[a:b, c])
+            flight.append(np.full(b - a, j))
+        lo = frames[a] - (EDGE_FRAMES if k == 0 else 0.5)
+        hi = frames[b - 1] + (EDGE_FRAMES if k == len(segs) - 1 else 0.5)
+        spans.append((lo, hi))
+    for sv in singles:
+        for j, (lo, hi) in enumerate(spans):
+            if lo <= sv.slot <= hi:
+                f = specs[j].start
+                ts = (sv.slot - (offset_frames if sv.camera == 1 else 0.0)) / fps
+                pc = rig.cameras[sv.camera]
+                pred = pc.camera.project(f.position(np.array([ts])), pc.R_cam_world,
+                                         pc.t_cam_world)[0]
+                if np.hypot(*(pred - sv.uv)) <= SINGLE_GATE_PX:
+                    cams.append(np.array([sv.camera]))
+                    slots.append(np.array([float(sv.slot)]))
+                    uvs.append(np.asarray(sv.uv, float)[None])
+                    flight.append(np.array([j]))
+                break
+    obs = Observations(np.concatenate(cams).astype(int), np.concatenate(slots),
+                       np.vstack(uvs), np.concatenate(flight).astype(int))
+    return specs, obs
+
+
+def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray,
+                   singles: Sequence[SingleView], fps: float, *, offset_frames: float = 0.0,
+                   estimate_offset: bool = False, line_set: str = "singles",
+                   serve_box: str | None = None, window_s: float = WINDOW_S
+                   ) -> PixelAnalysis:
+    """Find the flights in the triangulated track, fit them in the pixels, call the bounces.
+
+    Parameters
+    ----------
+    rig : Rig
+        Registered to the court.
+    frames : ndarray of int, shape (N,)
+        Frame slot of each triangulated point (the left camera's; the right camera's slot
+        is the same after the pairing).
+    xyz : ndarray, shape (N, 3)
+        The triangulated points (to find and start the flights).
+    uv : ndarray, shape (N, 2, 2)
+        The left and the right pixel centre of each point.
+    singles : sequence of SingleView
+    fps : float
+    offset_frames : float
+        The right camera's offset beyond the pairing (the start when estimated).
+    estimate_offset : bool
+    line_set, serve_box
+        As for :func:`~.line_call.call_bounce`; the serve box applies to the first bounce.
+    """
+    t = frames / fps
+    events = find_events(t, xyz)
+    covs = _pose_covs(rig)
+    prior = None
+    try:
+        if estimate_offset:
+            # The offset from the whole flights first: the more of the ball's path, in more
+            # directions across each image, the less a camera's centring error along the
+            # ball's image motion passes for a time offset. The fit near the bounces then
+            # refines it under that estimate as a prior.
+            prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
+                                np.inf)
+            if prepared is not None:
+                whole = fit_rally(rig.cameras[:2], *prepared, fps, offset_frames=offset_frames,
+                                  fit_offset=True)
+                offset_frames = whole.offset_frames
+                prior = (whole.offset_frames, max(whole.offset_sigma_frames, 1e-4))
+        prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
+                            window_s)
+        if prepared is None:
+            return PixelAnalysis(None, (), 0)
+        specs = prepared[0]
+        fit = fit_rally(rig.cameras[:2], *prepared, fps, offset_frames=offset_frames,
+                        fit_offset=estimate_offset, pose_covs=covs, offset_prior=prior)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        raise CourtsideError(f"the flights could not be fitted to the pixels: {exc}") from exc
+    out = []
+    for fb in fit.bounces:
+        vn = abs(float(fb.v_in[2])) if np.isfinite(fb.v_in[2]) else abs(float(fb.v_out[2]))
+        lc = call_skidding_bounce(fb.xy, fb.xy_end, fb.cov, normal_speed_mps=vn,
+                                  line_set=line_set, serve_box=serve_box if not out else None)
+        out.append(PixelBounce(fb, lc))
+    return PixelAnalysis(fit, tuple(out), len(specs))

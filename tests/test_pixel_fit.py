@@ -1,0 +1,211 @@
+"""The rally fitted to the pixels: sub-frame offsets, the joint bounce, the uncertainty.
+
+The observations are the truth simulator's ball (:mod:`courtside.core.synth.ball_truth`, not
+the fitted model) projected by the synth's own lens, with pixel noise, at each camera's own
+instants: no rendering, so each case runs in about a second.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from courtside.core.geometry.rig import CameraRegistration, RegistrationReport, Rig
+from courtside.core.geometry.triangulate import triangulate
+from courtside.core.synth.ball_truth import simulate_true_shot
+from courtside.core.synth.lens import project_points
+from courtside.core.synth.rally import courtside_rig
+from courtside.core.tracking.detection import Candidate
+from courtside.core.tracking.line_call import call_bounce, call_skidding_bounce
+from courtside.core.tracking.offset_search import estimate_whole_offset
+from courtside.core.tracking.pipeline import track_candidates
+from courtside.core.tracking.pixel_analysis import analyse_pixels
+from courtside.core.tracking.propagation import propagate
+from courtside.core.tracking.sync import SyncReport, pair_by_slot
+
+FPS = 340.0
+RIG = courtside_rig()
+
+
+def _shot(v0=(-28.0, -0.6, 2.0), w0=(0.0, -150.0, 0.0), p0=(10.0, 1.0, 1.1)):
+    probe = simulate_true_shot(p0, v0, w0, 2.0, n_bounces_max=1)
+    b = probe.bounces[0]
+    return simulate_true_shot(p0, v0, w0, b.t_end + 0.2, n_bounces_max=1)
+
+
+def _observe(shot, offset: float, noise_px: float, seed: int = 0, rig: Rig = RIG):
+    """Each camera's ball centre in every frame: the right camera's frame j shows the
+    instant (j - offset) / fps."""
+    rng = np.random.default_rng(seed)
+    n = int(np.floor(shot.t_end * FPS))
+    out = []
+    for c, off in ((rig.cameras[0], 0.0), (rig.cameras[1], offset)):
+        j = np.arange(-5, n + 5)
+        t = (j - off) / FPS
+        keep = (t >= 0) & (t <= shot.t_end)
+        j, t = j[keep], t[keep]
+        uv, _ = project_points(c.camera, c.R_cam_world, c.t_cam_world, shot.positions(t))
+        uv = uv + rng.normal(0, noise_px, uv.shape)
+        out.append({int(a): uvk for a, uvk in zip(j, uv, strict=True)})
+    return out
+
+
+def _candidates(obs):
+    return [[(j, [Candidate(float(u[0]), float(u[1]), 4.0, 0.9, 50, 1.0, 0.0, j)])
+             for j, u in sorted(o.items())] for o in obs]
+
+
+def _analyse(shot, offset, noise_px, seed=0, given=None, rig: Rig = RIG):
+    """The pixel analysis on frames paired at the offset's whole frames."""
+    obs = _observe(shot, offset, noise_px, seed, rig)
+    shift = int(np.round(offset))
+    slots = sorted(s for s in obs[0] if s + shift in obs[1])
+    uv = np.array([[obs[0][s], obs[1][s + shift]] for s in slots])
+    xyz = triangulate(uv[:, 0], uv[:, 1], rig).points
+    res = analyse_pixels(rig, np.array(slots, float), xyz, uv, [], FPS,
+                         offset_frames=0.0 if given is None else given - shift,
+                         estimate_offset=given is None)
+    return res, shift
+
+
+@pytest.fixture(scope="module")
+def shot():
+    return _shot()
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.37, -1.62])
+def test_the_offset_and_the_bounce_are_recovered_from_the_pixels(shot, offset):
+    res, shift = _analyse(shot, offset, noise_px=0.2)
+    fit = res.fit
+    assert abs(shift + fit.offset_frames - offset) < 0.02
+    assert 0 < fit.offset_sigma_frames < 0.02
+    (pb,) = res.bounces
+    err = np.linalg.norm(pb.fitted.xy - shot.bounces[0].xy)
+    assert err < 0.003, f"bounce {1000 * err:.2f} mm from the true first touch"
+    # the lift-off is where the truth's ball leaves the court, after its skid
+    assert np.linalg.norm(pb.fitted.xy_end - shot.bounces[0].xy_end) < 0.01
+    assert 2e-3 < pb.fitted.contact_time_s < 8e-3
+
+
+def test_a_given_fractional_offset_is_used_as_given(shot):
+    res, shift = _analyse(shot, 0.37, noise_px=0.2, given=0.37)
+    assert res.fit.offset_sigma_frames == 0.0
+    assert shift + res.fit.offset_frames == pytest.approx(0.37)
+    assert np.linalg.norm(res.bounces[0].fitted.xy - shot.bounces[0].xy) < 0.003
+
+
+def test_ignoring_a_half_frame_offset_costs_millimetres(shot):
+    """The point of the offset: the same pixels fitted as if genlocked land further off."""
+    right, _ = _analyse(shot, 0.5, noise_px=0.1, given=0.5)
+    wrong, _ = _analyse(shot, 0.5, noise_px=0.1, given=0.0)
+    true = shot.bounces[0].xy
+    assert np.linalg.norm(wrong.bounces[0].fitted.xy - true) > \
+        3 * np.linalg.norm(right.bounces[0].fitted.xy - true)
+
+
+def test_the_pixel_noise_is_estimated_and_the_sigma_follows_it(shot):
+    """The reported sigma scales with the centres' noise, which the fit measures itself."""
+    lo, _ = _analyse(shot, 0.2, noise_px=0.1, seed=1)
+    hi, _ = _analyse(shot, 0.2, noise_px=0.4, seed=1)
+    assert lo.fit.sigma_px == pytest.approx([0.1, 0.1], rel=0.3)
+    assert hi.fit.sigma_px == pytest.approx([0.4, 0.4], rel=0.3)
+    s_lo = np.sqrt(np.diag(lo.bounces[0].fitted.cov_xy))
+    s_hi = np.sqrt(np.diag(hi.bounces[0].fitted.cov_xy))
+    assert np.all(s_hi > 2.5 * s_lo)
+
+
+def test_errors_over_noise_draws_match_the_reported_covariance(shot):
+    """error/sigma along each axis over several noise draws: neither far below 1 (a sigma
+    that cries wolf) nor far above (one that hides the error)."""
+    z = []
+    for seed in range(6):
+        res, _ = _analyse(shot, 0.3, noise_px=0.3, seed=10 + seed)
+        fb = res.bounces[0].fitted
+        z.append((fb.xy - shot.bounces[0].xy) / np.sqrt(np.diag(fb.cov_xy)))
+    rms = np.sqrt(np.mean(np.square(z), axis=0))
+    assert np.all(rms < 2.5) and np.all(rms > 0.2), rms
+
+
+def test_the_registration_uncertainty_widens_the_bounce_covariance(shot):
+    cov = np.diag([np.radians(0.01) ** 2] * 3 + [0.005 ** 2] * 3)
+    cams = tuple(CameraRegistration(c.name, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.03, None, (),
+                                    tuple(tuple(float(v) for v in r) for r in cov))
+                 for c in RIG.cameras)
+    registered = Rig(RIG.cameras, "court", registration=RegistrationReport("lines", cams))
+    plain, _ = _analyse(shot, 0.0, noise_px=0.2, seed=3, given=0.0)
+    wide, _ = _analyse(shot, 0.0, noise_px=0.2, seed=3, given=0.0, rig=registered)
+    s0 = np.sqrt(np.diag(plain.bounces[0].fitted.cov_xy))
+    s1 = np.sqrt(np.diag(wide.bounces[0].fitted.cov_xy))
+    assert np.all(s1 > 1.5 * s0)
+    assert wide.bounces[0].call.sigma_m > plain.bounces[0].call.sigma_m
+
+
+def test_whole_frame_offset_from_the_candidates(shot):
+    obs = _observe(shot, 7.3, noise_px=0.2)
+    left, right = _candidates(obs)
+    # a spare ball lying still in both views agrees at every shift: it must not decide
+    still = [Candidate(300.0, 400.0, 4.0, 0.5, 50, 1.0, 0.0, 0),
+             Candidate(900.0, 420.0, 4.0, 0.5, 50, 1.0, 0.0, 0)]
+    left = [(j, c + [still[0]]) for j, c in left]
+    right = [(j, c + [still[1]]) for j, c in right]
+    whole = estimate_whole_offset(RIG, dict(left), dict(right))
+    assert whole.shift == 7
+    assert not whole.ambiguous
+
+
+def test_track_candidates_estimates_the_offset_end_to_end(shot):
+    obs = _observe(shot, -2.4, noise_px=0.2)
+    left, right = _candidates(obs)
+    track = track_candidates(RIG, left, right, FPS, offset=None)
+    assert track.sync.method == "estimated"
+    assert track.sync.offset_frames == pytest.approx(-2.4, abs=0.02)
+    assert 0 < track.sync.offset_3sigma_frames < 0.05
+    assert not track.warnings, track.warnings  # the shifted tails are not "shorter videos"
+    (b,) = track.bounces
+    assert np.linalg.norm(b.xy - shot.bounces[0].xy) < 0.003
+    given = track_candidates(RIG, left, right, FPS, offset=-2.4)
+    assert given.sync.method == "given" and given.sync.offset_frames == pytest.approx(-2.4)
+
+
+def test_pairing_at_a_shift_skips_what_lies_outside_the_overlap():
+    left = [(i, f"L{i}") for i in range(10)]
+    right = [(j, f"R{j}") for j in range(10)]
+    rep = SyncReport()
+    pairs = list(pair_by_slot(left, right, rep, shift=3))
+    assert [p[0] for p in pairs] == list(range(7))
+    assert pairs[0] == (0, "L0", "R3")
+    assert rep.warnings() == []
+    rep = SyncReport()
+    pairs = list(pair_by_slot(left, right, rep, shift=-2))
+    assert pairs[0] == (2, "L2", "R0") and pairs[-1] == (9, "L9", "R7")
+    assert rep.warnings() == []
+    # a right video really shorter than the left still says so
+    rep = SyncReport()
+    list(pair_by_slot(left, right[:4], rep, shift=1))
+    assert rep.ended_first == "right"
+
+
+def test_a_skidding_footprint_is_called_by_its_most_inside_patch():
+    cov = np.diag([1e-6] * 4)
+    # touching down 45 mm beyond the baseline's outer edge (x = -11.885): a disc there is OUT
+    touch = np.array([-11.93, 0.0])
+    assert call_bounce(touch, cov[:2, :2], normal_speed_mps=8.0).call == "OUT"
+    # skidding 60 mm back towards the court, the patch at mid-contact reaches the line: IN
+    back = call_skidding_bounce(touch, np.array([-11.87, 0.0]), cov, normal_speed_mps=8.0)
+    assert back.call == "IN" and back.line == "near_baseline"
+    # skidding away from the court it stays OUT
+    away = call_skidding_bounce(touch, np.array([-11.99, 0.0]), cov, normal_speed_mps=8.0)
+    assert away.call == "OUT"
+    # without a skid it is the disc of call_bounce, with the stiffness's share in sigma
+    same = call_skidding_bounce(touch, touch, cov, normal_speed_mps=8.0)
+    disc = call_bounce(touch, cov[:2, :2], normal_speed_mps=8.0)
+    assert same.margin_m == pytest.approx(disc.margin_m, abs=1e-4)
+    assert same.sigma_m > disc.sigma_m
+
+
+def test_propagation_reads_any_times_off_one_grid_accurately():
+    t = np.sort(np.random.default_rng(0).uniform(-0.4, 0.6, 300))
+    coarse = propagate([0, 0, 1], [30.0, 1.0, 3.0], [0, 120.0, 0], 0.0, t)
+    fine = propagate([0, 0, 1], [30.0, 1.0, 3.0], [0, 120.0, 0], 0.0, t, h_max=2e-4)
+    assert np.abs(coarse - fine)[..., :3].max() < 1e-8
+    assert np.abs(coarse - fine)[..., 3:].max() < 1e-7
