@@ -12,7 +12,10 @@
 - the peak memory (RSS) of the whole tracking pipeline over 1,000 and 10,000 frame pairs,
   which must not grow with the length (each run in a fresh process, so that the peak is its
   own; target: at most 20 MB more for the longer run; one frame pair alone is 5.5 MB);
-- end to end from two MJPG video files, decoding included.
+- end to end from two MJPG video files, decoding included, and beside it the earlier
+  pipeline on the same files (a whole-frame ``--offset 0``, the flights fitted to the
+  triangulated points): the pixel fit with ``--offset auto`` may cost at most 1.5 times its
+  time.
 
     .venv/bin/python bench/tracking_speed.py [--frames 10000]
 """
@@ -201,6 +204,9 @@ def main() -> int:
                  live["one_process_per_camera"], ">=", 340.0, "pairs/s")
     bench.target("memory_growth_mb", f"peak RSS growth from {peaks[0][0]} to "
                  f"{peaks[-1][0]} frame pairs", grow, "<=", 20.0, "MB")
+    bench.target("pixel_fit_time_ratio", "courtside track's time (--offset auto, pixel fit) "
+                 "over the earlier pipeline's (--offset 0, point fit), same MJPG files",
+                 video["points_fit"] / video["one_process_per_camera"], "<=", 1.5, "x")
     return bench.finish()
 
 
@@ -253,6 +259,11 @@ def end_to_end(rig, pairs) -> dict:
         t0 = time.perf_counter()
         track_videos(rig, paths["left"], paths["right"], 340.0)
         par = n / (time.perf_counter() - t0)
+        # the earlier pipeline on the same files: a whole-frame offset given, the flights
+        # fitted to the triangulated points
+        t0 = time.perf_counter()
+        track_videos(rig, paths["left"], paths["right"], 340.0, offset=0.0, method="points")
+        old = n / (time.perf_counter() - t0)
         t0 = time.perf_counter()
         track_frames(rig, iter(FrameStream(paths["left"])), iter(FrameStream(paths["right"])),
                      340.0)
@@ -262,10 +273,13 @@ def end_to_end(rig, pairs) -> dict:
             pass
         dec = n / (time.perf_counter() - t0)
     print(f"end to end from two MJPG videos ({n} frame pairs, decoding included)")
-    print(f"  one process per camera   {par:6.0f} pairs/s")
+    print(f"  one process per camera   {par:6.0f} pairs/s   (--offset auto, the pixel fit)")
+    print(f"  the point fit, --offset 0 {old:5.0f} pairs/s   (the earlier pipeline; time "
+          f"ratio {old / par:.2f} x)")
     print(f"  all in one process       {one:6.0f} pairs/s   ratio {par / one:.1f} x")
     print(f"  decoding alone           {dec:6.0f} frames/s per camera (the bound here)")
-    return {"one_process_per_camera": par, "one_process": one, "decoding_fps": dec}
+    return {"one_process_per_camera": par, "one_process": one, "decoding_fps": dec,
+            "points_fit": old}
 
 
 if __name__ == "__main__":

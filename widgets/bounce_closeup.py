@@ -83,7 +83,9 @@ class BounceCloseupView(QWidget):
                     footprint_radius_m: float, ellipse_axes_m: np.ndarray,
                     ellipse_angle_rad: float, line_polygons: list[np.ndarray],
                     window_m: float, speed_in_kmh: float, speed_out_kmh: float,
-                    edge_point_m: np.ndarray | None, edge_normal: np.ndarray | None) -> None:
+                    edge_point_m: np.ndarray | None, edge_normal: np.ndarray | None,
+                    trail_centres_m: np.ndarray | None = None,
+                    trail_radii_m: np.ndarray | None = None) -> None:
         """Show one bounce.
 
         Parameters
@@ -120,6 +122,10 @@ class BounceCloseupView(QWidget):
         edge_normal : ndarray, shape (2,), or None
             That edge's normal, pointing into the court. None with ``edge_point_m``
             None: no edge is known, and none is drawn.
+        trail_centres_m, trail_radii_m : ndarray, shape (S, 2) and (S,), optional
+            The contact patches of a ball that skidded on the court, from its first touch
+            to its lift-off: the footprint is drawn as their union (``xy`` is then the
+            deciding patch's centre, ``footprint_radius_m`` its radius).
         """
         p = np.asarray(xy, dtype=float).reshape(-1)
         if p.shape != (2,) or not np.all(np.isfinite(p)):
@@ -140,6 +146,16 @@ class BounceCloseupView(QWidget):
                 raise ValueError(f"line polygon {k} has shape {q.shape}, expected (4, 2)")
             polys.append(q)
         edge = _edge(edge_point_m, edge_normal)
+        trail = None
+        if trail_centres_m is not None and trail_radii_m is not None:
+            tc = np.asarray(trail_centres_m, dtype=float).reshape(-1, 2)
+            tr = np.asarray(trail_radii_m, dtype=float).reshape(-1)
+            if tc.shape[0] != tr.shape[0] or not (np.all(np.isfinite(tc))
+                                                  and np.all(np.isfinite(tr))
+                                                  and np.all(tr >= 0)):
+                raise ValueError("the footprint trail needs as many finite centres as "
+                                 "non-negative radii")
+            trail = (tc, tr)
         self._data = dict(
             line=str(line), call=call, margin_mm=float(margin_mm), sigma_mm=float(sigma_mm),
             confidence=float(confidence), too_close=bool(too_close),
@@ -147,7 +163,7 @@ class BounceCloseupView(QWidget):
         self._ground = Ground(
             xy=p, r=float(footprint_radius_m), axes=axes, angle=float(ellipse_angle_rad),
             polys=tuple(polys), window=float(window_m), edge=edge,
-            margin_mm=float(margin_mm), call=call)
+            margin_mm=float(margin_mm), call=call, trail=trail)
         self.update()
 
     def clear(self, message: str) -> None:

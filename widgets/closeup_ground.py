@@ -60,6 +60,9 @@ class Ground:
         The call's margin, for the dimension's label.
     call : {"IN", "OUT"}
         For the label's colour.
+    trail : (ndarray (S, 2), ndarray (S,)) or None
+        The contact patches of a ball that skidded, centres and radii: the footprint is
+        their union.
     """
 
     xy: np.ndarray
@@ -71,6 +74,7 @@ class Ground:
     edge: tuple[np.ndarray, np.ndarray] | None
     margin_mm: float
     call: str
+    trail: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def _nice_mm(x: float) -> float:
@@ -144,7 +148,15 @@ def _paint_surface(p: QPainter, g: Ground, s: float, rect: QRectF,
     pen.setCosmetic(True)
     p.setPen(pen)
     p.setBrush(FOOTPRINT_FILL)
-    p.drawEllipse(QPointF(*xy), r, r)
+    if g.trail is not None:      # a skidding ball: the union of its patches
+        path = QPainterPath()
+        path.setFillRule(Qt.FillRule.WindingFill)
+        for (cx, cy), rr in zip(g.trail[0], g.trail[1], strict=True):
+            if rr > 0:
+                path.addEllipse(QPointF(float(cx), float(cy)), float(rr), float(rr))
+        p.drawPath(path.simplified())
+    else:
+        p.drawEllipse(QPointF(*xy), r, r)
     p.translate(float(ellipse_at[0]), float(ellipse_at[1]))
     p.rotate(math.degrees(g.angle))
     pen = QPen(QColor(ELLIPSE_COLOUR), 2.0 * s, Qt.PenStyle.DashLine)
@@ -298,7 +310,12 @@ def _paint_scale_bar(p: QPainter, s: float, k: float, area: QRectF) -> None:
 def _paint_key(p: QPainter, g: Ground, s: float, area: QRectF) -> None:
     p.setFont(pixel_font(12.5 * s))
     fm = QFontMetricsF(p.font())
-    items = [("disc", f"ball footprint (r {1000 * g.r:.0f} mm)"),
+    if g.trail is not None:
+        skid = float(np.linalg.norm(g.trail[0][-1] - g.trail[0][0]))
+        what = f"ball footprint (skid {1000 * skid:.0f} mm)"
+    else:
+        what = f"ball footprint (r {1000 * g.r:.0f} mm)"
+    items = [("disc", what),
              ("ellipse", "95% position uncertainty"),
              ("edge", "outer edge of the line")]
     if g.edge is None:

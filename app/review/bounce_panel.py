@@ -247,7 +247,8 @@ class BouncePanel(QWidget):
             footprint_radius_m=c.footprint_radius_m, ellipse_axes_m=c.ellipse_axes_m,
             ellipse_angle_rad=c.ellipse_angle_rad, line_polygons=list(polygons),
             window_m=c.window_m, speed_in_kmh=c.speed_in_kmh, speed_out_kmh=c.speed_out_kmh,
-            edge_point_m=c.edge_point_m, edge_normal=c.edge_normal)
+            edge_point_m=c.edge_point_m, edge_normal=c.edge_normal,
+            trail_centres_m=c.trail_centres_m, trail_radii_m=c.trail_radii_m)
         self.speeds.setText(f"speed before the bounce <b>{c.speed_in_kmh:.0f} km/h</b>, "
                             f"after <b>{c.speed_out_kmh:.0f} km/h</b>")
         self._show_raw(index)

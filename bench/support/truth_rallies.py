@@ -11,14 +11,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from courtside.core.court.model import signed_margins
-from courtside.core.synth.ball_truth import TrueShot, simulate_true_shot
+from courtside.core.synth.ball_truth import TrueShot, simulate_true_shot, true_footprint_margin
 
 from .rallies import aimed_shot
 
 TAIL_S = 0.2
 """How long a rally goes on after the bounce's lift-off, s."""
-STIFFNESS_N_PER_M = 30_000.0
 
 
 @dataclass(frozen=True)
@@ -55,20 +53,9 @@ def truth_rally(rng: np.random.Generator, k: int, *, max_wind_mps: float = 3.0) 
                       wind, miss)
 
 
-def true_margin(shot: TrueShot, serve_box: str | None, samples: int = 200) -> float:
-    """The true call's margin: the footprint is every contact patch of the first bounce, from
-    first touch to lift-off (the patch of a sphere pressed ``delta`` into the court has the
-    radius ``sqrt(2 R delta - delta^2)``); the ball is IN when any patch is, so the margin is
-    the largest of the patches' margins."""
-    b = shot.bounces[0]
-    t = np.linspace(b.t, b.t_end, samples)
-    st = shot.states(t)[0]
-    r = 0.0335
-    delta = np.clip(r - st[:, 2], 0.0, r)
-    radius = np.sqrt(np.maximum(2 * r * delta - delta ** 2, 0.0))
-    margins, _ = signed_margins(st[:, :2], "singles", serve_box=serve_box,
-                                footprint_radius_m=radius)
-    return float(margins.max())
+def true_margin(shot: TrueShot, serve_box: str | None) -> float:
+    """The true call's margin (:func:`~courtside.core.synth.ball_truth.true_footprint_margin`)."""
+    return true_footprint_margin(shot, serve_box=serve_box)[0]
 
 
 def write_rally(frames, folder: Path, codec: str, fps: float, names: tuple[str, str],

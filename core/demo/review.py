@@ -1,9 +1,11 @@
 """The review demo: one rendered rally with a bounce a few millimetres outside a line.
 
 :func:`review_demo` renders (once, then from the cache) a groundstroke seen by the
-courtside rig (:func:`courtside.core.synth.rally.courtside_rig`, 1280x720 at 340 fps), aimed with
-:func:`courtside.core.synth.aiming.aim` so that the ball's contact footprint lands
-``DEMO_MARGIN_M`` outside the near baseline (a close call: OUT by a few mm). It writes the
+courtside rig (:func:`courtside.core.synth.rally.courtside_rig`, 1280x720 at 340 fps), flown by
+the truth simulator (not the model the tracker fits) and aimed with
+:func:`courtside.core.synth.aiming.aim` so that the ball's contact footprint (every patch
+from the first touch to the lift-off) lands ``DEMO_MARGIN_M`` outside the near baseline (a
+close call: OUT by a few mm). It writes the
 frames as two image folders, the rig, the track the tracking engine makes of those frames,
 and the bounce's ground truth. The rally is short (from ``LEAD_S`` before the bounce to
 ``TAIL_S`` after) so the first build takes seconds, not minutes.
@@ -25,12 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..court.model import HALF_LENGTH_M, signed_margin
+from ..court.model import HALF_LENGTH_M
 from ..errors import CourtsideError
 from ..progress import Cancelled, Progress, check, report, sub_progress
 from .cache import build_lock, default_cache_dir, remove_stale_temps
 
-DATA_VERSION = 1
+DATA_VERSION = 2
 FPS = 340.0
 DEMO_MARGIN_M = -0.004     # the footprint's edge 4 mm beyond the outside edge of the line
 LEAD_S = 0.3               # rally start before the bounce
@@ -86,11 +88,15 @@ def demo_from(folder: Path) -> ReviewDemo | None:
 
 
 def _aimed_shot():
-    """The demo's shot, from ``LEAD_S`` before the bounce to ``TAIL_S`` after, and the
-    bounce's true footprint radius and margin."""
+    """The demo's shot, from ``LEAD_S`` before the bounce to ``TAIL_S`` after, flown and
+    bounced by the truth simulator (:mod:`courtside.core.synth.ball_truth`: the ball slides
+    a few centimetres while on the court), and the bounce's true largest patch radius,
+    margin and deciding line."""
     from ..synth.aiming import aim
-    from ..tracking.line_call import contact_radius
-    from ..tracking.physics import simulate_shot
+    from ..synth.ball_truth import simulate_true_shot, true_footprint_margin
+
+    def truth(p, v, w, duration):
+        return simulate_true_shot(p, v, w, duration, n_bounces_max=1)
 
     p0 = np.array([10.5, 1.2, 1.0])        # a groundstroke from the far baseline
     speed = 27.0
@@ -98,19 +104,18 @@ def _aimed_shot():
     d = np.array([-HALF_LENGTH_M, y_target]) - p0[:2]
     horiz = np.array([d[0], d[1], 0.0]) / np.linalg.norm(d)
     spin = 150.0 * np.cross(horiz, [0.0, 0.0, 1.0])   # backspin: w x v points up (a slice)
-    r = 0.02
-    for _ in range(3):   # the footprint depends on the impact speed, hence on the target
-        target = np.array([-HALF_LENGTH_M - r + DEMO_MARGIN_M, y_target])
-        shot, _miss = aim(p0, speed, spin, target)
-        b = shot.bounces[0]
-        r = contact_radius(abs(float(b.v_in[2])))
+    x_target = -HALF_LENGTH_M - 0.02 + DEMO_MARGIN_M
+    for _ in range(4):   # the footprint (its skid, its patches) depends on the landing
+        shot, _miss = aim(p0, speed, spin, np.array([x_target, y_target]), simulate=truth)
+        margin, _, _ = true_footprint_margin(shot)
+        x_target -= margin - DEMO_MARGIN_M    # x grows into the court at the near baseline
+    b = shot.bounces[0]
     t0 = b.t - LEAD_S
-    state_p = shot.positions(np.array([t0]))[0]
-    state_v = shot.velocities(np.array([t0]))[0]
-    short = simulate_shot(state_p, state_v, shot.spins[0], LEAD_S + TAIL_S, n_bounces_max=1)
-    b = short.bounces[0]
-    r = contact_radius(abs(float(b.v_in[2])))
-    margin, line = signed_margin(b.xy, "singles", footprint_radius_m=r)
+    short = simulate_true_shot(shot.positions(np.array([t0]))[0],
+                               shot.velocities(np.array([t0]))[0],
+                               shot.angular_velocities(np.array([t0]))[0], LEAD_S + TAIL_S,
+                               n_bounces_max=1)
+    margin, line, r = true_footprint_margin(short)
     return short, r, margin, line
 
 
@@ -156,6 +161,7 @@ def _build(folder: Path, progress: Progress | None, cancelled: Cancelled | None)
     write_json(folder / "truth.json", {
         "format": "courtside.review-demo-truth/1", "fps": FPS,
         "bounce": {"t": b.t, "frame": b.t * FPS, "xy": [float(v) for v in b.xy],
+                   "xy_end": [float(v) for v in b.xy_end], "t_end": b.t_end,
                    "v_in": [float(v) for v in b.v_in]},
         "contact_radius_m": r, "line": line, "call": "IN" if margin >= 0 else "OUT",
         "true_margin_m": margin})

@@ -3,9 +3,9 @@
 :func:`save_track` writes a :class:`courtside.core.tracking.pipeline.Track`; :func:`load_track`
 reads it back. Besides the contract's fields (``sync``, each bounce's ``cov_m2``), the writer
 adds ``frames``, ``gaps``, ``warnings`` and, per bounce, ``contact_radius_m``,
-``speed_in_kmh``, ``speed_out_kmh`` and, from the pixel fit, ``xy_end`` (the centre at
-lift-off) and ``contact_time_s``; the reader tolerates their absence (files written by other
-tools).
+``speed_in_kmh``, ``speed_out_kmh``, ``margin_sigma_m`` (the margin's own sigma) and, from
+the pixel fit, ``xy_end`` (the centre at lift-off) and ``contact_time_s``; the reader
+tolerates their absence (files written by other tools).
 """
 
 from __future__ import annotations
@@ -56,6 +56,7 @@ def _bounce(b) -> dict:
            "sigma_m": [float(v) for v in b.sigma_m],
            "cov_m2": [[float(v) for v in row] for row in np.asarray(b.cov_xy)],
            "call": b.call.call, "line": b.call.line, "margin_m": b.call.margin_m,
+           "margin_sigma_m": b.call.sigma_m,
            "confidence": b.call.confidence, "contact_radius_m": b.call.contact_radius_m,
            "speed_in_kmh": _finite_or_none(b.speed_in_kmh),
            "speed_out_kmh": _finite_or_none(b.speed_out_kmh)}
@@ -67,9 +68,12 @@ def _bounce(b) -> dict:
 
 
 def _sync(sy) -> dict:
-    return {"offset_frames": float(sy.offset_frames),
-            "offset_3sigma_frames": _finite_or_none(sy.offset_3sigma_frames),
-            "method": sy.method}
+    out = {"offset_frames": float(sy.offset_frames),
+           "offset_3sigma_frames": _finite_or_none(sy.offset_3sigma_frames),
+           "method": sy.method}
+    if sy.drift_per_1000_frames:
+        out["drift_per_1000_frames"] = float(sy.drift_per_1000_frames)
+    return out
 
 
 def save_track(path: str | os.PathLike, track) -> Path:
@@ -109,8 +113,9 @@ def track_from_dict(doc: dict, source: str | os.PathLike = "<track>"):
     The file holds less than the track in memory; what it lacks is derived:
 
     - ``BounceCall.cov_xy`` is ``cov_m2``, or ``diag(sigma_m ** 2)`` in a file without it;
-    - ``LineCall.sigma_m`` (the margin's uncertainty) is ``sigma_m`` projected on the
-      deciding line's normal, as :func:`courtside.core.tracking.line_call.call_bounce` computes it;
+    - ``LineCall.sigma_m`` (the margin's uncertainty) is ``margin_sigma_m``, or in a file
+      without it the covariance projected on the deciding line's normal, as
+      :func:`courtside.core.tracking.line_call.call_bounce` computes it;
     - a missing ``contact_radius_m`` is 0 (a point footprint), missing or ``null`` speeds
       are NaN, a missing ``frames`` is one past the last frame named by a point or gap,
       missing ``gaps`` and ``warnings`` are empty.
@@ -142,7 +147,9 @@ def track_from_dict(doc: dict, source: str | os.PathLike = "<track>"):
             if not np.allclose(cov, cov.T, rtol=1e-6, atol=1e-15) or \
                     np.any(np.linalg.eigvalsh(0.5 * (cov + cov.T)) < -1e-15):
                 b.fail("cov_m2", "must be a symmetric positive semi-definite 2x2 matrix")
-        lc = LineCall(call, line, b.number("margin_m"), _margin_sigma(line, cov), confidence,
+        margin_sigma = b.number("margin_sigma_m", positive=True, optional=True,
+                                default=_margin_sigma(line, cov))
+        lc = LineCall(call, line, b.number("margin_m"), margin_sigma, confidence,
                       b.number("contact_radius_m", minimum=0.0, optional=True, default=0.0))
         bounces.append(BounceCall(
             b.number("t"), b.array("xy", (2,)), sigma, lc, cov,
@@ -169,7 +176,8 @@ def track_from_dict(doc: dict, source: str | os.PathLike = "<track>"):
             sy.fail("method", f'must be "estimated" or "given", got {method!r}')
         sync = SyncEstimate(sy.number("offset_frames"),
                             sy.number("offset_3sigma_frames", minimum=0.0, optional=True,
-                                      default=math.nan), method)
+                                      default=math.nan), method,
+                            sy.number("drift_per_1000_frames", optional=True, default=0.0))
     return Track(float(fps), tuple(points), tuple(bounces), tuple(gaps), int(frames),
                  f.strings("warnings"), sync)
 

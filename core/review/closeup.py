@@ -25,7 +25,9 @@ class BounceCloseup:
     Attributes
     ----------
     xy : ndarray, shape (2,)
-        Footprint centre, court frame, m.
+        Centre of the footprint's deciding patch (the one nearest the line's outside:
+        the centre of the ball's only patch, or of the patch of a skidding ball that
+        decides the call), court frame, m.
     line : str
         The deciding line.
     call : {"IN", "OUT"}
@@ -53,6 +55,11 @@ class BounceCloseup:
         Ball speed before and after the bounce (NaN when unknown).
     t : float
         Time of the bounce, s.
+    trail_centres_m : ndarray, shape (S, 2), or None
+        The footprint's contact patches from the first touch to the lift-off (a ball that
+        skidded), their centres; None for a footprint of one patch at ``xy``.
+    trail_radii_m : ndarray, shape (S,), or None
+        Their radii.
     edge_point_m : ndarray, shape (2,), or None
         The foot of ``xy`` on the outside edge of the deciding line, where the margin is
         measured to (:func:`outer_edge`), court frame, m.
@@ -82,6 +89,8 @@ class BounceCloseup:
     edge_point_m: np.ndarray | None
     edge_normal: np.ndarray | None
     line_names: tuple[str, ...] = ()
+    trail_centres_m: np.ndarray | None = None
+    trail_radii_m: np.ndarray | None = None
 
 
 def uncertainty_ellipse(cov_xy: np.ndarray, *, chi2: float = CHI2_95_2DOF
@@ -212,16 +221,42 @@ def bounce_closeup(b: BounceCall, *, window_m: float = 0.25) -> BounceCloseup:
         raise ValueError(f"window_m must be positive, got {window_m}")
     xy = np.asarray(b.xy, dtype=float).reshape(2).copy()
     axes, angle = uncertainty_ellipse(b.cov_xy)
-    polys, names = lines_in_window(xy, float(window_m))
     lc = b.call
-    edge = outer_edge(lc.line, xy, margin_m=float(lc.margin_m),
-                      footprint_radius_m=float(lc.contact_radius_m))
+    radius = float(lc.contact_radius_m)
+    trail = _trail(b)
+    if trail is not None:
+        # the patch that decides: the one whose margin to the line is the call's
+        edge0 = outer_edge(lc.line, xy, margin_m=float(lc.margin_m), footprint_radius_m=0.0)
+        if edge0 is not None:
+            margins = (trail[0] - edge0[0]) @ edge0[1] + trail[1]
+            i = int(np.argmax(margins))
+            xy, radius = trail[0][i].copy(), float(trail[1][i])
+    polys, names = lines_in_window(xy, float(window_m))
+    edge = outer_edge(lc.line, xy, margin_m=float(lc.margin_m), footprint_radius_m=radius)
     return BounceCloseup(
         xy=xy, line=lc.line, call=lc.call, margin_mm=1000.0 * float(lc.margin_m),
         sigma_mm=1000.0 * float(lc.sigma_m), confidence=float(lc.confidence),
         too_close=bool(abs(lc.margin_m) < 2.0 * lc.sigma_m),
-        footprint_radius_m=float(lc.contact_radius_m), ellipse_axes_m=axes,
+        footprint_radius_m=radius, ellipse_axes_m=axes,
         ellipse_angle_rad=angle, line_polygons=polys, window_m=float(window_m),
         speed_in_kmh=float(b.speed_in_kmh), speed_out_kmh=float(b.speed_out_kmh),
         t=float(b.t), edge_point_m=None if edge is None else edge[0],
-        edge_normal=None if edge is None else edge[1], line_names=names)
+        edge_normal=None if edge is None else edge[1], line_names=names,
+        trail_centres_m=None if trail is None else trail[0],
+        trail_radii_m=None if trail is None else trail[1])
+
+
+def _trail(b: BounceCall) -> tuple[np.ndarray, np.ndarray] | None:
+    """The contact patches of a bounce that skidded, from its first touch to its lift-off
+    (:func:`~courtside.core.tracking.line_call.footprint_patches`, with the compression that
+    gives the call's largest patch), or None when the ball did not move on the court."""
+    from ..tracking.line_call import footprint_patches
+    from ..tracking.physics import BALL_RADIUS
+
+    if b.xy_end is None or not np.all(np.isfinite(b.xy_end)) or \
+            np.linalg.norm(np.asarray(b.xy_end) - np.asarray(b.xy)) < 1e-4:
+        return None
+    r = min(float(b.call.contact_radius_m), BALL_RADIUS)
+    delta = BALL_RADIUS - np.sqrt(BALL_RADIUS ** 2 - r * r)       # the deepest compression
+    _, centres, radii = footprint_patches(b.xy, b.xy_end, 0.0, delta_max_m=delta)
+    return centres, radii

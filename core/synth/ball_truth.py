@@ -56,6 +56,7 @@ __all__ = [
     "reynolds_number",
     "simulate_true_shot",
     "spin_decay_rate",
+    "true_footprint_margin",
 ]
 
 RTOL, ATOL = 1e-10, 1e-12
@@ -288,3 +289,32 @@ def simulate_true_shot(
         raise ValueError("the shot starts on the court moving down and allows no bounce")
     return TrueShot(float(t0), segments[-1].t_end, tuple(bounces), tuple(segments),
                     tuple(spins))
+
+
+def true_footprint_margin(shot: TrueShot, bounce: int = 0, *, line_set: str = "singles",
+                          serve_box: str | None = None, radius: float = DEFAULT_TRUE_BALL.radius,
+                          samples: int = 400) -> tuple[float, str, float]:
+    """The true call of a bounce: its footprint is every contact patch from the first touch
+    to the lift-off, each the chord ``sqrt(2 R d - d^2)`` of the sphere pressed ``d`` into
+    the court under the centre; the ball is IN when any patch touches the line, so the
+    margin is the largest of the patches' margins (``signed_margin``, positive inside).
+
+    Returns
+    -------
+    margin_m : float
+    line : str
+        The deciding line.
+    largest_patch_m : float
+        The radius of the largest patch.
+    """
+    from ..court.model import signed_margins
+
+    b = shot.bounces[bounce]
+    t = np.linspace(b.t, b.t_end, samples)
+    st = shot.states(t)[0]
+    d = np.clip(radius - st[:, 2], 0.0, radius)
+    patch = np.sqrt(np.maximum(2.0 * radius * d - d * d, 0.0))
+    margins, lines = signed_margins(st[:, :2], line_set, serve_box=serve_box,
+                                    footprint_radius_m=patch)
+    i = int(np.argmax(margins))
+    return float(margins[i]), lines[i], float(patch.max())

@@ -89,12 +89,16 @@ def call_bounce(xy: np.ndarray, cov_xy: np.ndarray, *, normal_speed_mps: float,
 
 
 def footprint_patches(xy_touch: np.ndarray, xy_lift: np.ndarray, normal_speed_mps: float, *,
-                      samples: int = 21, stiffness_scale: float = 1.0
+                      samples: int = 21, stiffness_scale: float = 1.0,
+                      delta_max_m: float | None = None
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The contact patches of a ball whose centre moves from ``xy_touch`` to ``xy_lift``
     while it is on the court: at the fraction ``s`` of the contact the compression of the
     linear-spring ball (see the module) is ``delta_max sin(pi s)``, the patch its chord,
     centred under the ball's centre, taken to move uniformly.
+
+    ``delta_max_m``, when given, is the deepest compression itself (instead of the one the
+    normal speed gives).
 
     Returns
     -------
@@ -105,7 +109,8 @@ def footprint_patches(xy_touch: np.ndarray, xy_lift: np.ndarray, normal_speed_mp
     """
     p = BallParams()
     k = BALL_STIFFNESS_N_PER_M * stiffness_scale
-    delta_max = min(abs(normal_speed_mps) * sqrt(p.mass / k), p.radius)
+    delta_max = min(abs(normal_speed_mps) * sqrt(p.mass / k), p.radius) \
+        if delta_max_m is None else float(delta_max_m)
     s = np.linspace(0.0, 1.0, samples)
     delta = delta_max * np.sin(np.pi * s)
     radii = np.sqrt(np.maximum(2.0 * p.radius * delta - delta * delta, 0.0))

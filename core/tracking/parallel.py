@@ -100,8 +100,9 @@ def _collect(queues, procs, notes: list[str], n_frames: int | None,
 def track_videos(rig: Rig, left: FrameSource, right: FrameSource, fps: float, *,
                  offset: float | None = None, n_frames: int | None = None,
                  line_set: str = "singles", serve_box: str | None = None,
-                 config: DetectorConfig | None = None, progress: Progress | None = None,
-                 cancelled: Cancelled | None = None) -> Track:
+                 config: DetectorConfig | None = None, method: str = "pixels",
+                 progress: Progress | None = None, cancelled: Cancelled | None = None
+                 ) -> Track:
     """:func:`~.pipeline.track_frames` on two videos (or frame folders), with each camera's
     reading and detection in its own process.
 
@@ -109,7 +110,7 @@ def track_videos(rig: Rig, left: FrameSource, right: FrameSource, fps: float, *,
     ``(frame slot, BGR frame)`` (a capture card's stream, frames already in memory).
     ``offset`` is as for :func:`~.pipeline.track_frames`: None (``--offset auto``) reads
     both cameras' candidates in full before pairing them; a given offset pairs them as they
-    come, so memory stays flat.
+    come, so memory stays flat. ``method`` is as for :func:`~.pipeline.track_detections`.
     """
     check_inputs(rig, fps, line_set)
     check_offset(offset)
@@ -133,12 +134,14 @@ def track_videos(rig: Rig, left: FrameSource, right: FrameSource, fps: float, *,
                 report(progress, 0.9 + 0.1 * value, text)
             return track_candidates(rig, found_l, found_r, fps, offset=None, sync=sync,
                                     n_frames=n_frames, line_set=line_set,
-                                    serve_box=serve_box, progress=later if progress else None,
+                                    serve_box=serve_box, method=method,
+                                    progress=later if progress else None,
                                     cancelled=cancelled)
         return track_candidates(rig, _frames_of(qs[0], procs[0], sync.notes),
                                 _frames_of(qs[1], procs[1], sync.notes), fps, offset=offset,
                                 sync=sync, n_frames=n_frames, line_set=line_set,
-                                serve_box=serve_box, progress=progress, cancelled=cancelled)
+                                serve_box=serve_box, method=method, progress=progress,
+                                cancelled=cancelled)
     finally:
         for p in procs:
             p.terminate()

@@ -67,11 +67,15 @@ class SyncEstimate:
     offset_3sigma_frames : float
         Three standard deviations of it (0 when given).
     method : {"estimated", "given"}
+    drift_per_1000_frames : float
+        How much the offset grows over 1000 frames when the cameras' clocks run at different
+        rates (0 when no drift was found); ``offset_frames`` is then the offset at frame 0.
     """
 
     offset_frames: float
     offset_3sigma_frames: float
     method: str
+    drift_per_1000_frames: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -267,8 +271,11 @@ def track_detections(rig: Rig, detected: Iterable[tuple[int, Any, Any]], fps: fl
             rig, points, singles, fps, offset_frames, line_set, serve_box)
         warnings += sync_warn
         if offset_frames is None and fitted is not None:
-            sync_est = SyncEstimate(pair_shift + fitted.offset_frames,
-                                    3.0 * fitted.offset_sigma_frames, "estimated")
+            drift = fitted.model.rate0
+            sync_est = SyncEstimate(
+                pair_shift + fitted.offset_frames
+                - drift * fitted.rate_ref_slot / 1000.0,      # the offset at frame 0
+                3.0 * fitted.offset_sigma_frames, "estimated", drift)
         elif offset_frames is None:
             warnings.append("the cameras' time offset could not be estimated (no flight "
                             "long enough); the track assumes whole frames as paired")
@@ -304,6 +311,10 @@ def _analyse_in_pixels(rig: Rig, points: list[TrackPoint], singles: list[SingleV
                               fb.cov_xy.copy(), float(np.linalg.norm(v_in) * 3.6),
                               float(np.linalg.norm(v_out) * 3.6), fb.xy_end.copy(),
                               float(fb.contact_time_s)))
+    if res.drift is not None:
+        warn.append(f"the cameras' clocks run at different rates: their offset drifts by "
+                    f"{res.drift[0]:+.3f} frames per 1000 frames; the track follows it, but "
+                    "genlock the cameras or trigger them together for reliable calls")
     return out, res.fit, warn
 
 

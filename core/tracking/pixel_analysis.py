@@ -27,6 +27,11 @@ WINDOW_S = 0.15
 """How much of a flight next to a bounce is fitted, s: the flight model (constant drag and
 spin) drifts from a real ball by millimetres over half a second, while the last tenth of a
 second before the bounce is what places it."""
+DRIFT_FRAMES = 0.05
+DRIFT_SIGMAS = 5.0
+"""An offset that drifts by more than ``DRIFT_FRAMES`` over the rally, and by more than
+``DRIFT_SIGMAS`` of its own sigma, is applied as a drift (centring errors that persist
+over frames make a small drift look more certain than it is)."""
 EDGE_FRAMES = 10
 """A one-camera centre up to this many frames beyond the track's first or last point still
 joins the first or last flight."""
@@ -53,9 +58,13 @@ class PixelBounce:
 
 @dataclass(frozen=True)
 class PixelAnalysis:
+    """The pixel fit of a rally: the fit, the bounces called, how many flights, and the
+    offset's drift applied ``(frames per 1000 frames, reference slot)`` or None."""
+
     fit: PixelFit | None
     bounces: tuple[PixelBounce, ...]
     flights: int
+    drift: tuple[float, float] | None = None
 
 
 def _windows(t: np.ndarray, segs: list[tuple[int, int]], events, window_s: float
@@ -172,6 +181,18 @@ def _prepare(rig: Rig, frames: np.ndarray, t: np.ndarray, xyz: np.ndarray, uv: n
     return specs, obs
 
 
+def _drift(whole: PixelFit, obs: Observations) -> tuple[float, float] | None:
+    """The offset's drift when the whole flights show one (:data:`DRIFT_SIGMAS`,
+    :data:`DRIFT_FRAMES`); ``(rate, reference slot)``, else None."""
+    if whole.rate is None:
+        return None
+    rate, sd = whole.rate
+    span = float(np.ptp(obs.slot))
+    if abs(rate) > DRIFT_SIGMAS * sd and abs(rate) * span / 1000.0 > DRIFT_FRAMES:
+        return rate, whole.rate_ref_slot
+    return None
+
+
 def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray,
                    singles: Sequence[SingleView], fps: float, *, offset_frames: float = 0.0,
                    estimate_offset: bool = False, line_set: str = "singles",
@@ -201,7 +222,7 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
     t = frames / fps
     events = find_events(t, xyz)
     covs = _pose_covs(rig)
-    prior = None
+    prior = drift = None
     try:
         if estimate_offset:
             # The offset from the whole flights first: the more of the ball's path, in more
@@ -212,16 +233,18 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
                                 np.inf)
             if prepared is not None:
                 whole = fit_rally(rig.cameras[:2], *prepared, fps, offset_frames=offset_frames,
-                                  fit_offset=True)
+                                  fit_offset=True, fit_rate=True, fit_bias=False)
                 offset_frames = whole.offset_frames
                 prior = (whole.offset_frames, max(whole.offset_sigma_frames, 1e-4))
+                drift = _drift(whole, prepared[1])
         prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                             window_s)
         if prepared is None:
             return PixelAnalysis(None, (), 0)
         specs = prepared[0]
         fit = fit_rally(rig.cameras[:2], *prepared, fps, offset_frames=offset_frames,
-                        fit_offset=estimate_offset, pose_covs=covs, offset_prior=prior)
+                        fit_offset=estimate_offset, pose_covs=covs, offset_prior=prior,
+                        drift=drift)
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise CourtsideError(f"the flights could not be fitted to the pixels: {exc}") from exc
     out = []
@@ -230,4 +253,4 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
         lc = call_skidding_bounce(fb.xy, fb.xy_end, fb.cov, normal_speed_mps=vn,
                                   line_set=line_set, serve_box=serve_box if not out else None)
         out.append(PixelBounce(fb, lc))
-    return PixelAnalysis(fit, tuple(out), len(specs))
+    return PixelAnalysis(fit, tuple(out), len(specs), drift)

@@ -64,6 +64,12 @@ DRAG_SCALE_SIGMA = 0.5
 CONTACT_GUARD_S = 1.0e-3
 """Observations this close to a bounce's contact are left out: their exposure may reach
 into it (1 ms is half of a long exposure)."""
+BIAS_SCALE = 1.0
+"""Prior sigma of a camera's centring bias over one flight, in units of its pixel noise: a
+ball crossing a line, or a codec's halved colour resolution, shifts its centres alike over
+the frames near a bounce by about as much as they scatter from frame to frame. The bias is
+fitted (it is confounded with the flight, so it mostly widens the covariance, as it
+should)."""
 OUTLIER_SIGMAS = 4.0
 MIN_PIXEL_SIGMA = 0.03
 """Floor of an estimated pixel noise, px (a perfect fit must not claim infinite precision)."""
@@ -168,6 +174,10 @@ class PixelFit:
     n_obs : ndarray of int, shape (2,)
         Observations used per camera.
     n_outliers : int
+    rate : (float, float) or None
+        The offset's fitted drift and its sigma, frames per 1000 frames (with ``fit_rate``).
+    rate_ref_slot : float
+        The frame slot at which the offset is ``offset_frames`` when it drifts.
     """
 
     theta: np.ndarray
@@ -180,6 +190,8 @@ class PixelFit:
     n_obs: np.ndarray
     n_outliers: int
     model: _RallyModel = field(repr=False)
+    rate: tuple[float, float] | None = None
+    rate_ref_slot: float = 0.0
 
     def positions(self, flight: int, t: np.ndarray) -> np.ndarray:
         """Fitted ball centres of one flight at times ``t`` (left clock), shape (M, 3)."""
@@ -192,15 +204,22 @@ class _RallyModel:
 
     def __init__(self, cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec],
                  obs: Observations, fps: float, offset0: float, fit_offset: bool,
-                 params: BallParams, t_ref: float) -> None:
+                 params: BallParams, t_ref: float, fit_rate: bool = False,
+                 fit_bias: bool = True) -> None:
         self.cameras, self.specs, self.obs = list(cameras), list(specs), obs
         self.fps, self.params, self.fit_offset = float(fps), params, bool(fit_offset)
         self.offset0 = float(offset0)
         self.t_ref = float(t_ref)  # times are kept relative to this (numerics)
         self.r = params.radius
         n = len(specs)
-        self.n_params = N_FLIGHT * n + (1 if fit_offset else 0)
+        self.fit_rate = bool(fit_rate and fit_offset)
         self.i_offset = N_FLIGHT * n if fit_offset else -1
+        self.i_rate = N_FLIGHT * n + 1 if self.fit_rate else -1
+        # each flight's centring bias per camera (u, v), after the offset and the rate
+        self.i_bias = N_FLIGHT * n + (1 if fit_offset else 0) + (1 if self.fit_rate else 0)
+        self.fit_bias = bool(fit_bias)
+        self.n_params = self.i_bias + (4 * n if self.fit_bias else 0)
+        self.bias_sigma = np.ones(2)
         self.bases = []
         self.t_nominal = np.zeros(n)   # anchor time of each flight (updated with theta)
         theta0 = []
@@ -232,6 +251,10 @@ class _RallyModel:
             self.bases.append(basis)
         if fit_offset:
             theta0.append([self.offset0])
+        if self.fit_rate:
+            theta0.append([0.0])
+        if self.fit_bias:
+            theta0.append(np.zeros(4 * n))
         self.theta0 = np.concatenate(theta0)
         # Each flight's parameter columns (its own, its incoming flight's, the offset).
         self.columns = []
@@ -241,6 +264,8 @@ class _RallyModel:
                 cols = list(range(N_FLIGHT * s.link, N_FLIGHT * (s.link + 1))) + cols
             if fit_offset:
                 cols.append(self.i_offset)
+            if self.fit_rate:
+                cols.append(self.i_rate)
             self.columns.append(np.array(cols))
         self.lower, self.upper = self._bounds()
         self.skid_sigma = np.array([self._skid_sigma(k) for k in range(n)])
@@ -251,6 +276,8 @@ class _RallyModel:
                               zip(obs.camera, obs.slot, obs.flight, strict=True)], int)
         self.rho = np.zeros((2, 2))   # (camera, axis) frame-to-frame error correlation
         self.offset_prior: tuple[float, float] | None = None
+        self.rate0 = 0.0                       # a drift applied, not fitted
+        self.rate_ref_slot = self.t_ref * self.fps
 
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo = np.full(self.n_params, -np.inf)
@@ -293,16 +320,22 @@ class _RallyModel:
 
     # --- evaluation --------------------------------------------------------------------------
     def obs_times(self, offsets: np.ndarray, sel: np.ndarray) -> np.ndarray:
-        """Times (relative to t_ref) of the observations ``sel`` for offsets (B,): (B, M)."""
+        """Times (relative to t_ref) of the observations ``sel`` for offsets and drift
+        rates (B, 2), :meth:`_offsets`: (B, M). The second camera's offset at its frame
+        slot ``j`` is ``offset + rate (j - rate_ref_slot) / 1000``."""
         cam = self.obs.camera[sel]
         slot = self.obs.slot[sel]
-        shift = np.where(cam[None] == 1, -offsets[:, None], 0.0)
+        drift = offsets[:, 1:2] * (slot[None] - self.rate_ref_slot) / 1000.0
+        shift = np.where(cam[None] == 1, -(offsets[:, :1] + drift), 0.0)
         return (slot[None] + shift) / self.fps - self.t_ref
 
     def _offsets(self, thetas: np.ndarray) -> np.ndarray:
-        if self.fit_offset:
-            return thetas[:, self.i_offset]
-        return np.full(thetas.shape[0], self.offset0)
+        """The offset (frames) and its drift rate (frames per 1000 frames) of each
+        parameter vector, (B, 2)."""
+        out = np.zeros((thetas.shape[0], 2))
+        out[:, 0] = thetas[:, self.i_offset] if self.fit_offset else self.offset0
+        out[:, 1] = thetas[:, self.i_rate] if self.fit_rate else self.rate0
+        return out
 
     def anchor(self, thetas: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                            np.ndarray, np.ndarray]:
@@ -360,10 +393,28 @@ class _RallyModel:
             X = st[:, m, :3].reshape(-1, 3)
             uv = pc.camera.project(X, pc.R_cam_world, pc.t_cam_world).reshape(
                 thetas.shape[0], -1, 2)
+            if self.fit_bias:
+                uv = uv + thetas[:, self.bias_index(k, c)][:, None, :]
             out[:, m] = (uv - self.obs.uv[sel][m][None]) / sigma_px[c]
         if whiten_time:
             out = self.decorrelate(out, sel)
         return out.reshape(thetas.shape[0], -1)
+
+    def bias_index(self, k: int, c: int) -> slice:
+        """The columns of flight ``k``'s centring bias in camera ``c`` (u, v)."""
+        j = self.i_bias + 4 * k + 2 * c
+        return slice(j, j + 2)
+
+    def bias_jacobian(self, k: int, sel: np.ndarray, sigma_px: np.ndarray) -> np.ndarray:
+        """d residuals / d bias of flight ``k`` (2 M, 4), exact: each camera's bias moves its
+        own centres by itself."""
+        cam = self.obs.camera[sel]
+        out = np.zeros((4, sel.size, 2))
+        for c in (0, 1):
+            m = cam == c
+            out[2 * c, m, 0] = 1.0 / sigma_px[c]
+            out[2 * c + 1, m, 1] = 1.0 / sigma_px[c]
+        return self.decorrelate(out, sel).reshape(4, -1).T
 
     def decorrelate(self, r: np.ndarray, sel: np.ndarray) -> np.ndarray:
         """Prais-Winsten whitening of residuals ``r`` (B, M, 2) of the observations ``sel``
@@ -396,6 +447,9 @@ class _RallyModel:
         if self.fit_offset and self.offset_prior is not None:
             mean, sd = self.offset_prior
             rows.append((thetas[:, self.i_offset] - mean) / sd)
+        for k in range(len(self.specs) if self.fit_bias else 0):
+            for c in (0, 1):
+                rows.extend((thetas[:, self.bias_index(k, c)] / self.bias_sigma[c]).T)
         return np.column_stack(rows)
 
 
@@ -425,6 +479,9 @@ def _solve(model: _RallyModel, theta0: np.ndarray, sigma_px: np.ndarray, keep: n
             r = model.flight_residuals(thetas, k, sels[k], sigma_px)
             block = np.zeros((r.shape[1], theta.size))
             block[:, cols] = ((r[1:] - r[0]) / h[:, None]).T
+            if model.fit_bias:
+                j = model.i_bias + 4 * k
+                block[:, j:j + 4] = model.bias_jacobian(k, sels[k], sigma_px)
             rows.append(block)
         h = _steps(theta)
         thetas = np.vstack([theta, theta + np.diag(h)])
@@ -483,7 +540,9 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
               fps: float, *, offset_frames: float = 0.0, fit_offset: bool = False,
               params: BallParams = DEFAULT_BALL, sigma_px: Sequence[float] = (0.5, 0.5),
               pose_covs: Sequence[np.ndarray | None] = (None, None),
-              offset_prior: tuple[float, float] | None = None) -> PixelFit:
+              offset_prior: tuple[float, float] | None = None, fit_rate: bool = False,
+              drift: tuple[float, float] | None = None, fit_bias: bool = True
+              ) -> PixelFit:
     """Fit the rally's flights to the ball centres in the pixels (see the module).
 
     Parameters
@@ -510,6 +569,15 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     offset_prior : (float, float), optional
         Mean and sigma of the offset from an earlier fit (of the whole flights), when the
         offset is fitted again here.
+    fit_rate : bool
+        With ``fit_offset``, also fit a drift of the offset over the rally (cameras whose
+        clocks run at different rates), :attr:`PixelFit.rate`.
+    drift : (float, float), optional
+        A drift to apply instead, frames per 1000 frames, and the frame slot where the
+        offset is ``offset_frames`` (the rate and :attr:`PixelFit.rate_ref_slot` of an
+        earlier fit).
+    fit_bias : bool
+        Fit each flight's centring bias per camera under its prior (:data:`BIAS_SCALE`).
 
     Returns
     -------
@@ -518,7 +586,10 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     if not specs:
         raise ValueError("no flight to fit")
     t_ref = float(np.median(obs.slot)) / fps
-    model = _RallyModel(cameras, specs, obs, fps, offset_frames, fit_offset, params, t_ref)
+    model = _RallyModel(cameras, specs, obs, fps, offset_frames, fit_offset, params, t_ref,
+                        fit_rate=fit_rate, fit_bias=fit_bias)
+    if drift is not None:
+        model.rate0, model.rate_ref_slot = float(drift[0]), float(drift[1])
     if offset_prior is not None:
         if not (np.isfinite(offset_prior[0]) and offset_prior[1] > 0):
             raise ValueError(f"an offset prior needs a finite mean and a positive sigma, "
@@ -529,6 +600,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     keep = model.in_flight(theta)
     n_out = 0
     for _ in range(4):
+        model.bias_sigma = BIAS_SCALE * sig
         theta, J = _solve(model, theta, sig, keep)
         res = _raw_residuals(model, theta)
         valid = model.in_flight(theta)
@@ -541,6 +613,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
         if settled:
             break
     model.rho = _lag_correlation(model, res, keep)
+    model.bias_sigma = BIAS_SCALE * sig
     theta, J = _solve(model, theta, sig, keep)
     res = _raw_residuals(model, theta)
     cov = np.linalg.pinv(J.T @ J)
@@ -552,9 +625,12 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     off_sd = float(np.sqrt(max(cov[model.i_offset, model.i_offset], 0.0))) if fit_offset \
         else 0.0
     n_obs = np.array([int(np.count_nonzero(keep & (obs.camera == c))) for c in (0, 1)])
-    fit = PixelFit(theta, cov, off, off_sd, sig, rms, (), n_obs, n_out, model)
+    rate = (float(theta[model.i_rate]), float(np.sqrt(max(cov[model.i_rate, model.i_rate],
+                                                          0.0)))) if model.fit_rate else None
+    fit = PixelFit(theta, cov, off, off_sd, sig, rms, (), n_obs, n_out, model, rate,
+                   model.rate_ref_slot)
     return PixelFit(theta, cov, off, off_sd, sig, rms, tuple(_bounces(fit)), n_obs, n_out,
-                    model)
+                    model, rate, model.rate_ref_slot)
 
 
 def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np.ndarray,
