@@ -332,6 +332,30 @@ def test_closeup_too_close_rule_and_the_called_line():
     assert not bounce_closeup(sure).too_close and bounce_closeup(close).too_close
 
 
+def test_closeup_of_a_skidding_ball_draws_every_patch_and_measures_the_nearest():
+    """A ball touching down 45 mm beyond the baseline and skidding 60 mm back towards the
+    court: the close-up shows the whole footprint, and its deciding patch is the one nearest
+    the line, whose edge the margin is measured to."""
+    from courtside.core.tracking.line_call import call_skidding_bounce
+
+    touch, lift = np.array([-11.93, 0.3]), np.array([-11.87, 0.3])
+    cov4 = np.diag([1e-6] * 4)
+    lc = call_skidding_bounce(touch, lift, cov4, normal_speed_mps=8.0)
+    b = BounceCall(0.1, touch, np.array([1e-3, 1e-3]), lc, cov4[:2, :2], 60.0, 40.0, lift,
+                   0.0045)
+    c = bounce_closeup(b)
+    assert c.trail_centres_m is not None and len(c.trail_centres_m) == len(c.trail_radii_m)
+    assert np.allclose(c.trail_centres_m[0], touch) and np.allclose(c.trail_centres_m[-1], lift)
+    assert c.trail_radii_m.max() == pytest.approx(lc.contact_radius_m, rel=1e-6)
+    # the deciding patch: its margin to the edge is the call's
+    assert (c.xy - c.edge_point_m) @ c.edge_normal + c.footprint_radius_m == \
+        pytest.approx(lc.margin_m, abs=1e-6)
+    assert c.xy[0] > touch[0]        # nearer the court than the first touch
+    still = bounce_closeup(BounceCall(0.1, touch, np.array([1e-3, 1e-3]), lc,
+                                      cov4[:2, :2], 60.0, 40.0))
+    assert still.trail_centres_m is None and np.allclose(still.xy, touch)
+
+
 def bounce_at(xy, *, serve_box=None, radius=0.02):
     cov = np.diag([4e-6, 1e-6])
     lc = call_bounce(np.asarray(xy, float), cov, normal_speed_mps=5.0, serve_box=serve_box,

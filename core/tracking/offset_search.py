@@ -97,24 +97,27 @@ def estimate_whole_offset(rig: Rig, left: Mapping[int, Sequence[Candidate]],
     a, b = rig.cameras[0], rig.cameras[1]
     F = fundamental_matrix(a.camera, b.camera, rig.R_right_left, rig.t_right_left)
     ml, mr = _moving(left), _moving(right)
-    # Undistort every moving candidate once.
-    ul = {s: a.camera.undistort_pixels(uv) for s, uv in ml.items()}
-    ur = {s: b.camera.undistort_pixels(uv) for s, uv in mr.items()}
     shifts = np.arange(-int(max_shift), int(max_shift) + 1)
     counts = np.zeros(shifts.size, int)
-    for k, n in enumerate(shifts):
-        pl, pr, owner = [], [], []
-        for s, uvl in ul.items():
-            uvr = ur.get(s + int(n))
-            if uvr is None:
-                continue
-            pl.append(np.repeat(uvl, len(uvr), axis=0))
-            pr.append(np.tile(uvr, (len(uvl), 1)))
-            owner.append(np.full(len(uvl) * len(uvr), s))
-        if not pl:
-            continue
-        d = symmetric_epipolar_distance(F, np.vstack(pl), np.vstack(pr))
-        counts[k] = np.unique(np.concatenate(owner)[d <= CONSISTENT_PX]).size
+    if ml and mr:
+        # every moving candidate once, undistorted, with its frame slot
+        sl = np.concatenate([np.full(len(uv), s) for s, uv in ml.items()])
+        ul = a.camera.undistort_pixels(np.vstack(list(ml.values())))
+        sr = np.concatenate([np.full(len(uv), s) for s, uv in mr.items()])
+        ur = b.camera.undistort_pixels(np.vstack(list(mr.values())))
+        order = np.argsort(sr, kind="stable")
+        sr, ur = sr[order], ur[order]
+        # all (left, right) pairs whose slots differ by at most max_shift, in one go
+        lo = np.searchsorted(sr, sl - max_shift, side="left")
+        hi = np.searchsorted(sr, sl + max_shift, side="right")
+        n = hi - lo
+        il = np.repeat(np.arange(sl.size), n)
+        ir = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(lo, n)
+        d = symmetric_epipolar_distance(F, ul[il], ur[ir])
+        ok = d <= CONSISTENT_PX
+        shift_of = sr[ir[ok]] - sl[il[ok]]
+        key = np.unique((shift_of + max_shift) * (int(sl.max()) + 1) + sl[il[ok]])
+        counts = np.bincount(key // (int(sl.max()) + 1), minlength=shifts.size)[:shifts.size]
     best = int(np.argmax(counts)) if counts.size else 0
     far = np.abs(shifts - shifts[best]) >= 2
     runner = int(counts[far].max()) if far.any() else 0

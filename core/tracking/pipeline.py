@@ -270,12 +270,11 @@ def track_detections(rig: Rig, detected: Iterable[tuple[int, Any, Any]], fps: fl
         bounces, fitted, sync_warn = _analyse_in_pixels(
             rig, points, singles, fps, offset_frames, line_set, serve_box)
         warnings += sync_warn
-        if offset_frames is None and fitted is not None:
-            drift = fitted.model.rate0
+        if offset_frames is None and fitted is not None and fitted.flights:
+            rate, ref = fitted.drift if fitted.drift is not None else (0.0, 0.0)
             sync_est = SyncEstimate(
-                pair_shift + fitted.offset_frames
-                - drift * fitted.rate_ref_slot / 1000.0,      # the offset at frame 0
-                3.0 * fitted.offset_sigma_frames, "estimated", drift)
+                pair_shift + fitted.offset_frames - rate * ref / 1000.0,  # at frame 0
+                3.0 * fitted.offset_sigma_frames, "estimated", rate)
         elif offset_frames is None:
             warnings.append("the cameras' time offset could not be estimated (no flight "
                             "long enough); the track assumes whole frames as paired")
@@ -315,7 +314,7 @@ def _analyse_in_pixels(rig: Rig, points: list[TrackPoint], singles: list[SingleV
         warn.append(f"the cameras' clocks run at different rates: their offset drifts by "
                     f"{res.drift[0]:+.3f} frames per 1000 frames; the track follows it, but "
                     "genlock the cameras or trigger them together for reliable calls")
-    return out, res.fit, warn
+    return out, res, warn
 
 
 def _batches(items: Iterable, size: int) -> Iterator[list]:

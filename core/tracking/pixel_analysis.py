@@ -10,7 +10,7 @@ they fall on (within :data:`SINGLE_GATE_PX` of its prediction).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from .trajectory_fit import fit_segments
 
 POINT_SIGMA_M = 0.01
 SINGLE_GATE_PX = 4.0
+OFFSET_FLIGHTS = 3
+"""Flights (the longest-seen groups) that the offset is estimated on: enough directions
+across the images, at a cost that does not grow with the rally."""
 WINDOW_S = 0.15
 """How much of a flight next to a bounce is fitted, s: the flight model (constant drag and
 spin) drifts from a real ball by millimetres over half a second, while the last tenth of a
@@ -58,13 +61,28 @@ class PixelBounce:
 
 @dataclass(frozen=True)
 class PixelAnalysis:
-    """The pixel fit of a rally: the fit, the bounces called, how many flights, and the
-    offset's drift applied ``(frames per 1000 frames, reference slot)`` or None."""
+    """The pixel fit of a rally.
 
-    fit: PixelFit | None
+    Attributes
+    ----------
+    fits : tuple of PixelFit
+        One per group of flights joined by bounces.
+    bounces : tuple of PixelBounce
+        Every bounce, called, in time order.
+    flights : int
+    drift : (float, float) or None
+        The offset's drift applied, frames per 1000 frames, and its reference slot.
+    offset_frames, offset_sigma_frames : float
+        The offset (beyond the pairing's whole frames) the flights were fitted with, from
+        the whole flights when estimated (sigma 0 when given).
+    """
+
+    fits: tuple[PixelFit, ...]
     bounces: tuple[PixelBounce, ...]
     flights: int
     drift: tuple[float, float] | None = None
+    offset_frames: float = 0.0
+    offset_sigma_frames: float = 0.0
 
 
 def _windows(t: np.ndarray, segs: list[tuple[int, int]], events, window_s: float
@@ -181,6 +199,48 @@ def _prepare(rig: Rig, frames: np.ndarray, t: np.ndarray, xyz: np.ndarray, uv: n
     return specs, obs
 
 
+def _groups(specs: Sequence[FlightSpec]) -> list[list[int]]:
+    """The flights joined by bounces (a flight and the one leaving its bounce), in order."""
+    group_of: list[int] = []
+    groups: list[list[int]] = []
+    for j, spec in enumerate(specs):
+        if spec.kind == "bounce" and 0 <= spec.link < j:
+            g = group_of[spec.link]
+            groups[g].append(j)
+        else:
+            g = len(groups)
+            groups.append([j])
+        group_of.append(g)
+    return groups
+
+
+def _largest_groups(specs: Sequence[FlightSpec], obs: Observations, n_flights: int
+                    ) -> list[int]:
+    """The flights of the groups with the most observations, at least ``n_flights`` of
+    them when there are."""
+    groups = _groups(specs)
+    count = np.bincount(obs.flight, minlength=len(specs))
+    ranked = sorted(groups, key=lambda g: -int(count[g].sum()))
+    chosen: list[int] = []
+    for g in ranked:
+        if len(chosen) >= n_flights:
+            break
+        chosen.extend(g)
+    return sorted(chosen)
+
+
+def _subset(specs: Sequence[FlightSpec], obs: Observations, flights: Sequence[int]
+            ) -> tuple[list[FlightSpec], Observations]:
+    """The flights ``flights`` (whole groups) and their observations, renumbered."""
+    new = {old: k for k, old in enumerate(flights)}
+    sub = [replace(specs[f], link=new[specs[f].link]) if specs[f].kind == "bounce"
+           else specs[f] for f in flights]
+    keep = np.isin(obs.flight, list(flights))
+    o = obs.subset(keep)
+    return sub, Observations(o.camera, o.slot, o.uv, np.array([new[int(f)] for f in o.flight],
+                                                              int))
+
+
 def _drift(whole: PixelFit, obs: Observations) -> tuple[float, float] | None:
     """The offset's drift when the whole flights show one (:data:`DRIFT_SIGMAS`,
     :data:`DRIFT_FRAMES`); ``(rate, reference slot)``, else None."""
@@ -223,6 +283,7 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
     events = find_events(t, xyz)
     covs = _pose_covs(rig)
     prior = drift = None
+    offset_sd = 0.0
     try:
         if estimate_offset:
             # The offset from the whole flights first: the more of the ball's path, in more
@@ -232,25 +293,31 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
             prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                                 np.inf)
             if prepared is not None:
-                whole = fit_rally(rig.cameras[:2], *prepared, fps, offset_frames=offset_frames,
-                                  fit_offset=True, fit_rate=True, fit_bias=False)
-                offset_frames = whole.offset_frames
+                some = _largest_groups(*prepared, OFFSET_FLIGHTS)
+                whole = fit_rally(rig.cameras[:2], *_subset(*prepared, some), fps,
+                                  offset_frames=offset_frames, fit_offset=True, fit_rate=True,
+                                  fit_bias=False)
+                offset_frames, offset_sd = whole.offset_frames, whole.offset_sigma_frames
                 prior = (whole.offset_frames, max(whole.offset_sigma_frames, 1e-4))
                 drift = _drift(whole, prepared[1])
         prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                             window_s)
         if prepared is None:
-            return PixelAnalysis(None, (), 0)
+            return PixelAnalysis((), (), 0, drift, offset_frames, offset_sd)
         specs = prepared[0]
-        fit = fit_rally(rig.cameras[:2], *prepared, fps, offset_frames=offset_frames,
-                        fit_offset=estimate_offset, pose_covs=covs, offset_prior=prior,
-                        drift=drift)
+        # Flights that share no bounce share nothing but the offset, whose estimate above
+        # each takes as its prior: they are fitted apart (the cost grows with the rally's
+        # length, not with its square).
+        fits = [fit_rally(rig.cameras[:2], *_subset(*prepared, group), fps,
+                          offset_frames=offset_frames, fit_offset=estimate_offset,
+                          pose_covs=covs, offset_prior=prior, drift=drift)
+                for group in _groups(specs)]
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise CourtsideError(f"the flights could not be fitted to the pixels: {exc}") from exc
     out = []
-    for fb in fit.bounces:
+    for fb in (fb for fit in fits for fb in fit.bounces):
         vn = abs(float(fb.v_in[2])) if np.isfinite(fb.v_in[2]) else abs(float(fb.v_out[2]))
         lc = call_skidding_bounce(fb.xy, fb.xy_end, fb.cov, normal_speed_mps=vn,
                                   line_set=line_set, serve_box=serve_box if not out else None)
         out.append(PixelBounce(fb, lc))
-    return PixelAnalysis(fit, tuple(out), len(specs), drift)
+    return PixelAnalysis(tuple(fits), tuple(out), len(specs), drift, offset_frames, offset_sd)

@@ -71,6 +71,9 @@ the frames near a bounce by about as much as they scatter from frame to frame. T
 fitted (it is confounded with the flight, so it mostly widens the covariance, as it
 should)."""
 OUTLIER_SIGMAS = 4.0
+MAX_ROUNDS = 2
+"""Fits before the last (each re-estimates the pixel noise and the outliers; the last adds
+the frame-to-frame correlation): the noise estimate settles within 10 % by the second."""
 MIN_PIXEL_SIGMA = 0.03
 """Floor of an estimated pixel noise, px (a perfect fit must not claim infinite precision)."""
 N_FLIGHT = 9  # parameters per flight
@@ -491,7 +494,7 @@ def _solve(model: _RallyModel, theta0: np.ndarray, sigma_px: np.ndarray, keep: n
 
     x0 = np.clip(theta0, model.lower + 1e-9, model.upper - 1e-9)
     sol = least_squares(fun, x0, jac=jac, method="trf", bounds=(model.lower, model.upper),
-                        x_scale="jac", xtol=1e-9, ftol=1e-9, max_nfev=40)
+                        x_scale="jac", xtol=1e-8, ftol=1e-8, max_nfev=30)
     return sol.x, jac(sol.x)
 
 
@@ -599,7 +602,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     theta = model.theta0
     keep = model.in_flight(theta)
     n_out = 0
-    for _ in range(4):
+    for _ in range(MAX_ROUNDS):
         model.bias_sigma = BIAS_SCALE * sig
         theta, J = _solve(model, theta, sig, keep)
         res = _raw_residuals(model, theta)

@@ -14,9 +14,10 @@ import numpy as np
 
 from .physics import DEFAULT_BALL, BallParams, acceleration
 
-RK4_STEP = 4.0e-3
-"""Largest RK4 step, s. Drag changes the velocity on a ~2 s scale, so the global position
-error of RK4 at this step is below a micrometre over a second of flight."""
+RK4_STEP = 8.0e-3
+"""Largest RK4 step, s. Drag changes the velocity on a ~2 s scale: over 0.8 s of a 50 m/s
+ball spinning at 600 rad/s, the positions stay within 0.3 micrometre of a 0.2 ms
+integration (4 ms: 0.01 micrometre, at twice the cost)."""
 
 
 def _rate(y: np.ndarray, w: np.ndarray, cd: np.ndarray, params: BallParams) -> np.ndarray:
