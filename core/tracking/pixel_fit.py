@@ -71,6 +71,11 @@ the frames near a bounce by about as much as they scatter from frame to frame. T
 fitted (it is confounded with the flight, so it mostly widens the covariance, as it
 should)."""
 OUTLIER_SIGMAS = 4.0
+START_GATE_PX = 20.0
+"""Observations this far from the starting flights are left out of the first fit: a centre
+given to the wrong flight (a hit found a frame or two off, another ball) would otherwise pull
+it far from the start. Half a frame of a 30 m/s ball seen from 10 m with a 2200 px lens is
+10 px, so a fractional offset not yet fitted stays well inside."""
 MAX_ROUNDS = 2
 """Fits before the last (each re-estimates the pixel noise and the outliers; the last adds
 the frame-to-frame correlation): the noise estimate settles within 10 % by the second."""
@@ -601,6 +606,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     sig = np.asarray(sigma_px, float).copy()
     theta = model.theta0
     keep = model.in_flight(theta)
+    keep &= np.hypot(*_raw_residuals(model, theta).T) <= START_GATE_PX
     n_out = 0
     for _ in range(MAX_ROUNDS):
         model.bias_sigma = BIAS_SCALE * sig

@@ -12,35 +12,66 @@ from __future__ import annotations
 
 import numpy as np
 
-from .physics import DEFAULT_BALL, BallParams, acceleration
+from .physics import DEFAULT_BALL, GRAVITY, BallParams
 
-RK4_STEP = 8.0e-3
+RK4_STEP = 16.0e-3
 """Largest RK4 step, s. Drag changes the velocity on a ~2 s scale: over 0.8 s of a 50 m/s
-ball spinning at 600 rad/s, the positions stay within 0.3 micrometre of a 0.2 ms
-integration (4 ms: 0.01 micrometre, at twice the cost)."""
+ball spinning at 600 rad/s, the positions read off the grid stay within 0.05 micrometre of
+an adaptive integration at 1e-12 tolerance (8 ms: 0.003, 32 ms: 0.9 micrometre). All rows
+of a batch share one grid, so a finite-difference Jacobian never sees the step change."""
 
 
-def _rate(y: np.ndarray, w: np.ndarray, cd: np.ndarray, params: BallParams) -> np.ndarray:
-    """d/dt of states ``y`` (B, 6), ``[position, velocity]``, with spins ``w`` (B, 3) and
-    drag scales ``cd`` (B,): the velocity and :func:`physics.acceleration`."""
-    v = y[:, 3:]
-    return np.concatenate([v, acceleration(v, w, params, drag_scale=cd)], axis=1)
+class _Rates:
+    """d/dt of states ``y`` (B, 6), ``[position, velocity]``, for fixed spins ``w`` (B, 3)
+    and drag scales ``cd`` (B,): the velocity and :func:`physics.acceleration`.
+
+    The same terms as :func:`physics.acceleration`, with everything that does not change
+    along the flight (the drag factor, the spin's cross-product matrix and its lift term)
+    worked out once: the integrator calls it four times a step over small batches, where
+    numpy's per-call overhead is the cost.
+    """
+
+    def __init__(self, w: np.ndarray, cd: np.ndarray, params: BallParams) -> None:
+        k = params.k_aero
+        w = np.asarray(w, float)
+        self.drag = (k * params.drag_cd * np.asarray(cd, float))[:, None]     # (B, 1)
+        self.lift = k * params.lift_scale * params.radius
+        self.spin_r2 = 2.0 * params.radius * np.sqrt(np.sum(w * w, axis=1))[:, None]
+        skew = np.zeros((w.shape[0], 3, 3))     # skew @ v = w x v
+        skew[:, 0, 1], skew[:, 0, 2] = -w[:, 2], w[:, 1]
+        skew[:, 1, 0], skew[:, 1, 2] = w[:, 2], -w[:, 0]
+        skew[:, 2, 0], skew[:, 2, 1] = -w[:, 1], w[:, 0]
+        self.skew = skew
+
+    def __call__(self, y: np.ndarray) -> np.ndarray:
+        out = np.empty_like(y)
+        v = y[:, 3:]
+        out[:, :3] = v
+        speed = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
+        lift = (self.lift * speed) / np.maximum(speed + self.spin_r2, 1e-12)
+        a = out[:, 3:]
+        np.multiply(np.matmul(self.skew, v[:, :, None])[:, :, 0], lift, out=a)
+        a -= (self.drag * speed) * v
+        a[:, 2] -= GRAVITY
+        return out
 
 
 def _rk4_grid(y0, w, cd, n, h, params):
     """RK4 from y0 (B, 6) over ``n`` steps of ``h`` (either sign): the states and their
     rates at the n + 1 nodes, each (B, n + 1, 6)."""
+    rate = _Rates(w, cd, params)
     ys = np.empty((y0.shape[0], n + 1, 6))
     rates = np.empty_like(ys)
     y = np.array(y0, dtype=float)
+    h2, h6 = 0.5 * h, h / 6.0
     for j in range(n):
-        k1 = _rate(y, w, cd, params)
-        k2 = _rate(y + 0.5 * h * k1, w, cd, params)
-        k3 = _rate(y + 0.5 * h * k2, w, cd, params)
-        k4 = _rate(y + h * k3, w, cd, params)
+        k1 = rate(y)
+        k2 = rate(y + h2 * k1)
+        k3 = rate(y + h2 * k2)
+        k4 = rate(y + h * k3)
         ys[:, j], rates[:, j] = y, k1
-        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    ys[:, n], rates[:, n] = y, _rate(y, w, cd, params)
+        y = y + h6 * (k1 + 2.0 * (k2 + k3) + k4)
+    ys[:, n], rates[:, n] = y, rate(y)
     return ys, rates
 
 
