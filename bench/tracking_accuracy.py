@@ -8,9 +8,13 @@ and grips), not by the model the tracker fits. Each is a serve or a groundstroke
 within 10 cm of a line of the near half, filmed at 340 fps by the two cameras of a random
 installation (:func:`courtside.core.synth.installation.random_installation`: corners,
 behind the baseline, beside a sideline; focal lengths 1200-2200 px, barrel distortion),
-each camera with its own exposure (0.5-2 ms). Half the rallies are genlocked, half have a
-random offset of -3 to 3 frames (whole frames plus a fraction); half are written as PNG
-folders (a quarter of those with a frame dropped by one camera), half as MJPG videos.
+each camera with its own exposure (0.5-2 ms; in a quarter of the rallies one camera's auto
+exposure halves or doubles it mid-rally). The net and the players stand in front of the
+ball where they are nearer a camera (the receiver beside the end of the flight hides it in
+one view in about half the rallies). Half the rallies are genlocked, half have a random
+offset of -3 to 3 frames (whole frames plus a fraction); half are written as PNG folders (a
+quarter of those with a frame dropped by one camera), a quarter as MJPG and a quarter as
+H.264 videos (x264 at 30 Mbit/s, through PyAV).
 
 Each rally is tracked four ways: with the **exact rig** and **end to end** (the
 installation's cameras calibrated from 20 rendered checkerboard views by ``courtside
@@ -109,20 +113,29 @@ def run(j: int, rallies: int) -> list[dict]:
             rally = truth_rally(np.random.default_rng(9000 + k), k)
             genlocked = k % 2 == 0
             offset = 0.0 if genlocked else float(rng.uniform(-3, 3))
-            codec = "png" if (k // 2) % 2 == 0 else "mjpg"
+            codec = "png" if (k // 2) % 2 == 0 else ("mjpg" if (k // 4) % 2 == 0 else "h264")
             drop = {names[1]: int(rng.integers(40, 120))} if codec == "png" and k % 4 == 0 \
                 else None
+            exposures = {n: float(rng.uniform(0.5e-3, 2e-3)) for n in names}
+            change = None
+            if k % 4 == 1:      # an auto exposure stepping mid-rally
+                cam = names[int(rng.integers(2))]
+                n_frames = int((rally.shot.t_end - rally.shot.t_start) * FPS)
+                change = {cam: (int(rng.integers(n_frames // 3, 2 * n_frames // 3)),
+                                exposures[cam] * float(rng.choice([0.5, 2.0])))}
             rend = RallyRenderer(exact, rally.shot, fps=FPS, seed=k,
-                                 offsets_frames={names[1]: offset},
-                                 exposures_s={n: float(rng.uniform(0.5e-3, 2e-3))
-                                              for n in names})
+                                 offsets_frames={names[1]: offset}, exposures_s=exposures,
+                                 exposure_changes=change, occlusion=True)
+            truth: list = []
             left, right, n = write_rally(rend.frames(), tmp / f"rally{r}", codec, FPS, names,
-                                         drop)
+                                         drop, truth)
+            hidden = [sum(tr.occluded[nm] and tr.visible[nm] for tr in truth) for nm in names]
             b0 = rally.shot.bounces[0]
             margin = true_margin(rally.shot, rally.serve_box)
             row = {"k": k, "inst": j, "line": rally.line, "speed": rally.speed,
                    "wind": float(np.linalg.norm(rally.wind_mps)), "offset": offset,
                    "codec": codec, "dropped": drop is not None, "frames": n,
+                   "exposure_change": change is not None, "hidden_frames": hidden,
                    "true_margin": margin, "skid_m": float(np.linalg.norm(b0.xy_end - b0.xy)),
                    "contact_s": b0.contact_time_s, "setup_s": setup_s, "ways": {}}
             for way in WAYS:
@@ -170,6 +183,29 @@ def _summary(rows: list[dict], way: str) -> dict:
                                               or [np.nan]))}
 
 
+GROUPS = (("PNG", lambda r: r["codec"] == "png"), ("MJPG", lambda r: r["codec"] == "mjpg"),
+          ("H.264", lambda r: r["codec"] == "h264"),
+          ("hidden in one view", lambda r: max(r["hidden_frames"]) > 0),
+          ("exposure change", lambda r: r["exposure_change"]),
+          ("not genlocked", lambda r: r["offset"] != 0))
+
+
+def _breakdown(rows: list[dict], way: str) -> list[str]:
+    out = []
+    for label, member in GROUPS:
+        ws = [r["ways"][way] for r in rows if member(r)]
+        err = [w["err_mm"] for w in ws if w.get("found")]
+        if ws:
+            e = np.array([w["e"] for w in ws if w.get("found")]).reshape(-1, 2)
+            sg = np.array([w["sigma"] for w in ws if w.get("found")]).reshape(-1, 2)
+            z = np.sqrt(np.mean((e / sg) ** 2, axis=0)) if len(e) else [np.nan, np.nan]
+            out.append(f"      {label:<20} {len(err):2d} of {len(ws):2d}: mean "
+                       f"{np.mean(err) if err else np.nan:5.2f} mm, max "
+                       f"{np.max(err) if err else np.nan:5.2f} mm; error/sigma RMS "
+                       f"{z[0]:.2f}, {z[1]:.2f}")
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--installations", type=int, default=10)
@@ -186,6 +222,11 @@ def main() -> int:
           f"({sum(r['line'] == 'service' for r in rows)} serves; "
           f"{sum(r['offset'] != 0 for r in rows)} not genlocked; "
           f"{sum(r['codec'] == 'mjpg' for r in rows)} MJPG, "
+          f"{sum(r['codec'] == 'h264' for r in rows)} H.264, "
+          f"{sum(r['exposure_change'] for r in rows)} with an exposure change, "
+          f"{sum(max(r['hidden_frames']) > 0 for r in rows)} hidden in one view for "
+          f"{min((max(r['hidden_frames']) for r in rows if max(r['hidden_frames'])), default=0)}"
+          f"-{max(max(r['hidden_frames']) for r in rows)} frames, "
           f"{sum(r['dropped'] for r in rows)} with a dropped frame), speeds "
           f"{min(r['speed'] for r in rows):.0f}-{max(r['speed'] for r in rows):.0f} m/s, "
           f"wind up to {max(r['wind'] for r in rows):.1f} m/s, skid "
@@ -203,6 +244,7 @@ def main() -> int:
               f"{s['margin_err_max_mm']:.2f} mm (true footprint)")
         print(f"    error/sigma RMS        x {s['z_rms'][0]:.2f}, y {s['z_rms'][1]:.2f}; "
               f"inside the 95% ellipse {100 * s['ellipse95']:.0f}%")
+        print("\n".join(_breakdown(rows, way)))
         print(f"    wrong calls            {s['wrong_decided']} of {s['decided']} where "
               f"|margin| > 10 mm; {s['wrong_confident']} wrong at confidence >= 0.99")
         if way.endswith("pixel fit"):

@@ -10,7 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from courtside.core.geometry.camera import CameraModel
 from courtside.core.geometry.rig import CameraRegistration, RegistrationReport, Rig
+from courtside.core.geometry.rotations import rotation_from_rvec
 from courtside.core.geometry.triangulate import triangulate
 from courtside.core.synth.ball_truth import simulate_true_shot
 from courtside.core.synth.lens import project_points
@@ -141,6 +143,57 @@ def test_the_registration_uncertainty_widens_the_bounce_covariance(shot):
     assert wide.bounces[0].call.sigma_m > plain.bounces[0].call.sigma_m
 
 
+def _compensating_response(pc, sigma_cx: float) -> np.ndarray:
+    """The pose's response to one sigma of ``cx``: the small turn of the camera about its
+    centre (about its y axis; over ``[r, t_cam_court]``, ``t`` turns too) that puts the
+    court's points back where a principal point moved by ``sigma_cx`` had moved them,
+    (6, 9)."""
+    X = np.array([[-8.0, 0.0, 0.0]])
+    cam = pc.camera
+    moved = CameraModel(cam.fx, cam.fy, cam.cx + sigma_cx, cam.cy, cam.skew, cam.dist,
+                        cam.image_size)
+    best = None
+    for a in (sigma_cx / cam.fx, -sigma_cx / cam.fx):
+        r = np.array([0.0, a, 0.0])
+        R = rotation_from_rvec(r) @ pc.R_cam_world
+        t = rotation_from_rvec(r) @ pc.t_cam_world
+        miss = np.abs(moved.project(X, R, t) -
+                      cam.project(X, pc.R_cam_world, pc.t_cam_world)).max()
+        if best is None or miss < best[0]:
+            best = (miss, np.r_[r, t - pc.t_cam_world])
+    assert best[0] < 0.05 * sigma_cx
+    S = np.zeros((6, 9))
+    S[:, 2] = best[1]
+    return S
+
+
+def test_an_intrinsics_error_is_propagated_with_the_pose_error_it_causes(shot):
+    # a principal point known to 0.5 px, and the turn of the camera the line fit makes to
+    # keep the court in place: taken alone the turn widens the bounce's covariance; taken
+    # with the principal point's error it mostly cancels
+    sig = np.zeros(9)
+    sig[2] = 0.5
+
+    def rig_with(response: bool) -> Rig:
+        regs = []
+        for pc in RIG.cameras:
+            S = _compensating_response(pc, sig[2])
+            regs.append(CameraRegistration(
+                pc.name, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.03, None, (),
+                tuple(tuple(float(v) for v in r) for r in S @ S.T),
+                tuple(tuple(float(v) for v in r) for r in S) if response else None,
+                tuple(float(v) for v in sig) if response else None))
+        return Rig(RIG.cameras, "court", registration=RegistrationReport("lines", tuple(regs)))
+
+    def sx(rig):
+        res, _ = _analyse(shot, 0.0, noise_px=0.05, seed=4, given=0.0, rig=rig)
+        return float(np.sqrt(res.bounces[0].fitted.cov_xy[0, 0]))
+
+    plain, alone, joint = sx(RIG), sx(rig_with(False)), sx(rig_with(True))
+    assert alone > 1.5 * plain
+    assert joint < plain + 0.25 * (alone - plain), (plain, alone, joint)
+
+
 def test_whole_frame_offset_from_the_candidates(shot):
     obs = _observe(shot, 7.3, noise_px=0.2)
     left, right = _candidates(obs)
@@ -249,3 +302,20 @@ def test_frames_seen_by_one_camera_still_constrain_the_flight(shot):
                                    right, FPS, offset=0.0)
     assert np.linalg.norm(points_only.bounces[0].xy - shot.bounces[0].xy) > \
         np.linalg.norm(b.xy - shot.bounces[0].xy)
+
+
+def test_a_bounce_hidden_from_one_camera_is_still_found_and_located(shot):
+    """The right camera loses the ball for 30 frames around the bounce (the receiver in
+    front of it): the track has no 3D point near the ground, yet the bounce is found in the
+    gap (down into it, up out of it), and the left camera's centres in it locate it."""
+    obs = _observe(shot, 0.0, noise_px=0.2)
+    left, right = _candidates(obs)
+    j_bounce = int(shot.bounces[0].t * FPS)
+    hidden = set(range(j_bounce - 15, j_bounce + 15))
+    right = [(j, [] if j in hidden else c) for j, c in right]
+    track = track_candidates(RIG, left, right, FPS, offset=0.0)
+    assert min(p.xyz[2] for p in track.points) > 0.15     # nothing seen near the ground
+    (b,) = track.bounces
+    assert np.linalg.norm(b.xy - shot.bounces[0].xy) < 0.01
+    err = (b.xy - shot.bounces[0].xy) / np.sqrt(np.diag(b.cov_xy))
+    assert np.all(np.abs(err) < 4.0), err

@@ -2,6 +2,7 @@
 test that replaced the fixed pixel limit."""
 
 import json
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -67,6 +68,44 @@ def test_a_registered_rig_reads_back_exactly(tmp_path):
     back = load_rig(tmp_path / "rig.json")
     assert back.registration == rig.registration
     assert back.registration.camera("b").pose_covariance()[4, 4] == pytest.approx(4e-6)
+
+
+def _with_response(rig: Rig) -> Rig:
+    S = np.zeros((6, 9))
+    S[1, 2], S[3, 0] = 3e-4, 1e-3
+    sig = (2.0, 2.0, 0.5, 0.5, 1e-3, 1e-3, 0.0, 0.0, 0.0)
+    regs = tuple(replace(c, pose_from_intrinsics=tuple(tuple(map(float, r)) for r in S),
+                         intrinsics_sigma=sig) for c in rig.registration.cameras)
+    return replace(rig, registration=replace(rig.registration, cameras=regs))
+
+
+def test_the_pose_response_to_the_intrinsics_reads_back_and_is_optional(tmp_path):
+    rig = _with_response(_registered_rig())
+    doc = rig_to_dict(rig)
+    assert set(doc["registration"]["intrinsics_response"]["a"]) == {"sigma", "pose_per_sigma"}
+    save_rig(tmp_path / "rig.json", rig)
+    back = load_rig(tmp_path / "rig.json").registration.camera("a")
+    S, sig = back.intrinsics_response()
+    assert S.shape == (6, 9) and S[1, 2] == 3e-4 and sig[2] == 0.5
+    assert "intrinsics_response" not in rig_to_dict(_registered_rig())["registration"]
+    # the session keeps it too, and a registration without one stays without
+    assert from_jsonable(to_jsonable(rig)).registration == rig.registration
+    plain = from_jsonable(to_jsonable(_registered_rig())).registration
+    assert plain.camera("a").intrinsics_response() is None
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda r: r["intrinsics_response"]["a"].__setitem__("sigma", [1.0] * 5), "sigma"),
+    (lambda r: r["intrinsics_response"]["a"]["sigma"].__setitem__(0, -1.0), "non-negative"),
+    (lambda r: r["intrinsics_response"].__setitem__("c", r["intrinsics_response"]["a"]),
+     "does not list"),
+])
+def test_a_damaged_pose_response_is_refused_by_name(tmp_path, change, message):
+    doc = rig_to_dict(_with_response(_registered_rig()))
+    change(doc["registration"])
+    (tmp_path / "bad.json").write_text(json.dumps(doc))
+    with pytest.raises(FormatError, match=message):
+        load_rig(tmp_path / "bad.json")
 
 
 def test_a_rig_file_without_registration_still_reads(tmp_path):

@@ -1,11 +1,12 @@
 """Rallies from the truth simulator (:mod:`courtside.core.synth.ball_truth`), for the tracking
 benchmarks: the ball flies and bounces by physics the tracker does not fit (no inverse crime),
 in a wind, and is filmed by cameras with their own offsets and exposures, written as image
-folders or MJPG videos the way cameras deliver them."""
+folders, MJPG or H.264 videos the way cameras deliver them."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import cv2
@@ -58,14 +59,51 @@ def true_margin(shot: TrueShot, serve_box: str | None) -> float:
     return true_footprint_margin(shot, serve_box=serve_box)[0]
 
 
+H264_BITRATE = 30_000_000
+"""Bit rate of the H.264 files, bit/s: a camera streaming 1280x720 at 340 fps over gigabit
+Ethernet (x264 at a constant quality would smooth the sensor noise away, and the ball's edges
+with it, at a tenth of this)."""
+
+
+class _H264Writer:
+    """An H.264 MP4 file (x264, 4:2:0, no B-frames, as cameras stream it, at
+    :data:`H264_BITRATE`) through PyAV, which ``cv2.VideoCapture`` reads back. OpenCV's own
+    writer has no H.264 encoder."""
+
+    def __init__(self, path: Path, fps: float, size: tuple[int, int]) -> None:
+        import av  # a dev dependency, for the benchmarks only
+
+        self.container = av.open(str(path), "w")
+        rate = Fraction(fps).limit_denominator(1000)
+        self.stream = self.container.add_stream("libx264", rate=rate)
+        self.stream.width, self.stream.height = size
+        self.stream.pix_fmt = "yuv420p"
+        self.stream.bit_rate = H264_BITRATE
+        self.stream.options = {"preset": "veryfast", "bf": "0",
+                               "maxrate": str(H264_BITRATE), "bufsize": str(H264_BITRATE // 10)}
+        self._frame = av.VideoFrame
+
+    def write(self, img: np.ndarray) -> None:
+        frame = self._frame.from_ndarray(np.ascontiguousarray(img), format="bgr24")
+        for packet in self.stream.encode(frame):
+            self.container.mux(packet)
+
+    def release(self) -> None:
+        for packet in self.stream.encode(None):
+            self.container.mux(packet)
+        self.container.close()
+
+
 def write_rally(frames, folder: Path, codec: str, fps: float, names: tuple[str, str],
-                drop: dict[str, int] | None = None) -> tuple[Path, Path, int]:
+                drop: dict[str, int] | None = None, truth: list | None = None
+                ) -> tuple[Path, Path, int]:
     """Write a rendered rally's frames per camera: ``"png"`` folders (``frame_00012.png``,
-    a frame a camera dropped simply missing) or ``"mjpg"`` AVI files; returns the two paths
-    and the number of frames."""
+    a frame a camera dropped simply missing), ``"mjpg"`` AVI or ``"h264"`` MP4 files;
+    returns the two paths and the number of frames. Each frame's truth is appended to
+    ``truth`` when given."""
     folder.mkdir(parents=True, exist_ok=True)
     drop = drop or {}
-    writers: dict[str, cv2.VideoWriter] = {}
+    writers: dict[str, cv2.VideoWriter | _H264Writer] = {}
     paths = {}
     n = 0
     for imgs, tr in frames:
@@ -84,8 +122,15 @@ def write_rally(frames, folder: Path, codec: str, fps: float, names: tuple[str, 
                         str(paths[name]), cv2.VideoWriter_fourcc(*"MJPG"), fps,
                         (img.shape[1], img.shape[0]))
                 writers[name].write(img)
+            elif codec == "h264":
+                if name not in writers:
+                    paths[name] = folder / f"{name}.mp4"
+                    writers[name] = _H264Writer(paths[name], fps, (img.shape[1], img.shape[0]))
+                writers[name].write(img)
             else:
-                raise ValueError(f"codec is 'png' or 'mjpg', got {codec!r}")
+                raise ValueError(f"codec is 'png', 'mjpg' or 'h264', got {codec!r}")
+        if truth is not None:
+            truth.append(tr)
         n += 1
     for w in writers.values():
         w.release()

@@ -98,7 +98,16 @@ class RegisteredCamera:
             self.name, tuple(float(v) for v in self.position_m),
             tuple(float(v) for v in self.position_3sigma_m), float(self.rotation_3sigma_deg),
             None if self.edge_rms_px is None else float(self.edge_rms_px), lines,
-            tuple(tuple(float(v) for v in row) for row in self.pose_cov))
+            tuple(tuple(float(v) for v in row) for row in self.pose_cov),
+            *_intrinsics_response(self.line_fit))
+
+
+def _intrinsics_response(fit: LineFit | None) -> tuple:
+    """``(pose_from_intrinsics, intrinsics_sigma)`` of a line fit for the report, or Nones."""
+    if fit is None or fit.pose_from_intrinsics is None or fit.intrinsics_sigma is None:
+        return None, None
+    return (tuple(tuple(float(v) for v in row) for row in fit.pose_from_intrinsics),
+            tuple(float(v) for v in fit.intrinsics_sigma))
 
 
 def _summarize(name: str, camera: CameraModel, R: np.ndarray, t: np.ndarray,

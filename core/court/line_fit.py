@@ -138,6 +138,15 @@ class LineFit:
         Covariance of the refined intrinsics, in the order of ``refined``.
     refined : tuple of str
         The intrinsics refined (``"cx", "cy", "k1", "k2"``), none by default.
+    pose_from_intrinsics : ndarray, shape (6, 9), or None
+        The pose's first-order response to one sigma of each intrinsic the fit held fixed
+        (``fx, fy, cx, cy, k1, k2, p1, p2, k3``; zero columns for the refined ones), when
+        their sigmas were given: its product with its transpose is the part of
+        :attr:`pose_cov` they contribute. The fit moves the pose to keep the court where the
+        lines are seen, so an error of the intrinsics and the pose error it causes largely
+        cancel on the court; whoever propagates both must move them together.
+    intrinsics_sigma : ndarray, shape (9,), or None
+        The sigmas :attr:`pose_from_intrinsics` is per (zero for the refined terms).
     """
 
     camera: CameraModel
@@ -150,6 +159,8 @@ class LineFit:
     edges: FittedEdges
     camera_cov: np.ndarray | None = None
     refined: tuple[str, ...] = ()
+    pose_from_intrinsics: np.ndarray | None = None
+    intrinsics_sigma: np.ndarray | None = None
 
     @property
     def position_m(self) -> np.ndarray:
@@ -327,9 +338,13 @@ def _finish(problem: LineProblem, p: np.ndarray, obs: Observations,
     samples = obs.samples
     _check_posed(problem, samples, inlier, cov)
     pose_cov = cov[:6, :6]
+    response = sigma_used = None
     if intrinsics_sigma is not None:
-        pose_cov = pose_cov + _intrinsics_part(problem, p, kept, J, cov,
-                                               np.asarray(intrinsics_sigma, float))
+        response = _intrinsics_part(problem, p, kept, J, cov,
+                                    np.asarray(intrinsics_sigma, float))
+        pose_cov = pose_cov + response @ response.T
+        sigma_used = np.where(np.any(response != 0, axis=0),
+                              np.asarray(intrinsics_sigma, float), 0.0)
     lines: dict[str, LineReport] = {}
     for i, g in enumerate(problem.geometry):
         on = (samples.line == i) & inlier
@@ -344,12 +359,13 @@ def _finish(problem: LineProblem, p: np.ndarray, obs: Observations,
     camera_cov = cov[6 + problem.L:, 6 + problem.L:] if problem.camera_terms else None
     return LineFit(cam, R, t, 0.5 * (pose_cov + pose_cov.T),
                    float(np.sqrt(np.mean(res[inlier] ** 2))), noise, lines, edges, camera_cov,
-                   tuple(INTRINSICS[k] for k in problem.camera_terms))
+                   tuple(INTRINSICS[k] for k in problem.camera_terms), response, sigma_used)
 
 
 def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: np.ndarray,
                      cov: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-    """The pose covariance that the intrinsics' uncertainty adds, shape (6, 6).
+    """The pose's response to one sigma of each fixed intrinsic, shape (6, 9) (zero
+    columns for the refined and the exact ones); the covariance it adds is ``S S^T``.
 
     The solution moves by ``dp = -(J^T J)^-1 J^T J_k dk`` for a change ``dk`` of the fixed
     intrinsics; ``J_k`` is found by central differences.
@@ -372,11 +388,11 @@ def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: 
             trial.camera0 = problem.camera0
             out.append(trial.residuals(p, obs))
         cols.append((out[0] - out[1]) / (2 * h))
-    if not cols:
-        return np.zeros((6, 6))
-    S = -cov @ (J.T @ np.column_stack(cols))                # (P, K)
-    Sk = S[:6] * sigma[free][None, :]
-    return Sk @ Sk.T
+    out = np.zeros((6, 9))
+    if cols:
+        S = -cov @ (J.T @ np.column_stack(cols))                # (P, K)
+        out[:, free] = S[:6] * sigma[free][None, :]
+    return out
 
 
 def _check_posed(problem: LineProblem, samples: EdgeSamples, inlier: np.ndarray,

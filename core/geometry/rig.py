@@ -143,6 +143,16 @@ class CameraRegistration:
         Covariance of the pose over ``[r (3), t_cam_court (3)]``: a small rotation ``r``
         (radians) applied on the left, ``R_cam_court = exp([r]x) @ R``, then the
         translation (metres).
+    pose_from_intrinsics : tuple of 6 tuples of 9 float, or None
+        The pose's first-order response (over the same ``[r, t]``) to one sigma of each of
+        the camera's intrinsics ``fx, fy, cx, cy, k1, k2, p1, p2, k3`` (its calibration's),
+        whose product with its transpose :attr:`pose_cov` includes: the line fit moves the
+        pose to keep the court where the lines are seen, so an intrinsics error and the pose
+        error it causes cancel on the court. None when not known (posed on clicks, fused
+        with a stereo calibration, a camera file without sigmas, or an older rig file).
+    intrinsics_sigma : tuple of 9 float, or None
+        The sigmas of the intrinsics :attr:`pose_from_intrinsics` is per (zero for terms
+        the line fit refined, whose uncertainty it does not carry).
     """
 
     name: str
@@ -152,10 +162,20 @@ class CameraRegistration:
     edge_rms_px: float | None
     lines: tuple[LineWidth, ...]
     pose_cov: tuple[tuple[float, ...], ...]
+    pose_from_intrinsics: tuple[tuple[float, ...], ...] | None = None
+    intrinsics_sigma: tuple[float, ...] | None = None
 
     def pose_covariance(self) -> np.ndarray:
         """:attr:`pose_cov` as an array, shape (6, 6)."""
         return np.array(self.pose_cov, dtype=float)
+
+    def intrinsics_response(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """:attr:`pose_from_intrinsics` (6, 9) and :attr:`intrinsics_sigma` (9,) as arrays,
+        or None."""
+        if self.pose_from_intrinsics is None or self.intrinsics_sigma is None:
+            return None
+        return (np.array(self.pose_from_intrinsics, dtype=float),
+                np.array(self.intrinsics_sigma, dtype=float))
 
 
 @dataclass(frozen=True)

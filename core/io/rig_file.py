@@ -104,9 +104,17 @@ def registration_to_dict(reg: RegistrationReport) -> dict:
                                 "width_3sigma_m": float(ln.width_3sigma_m)}
                       for ln in c.lines},
         }
-    return {"method": reg.method, "cameras": cameras,
-            "pose_cov": {c.name: np.asarray(c.pose_cov, dtype=float).tolist()
-                         for c in reg.cameras}}
+    out = {"method": reg.method, "cameras": cameras,
+           "pose_cov": {c.name: np.asarray(c.pose_cov, dtype=float).tolist()
+                        for c in reg.cameras}}
+    response = {c.name: {"sigma": _floats(c.intrinsics_sigma),
+                         "pose_per_sigma": np.asarray(c.pose_from_intrinsics,
+                                                      dtype=float).tolist()}
+                for c in reg.cameras
+                if c.pose_from_intrinsics is not None and c.intrinsics_sigma is not None}
+    if response:
+        out["intrinsics_response"] = response
+    return out
 
 
 def _registration_from_fields(f: Fields, names: set[str]) -> RegistrationReport:
@@ -114,6 +122,11 @@ def _registration_from_fields(f: Fields, names: set[str]) -> RegistrationReport:
     if method not in ("lines", "points"):
         f.fail("method", f'must be "lines" or "points", got {method!r}')
     cams_f, covs_f = f.sub("cameras"), f.sub("pose_cov")
+    resp_f = f.sub("intrinsics_response") if f.has("intrinsics_response") else None
+    for name in resp_f.data if resp_f is not None else ():
+        if name not in cams_f.data:
+            resp_f.fail(name, "is the response of a camera the registration does not list "
+                        "under \"cameras\"")
     for name in covs_f.data:
         if name not in cams_f.data:
             covs_f.fail(name, "is the covariance of a camera the registration does not list "
@@ -143,8 +156,24 @@ def _registration_from_fields(f: Fields, names: set[str]) -> RegistrationReport:
             tuple(float(v) for v in sigma3),
             c.number("rotation_3sigma_deg", minimum=0.0),
             c.number("edge_rms_px", minimum=0.0, optional=True, default=None),
-            tuple(lines), tuple(tuple(float(v) for v in row) for row in cov)))
+            tuple(lines), tuple(tuple(float(v) for v in row) for row in cov),
+            *_response(resp_f, name)))
     return RegistrationReport(method, tuple(cameras))
+
+
+def _response(f: Fields | None, name: str) -> tuple:
+    """A camera's ``intrinsics_response`` as ``(pose_per_sigma (6 x 9), sigma (9))``, or
+    Nones when absent."""
+    if f is None or not f.has(name):
+        return None, None
+    r = f.sub(name)
+    a, sig = r.array("pose_per_sigma", (6, 9)), r.array("sigma", (9,))
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(sig))):
+        r.fail("pose_per_sigma", "and sigma must hold finite numbers")
+    if (sig < 0).any():
+        r.fail("sigma", f"must be non-negative, got {sig.tolist()}")
+    return (tuple(tuple(float(v) for v in row) for row in a),
+            tuple(float(v) for v in sig))
 
 
 def _non_negative_triple(f: Fields, key: str) -> tuple[float, float, float]:

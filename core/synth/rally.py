@@ -26,6 +26,9 @@ COURT_BGR = np.array([140, 95, 55], float)      # blue hard court
 SURROUND_BGR = np.array([80, 120, 60], float)   # green surround
 LINE_BGR = np.array([235, 235, 235], float)
 NET_BGR = np.array([40, 40, 40], float)
+TAPE_BGR = np.array([230, 230, 230], float)
+TAPE_M = 0.05                                   # the white band along the top of the net
+PLAYER_BGR = (50, 60, 80)
 BALL_BGR = np.array([60, 225, 215], float)      # optic yellow
 
 
@@ -40,6 +43,33 @@ def courtside_rig(image_size=(1280, 720), focal_px: float = 1300.0) -> Rig:
         R, t = look_at(np.array([-19.0, 6.5 * side, 6.5]), np.array([-8.5, 0.0, 0.0]))
         cams.append(PosedCamera(name, cam, R, t))
     return Rig(tuple(cams), "court")
+
+
+def _net_layer(pc: PosedCamera, supersample: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """The net as seen by one camera, for drawing over a ball beyond it: coverage (h, w, 1)
+    and colour (h, w, 3), the mesh half covering, its top band of :data:`TAPE_M` white and
+    covering all."""
+    cam = pc.camera
+    w, h = cam.image_size
+    s = supersample
+    off = (np.arange(s) + 0.5) / s - 0.5
+    U, V = np.meshgrid((np.arange(w)[:, None] + off[None, :]).ravel(),
+                       (np.arange(h)[:, None] + off[None, :]).ravel())
+    d = cam.rays(np.column_stack([U.ravel(), V.ravel()])) @ pc.R_cam_world
+    o = pc.centre_world
+    ok = np.abs(d[:, 0]) > 1e-9
+    lam = np.where(ok, -o[0] / np.where(ok, d[:, 0], 1.0), -1.0)
+    pn = o[None, :] + lam[:, None] * d
+    top = NET_HEIGHT_CENTRE_M + (NET_HEIGHT_POSTS_M - NET_HEIGHT_CENTRE_M) * (
+        np.abs(pn[:, 1]) / NET_POST_Y_M) ** 2
+    on = (lam > 0) & (np.abs(pn[:, 1]) <= NET_POST_Y_M) & (pn[:, 2] >= 0) & (pn[:, 2] <= top)
+    tape = on & (pn[:, 2] >= top - TAPE_M)
+    alpha = np.where(tape, 1.0, np.where(on, 0.5, 0.0))
+    colour = np.where(tape[:, None], TAPE_BGR[None], NET_BGR[None]) * alpha[:, None]
+    alpha = alpha.reshape(h, s, w, s).mean(axis=(1, 3))
+    colour = colour.reshape(h, s, w, s, 3).mean(axis=(1, 3))
+    colour = colour / np.maximum(alpha, 1e-9)[..., None]
+    return alpha[..., None].astype(np.float32), colour.astype(np.float32)
 
 
 def _render_background(pc: PosedCamera, supersample: int = 1) -> np.ndarray:
@@ -90,6 +120,7 @@ class RallyFrameTruth:
     xyz: np.ndarray                  # ball centre at mid-exposure, court frame
     uv: dict[str, np.ndarray] = field(default_factory=dict)   # per camera, distorted px
     visible: dict[str, bool] = field(default_factory=dict)
+    occluded: dict[str, bool] = field(default_factory=dict)   # centre behind net or player
 
 
 class RallyRenderer:
@@ -110,21 +141,47 @@ class RallyRenderer:
         right camera; fractional for cameras that are not genlocked). 0 by default.
     exposures_s : mapping of str to float, optional
         Per camera shutter times overriding ``exposure_s``.
+    exposure_changes : mapping of str to (int, float), optional
+        Per camera, a frame from which its shutter time changes, and the new time (an auto
+        exposure stepping mid-rally): the motion blur changes with it and the sensor noise
+        by ``sqrt(old / new)`` (the gain that keeps the image as bright).
+    occlusion : bool
+        Draw what stands between a camera and the ball over it: the net (its mesh half
+        covering, its white top band of :data:`TAPE_M` all) over a ball on the far side of
+        it, and the players (the one walking the near baseline, and a receiver standing
+        beside the end of the flight) over a ball farther from the camera than they are.
+        The net's top band is then drawn in the background too. Off by default (the
+        players are then always behind the ball, and the band is not drawn).
     """
 
     def __init__(self, rig: Rig, shot: Shot, *, fps: float = 340.0, exposure_s: float = 1e-3,
                  blur_steps: int = 6, noise_std: float = 2.5, distractors: bool = True,
                  seed: int = 0, offsets_frames: Mapping[str, float] | None = None,
-                 exposures_s: Mapping[str, float] | None = None) -> None:
+                 exposures_s: Mapping[str, float] | None = None,
+                 exposure_changes: Mapping[str, tuple[int, float]] | None = None,
+                 occlusion: bool = False) -> None:
         self.rig, self.shot, self.fps = rig, shot, float(fps)
         self.exposure_s, self.blur_steps = exposure_s, blur_steps
         self.offsets_frames = {c.name: float((offsets_frames or {}).get(c.name, 0.0))
                                for c in rig.cameras}
         self.exposures_s = {c.name: float((exposures_s or {}).get(c.name, exposure_s))
                             for c in rig.cameras}
+        self.exposure_changes = {str(k): (int(f), float(e))
+                                 for k, (f, e) in (exposure_changes or {}).items()}
+        for name, (_, e) in self.exposure_changes.items():
+            if name not in self.exposures_s or not e > 0:
+                raise ValueError(f"an exposure change needs a camera of the rig and a "
+                                 f"positive shutter time, got {name!r}: {e}")
         self.noise_std, self.distractors = noise_std, distractors
+        self.occlusion = bool(occlusion)
         self.rng = np.random.default_rng(seed)
         self.background = {c.name: _render_background(c) for c in rig.cameras}
+        self._net = {c.name: _net_layer(c) for c in rig.cameras} if occlusion else {}
+        end = shot.positions(np.array([shot.t_end]))[0]
+        self._receiver = np.array([end[0], end[1] + 0.6, 0.9])  # a racket's reach beside
+        for name, (alpha, colour) in self._net.items():
+            band = (alpha[..., 0] > 0.5) & (colour[..., 0] > 128)
+            self.background[name][band] = colour[band]
         # Sensor noise from a bank of frames, cycled: drawing 1280x720x3 normals per frame
         # would cost more than the rest of the rendering.
         w, h = rig.cameras[0].camera.image_size
@@ -163,6 +220,14 @@ class RallyRenderer:
         roi = img[y0:y1 + 1, x0:x1 + 1]
         img[y0:y1 + 1, x0:x1 + 1] = (1 - a) * roi + a * colour[None, None, :]
 
+    def _exposure(self, name: str, i: int) -> tuple[float, float]:
+        """Shutter time and noise scale of camera ``name`` at frame ``i``."""
+        e = self.exposures_s[name]
+        change = self.exposure_changes.get(name)
+        if change is not None and i >= change[0]:
+            return change[1], float(np.sqrt(e / change[1]))
+        return e, 1.0
+
     def frames(self) -> Iterator[tuple[dict[str, np.ndarray], RallyFrameTruth]]:
         """Yield ``({camera: BGR uint8 frame}, truth)`` for every frame."""
         offsets = (np.arange(self.blur_steps) + 0.5) / self.blur_steps - 0.5
@@ -170,25 +235,57 @@ class RallyRenderer:
         for i in range(self.n_frames):
             t = self.shot.t_start + i / self.fps  # mid-exposure; frame i is at i / fps
             Xmid = self.shot.positions(np.array([t]))[0]
-            out, uvs, vis = {}, {}, {}
+            out, uvs, vis, occ = {}, {}, {}, {}
             for pc in self.rig.cameras:
                 tc = t - self.offsets_frames[pc.name] / self.fps   # this camera's instant
-                ts = np.clip(tc + offsets * self.exposures_s[pc.name], *span)
+                exposure, gain = self._exposure(pc.name, i)
+                ts = np.clip(tc + offsets * exposure, *span)
                 X = self.shot.positions(ts)
                 img = self.background[pc.name].copy()
+                front = None
                 if self.distractors:
-                    self._distract(img, pc, i)
+                    front = self._distract(img, pc, i, X.mean(axis=0))
                 uv, r = self._project(pc, X)
                 self._draw_disc(img, uv, r, BALL_BGR)
-                if self.noise_std > 0 and img.shape == self._noise[0].shape:
-                    img += self._noise[(i + len(out)) % len(self._noise)]
-                out[pc.name] = np.clip(img, 0, 255).astype(np.uint8)
                 uvm, _ = self._project(
                     pc, self.shot.positions(np.array([np.clip(tc, *span)])))
+                covered = False
+                if self.occlusion:
+                    covered = self._occlude(img, pc, X.mean(axis=0), uv, r, uvm[0], front)
+                if self.noise_std > 0 and img.shape == self._noise[0].shape:
+                    noise = self._noise[(i + len(out)) % len(self._noise)]
+                    img += noise if gain == 1.0 else gain * noise
+                out[pc.name] = np.clip(img, 0, 255).astype(np.uint8)
                 uvs[pc.name] = uvm[0]
                 w, h = pc.camera.image_size
                 vis[pc.name] = bool(0 <= uvm[0, 0] < w and 0 <= uvm[0, 1] < h)
-            yield out, RallyFrameTruth(i, t, Xmid, uvs, vis)
+                occ[pc.name] = covered
+            yield out, RallyFrameTruth(i, t, Xmid, uvs, vis, occ)
+
+    def _occlude(self, img: np.ndarray, pc: PosedCamera, X: np.ndarray, uv: np.ndarray,
+                 r: np.ndarray, centre: np.ndarray, front: np.ndarray | None) -> bool:
+        """Draw the net and the players nearer the camera than the ball ``X`` over the
+        ball's region; whether its centre is covered."""
+        h, w = img.shape[:2]
+        x0 = max(int(np.floor(np.min(uv[:, 0] - r) - 2)), 0)
+        x1 = min(int(np.ceil(np.max(uv[:, 0] + r) + 2)), w - 1)
+        y0 = max(int(np.floor(np.min(uv[:, 1] - r) - 2)), 0)
+        y1 = min(int(np.ceil(np.max(uv[:, 1] + r) + 2)), h - 1)
+        if x1 < x0 or y1 < y0 or not np.all(np.isfinite(uv)):
+            return False
+        cu, cv = int(np.clip(round(centre[0]), 0, w - 1)), int(np.clip(round(centre[1]), 0,
+                                                                       h - 1))
+        covered = False
+        roi = (slice(y0, y1 + 1), slice(x0, x1 + 1))
+        if np.sign(X[0]) != np.sign(pc.centre_world[0]):       # beyond the net
+            alpha, colour = self._net[pc.name]
+            img[roi] = (1 - alpha[roi]) * img[roi] + alpha[roi] * colour[roi]
+            covered = bool(alpha[cv, cu, 0] >= 0.75)
+        if front is not None:
+            m = front[roi] > 0
+            img[roi][m] = PLAYER_BGR
+            covered = covered or bool(front[cv, cu] > 0)
+        return covered
 
     def write(self, folder, *, progress=None) -> int:
         """Write the frames as image folders (``<folder>/<camera>/00000.png`` ...) and the
@@ -215,14 +312,30 @@ class RallyRenderer:
                          "v_in": [float(v) for v in b.v_in]} for b in self.shot.bounces]})
         return len(truth)
 
-    def _distract(self, img: np.ndarray, pc: PosedCamera, i: int) -> None:
+    def _distract(self, img: np.ndarray, pc: PosedCamera, i: int, ball: np.ndarray
+                  ) -> np.ndarray | None:
+        """Draw the distractors; with :attr:`occlusion`, the mask (h, w) of the players
+        nearer the camera than ``ball``, to draw over it (else None)."""
         # a player: a tall dark blob moving along the baseline
         y = -3.0 + 6.0 * ((i / max(self.n_frames, 1)) % 1.0)
-        body = np.array([[-13.0, y, 0.9]])
-        uv, r = self._project(pc, body)
-        cv2.ellipse(img, (int(uv[0, 0]), int(uv[0, 1])),
-                    (max(int(r[0] * 7), 3), max(int(r[0] * 26), 6)), 0, 0, 360,
-                    (50, 60, 80), -1, cv2.LINE_AA)
+        bodies = [np.array([-13.0, y, 0.9])]
+        if self.occlusion:
+            bodies.append(self._receiver)   # beside the end of the flight
+        front = None
+        depth_ball = float((pc.R_cam_world @ ball + pc.t_cam_world)[2])
+        for body in bodies:
+            uv, r = self._project(pc, body[None])
+            if not np.all(np.isfinite(uv)) or r[0] <= 0:
+                continue
+            axes = (max(int(r[0] * 7), 3), max(int(r[0] * 26), 6))
+            centre = (int(uv[0, 0]), int(uv[0, 1]))
+            depth = float((pc.R_cam_world @ body + pc.t_cam_world)[2])
+            if self.occlusion and depth < depth_ball:
+                if front is None:
+                    front = np.zeros(img.shape[:2], np.uint8)
+                cv2.ellipse(front, centre, axes, 0, 0, 360, 255, -1)
+            cv2.ellipse(img, centre, axes, 0, 0, 360, PLAYER_BGR, -1, cv2.LINE_AA)
         # a spare ball lying by the net post: ball-coloured, never moving
         uv, r = self._project(pc, np.array([[-0.5, NET_POST_Y_M + 0.4, BALL_RADIUS]]))
         self._draw_disc(img, uv, r, BALL_BGR)
+        return front

@@ -139,20 +139,26 @@ def _specs(events, fits) -> tuple[list[FlightSpec], list[int]]:
     return specs, seg_of
 
 
-def _pose_covs(rig: Rig) -> list[np.ndarray | None]:
-    """The registration's pose covariance of the first two cameras (None where unknown)."""
-    out: list[np.ndarray | None] = []
+def _pose_covs(rig: Rig) -> tuple[list[np.ndarray | None],
+                                  list[tuple[np.ndarray, np.ndarray] | None]]:
+    """The registration's pose covariance of the first two cameras, and the pose's
+    response to their intrinsics (None where unknown)."""
+    covs: list[np.ndarray | None] = []
+    responses: list[tuple[np.ndarray, np.ndarray] | None] = []
     for pc in rig.cameras[:2]:
-        cov = None
+        cov = resp = None
         if rig.registration is not None:
             try:
-                cov = rig.registration.camera(pc.name).pose_covariance()
+                reg = rig.registration.camera(pc.name)
             except KeyError:
-                cov = None
+                reg = None
+            if reg is not None:
+                cov, resp = reg.pose_covariance(), reg.intrinsics_response()
         if cov is not None and (cov.shape != (6, 6) or not np.all(np.isfinite(cov))):
-            cov = None
-        out.append(cov)
-    return out
+            cov = resp = None
+        covs.append(cov)
+        responses.append(resp)
+    return covs, responses
 
 
 def _prepare(rig: Rig, frames: np.ndarray, t: np.ndarray, xyz: np.ndarray, uv: np.ndarray,
@@ -180,19 +186,27 @@ def _prepare(rig: Rig, frames: np.ndarray, t: np.ndarray, xyz: np.ndarray, uv: n
         lo = frames[a] - (EDGE_FRAMES if k == 0 else 0.5)
         hi = frames[b - 1] + (EDGE_FRAMES if k == len(segs) - 1 else 0.5)
         spans.append((lo, hi))
+    # A bounce's two flights share the frames between them (a gap where a player hid the
+    # ball from one camera): a centre there joins whichever of them it fits.
+    for j, spec in enumerate(specs):
+        if spec.kind == "bounce" and 0 <= spec.link < j:
+            i = spec.link
+            spans[i], spans[j] = ((spans[i][0], max(spans[i][1], spans[j][0])),
+                                  (min(spans[j][0], spans[i][1]), spans[j][1]))
     for sv in singles:
         for j, (lo, hi) in enumerate(spans):
-            if lo <= sv.slot <= hi:
-                f = specs[j].start
-                ts = (sv.slot - (offset_frames if sv.camera == 1 else 0.0)) / fps
-                pc = rig.cameras[sv.camera]
-                pred = pc.camera.project(f.position(np.array([ts])), pc.R_cam_world,
-                                         pc.t_cam_world)[0]
-                if np.hypot(*(pred - sv.uv)) <= SINGLE_GATE_PX:
-                    cams.append(np.array([sv.camera]))
-                    slots.append(np.array([float(sv.slot)]))
-                    uvs.append(np.asarray(sv.uv, float)[None])
-                    flight.append(np.array([j]))
+            if not lo <= sv.slot <= hi:
+                continue
+            f = specs[j].start
+            ts = (sv.slot - (offset_frames if sv.camera == 1 else 0.0)) / fps
+            pc = rig.cameras[sv.camera]
+            pred = pc.camera.project(f.position(np.array([ts])), pc.R_cam_world,
+                                     pc.t_cam_world)[0]
+            if np.hypot(*(pred - sv.uv)) <= SINGLE_GATE_PX:
+                cams.append(np.array([sv.camera]))
+                slots.append(np.array([float(sv.slot)]))
+                uvs.append(np.asarray(sv.uv, float)[None])
+                flight.append(np.array([j]))
                 break
     obs = Observations(np.concatenate(cams).astype(int), np.concatenate(slots),
                        np.vstack(uvs), np.concatenate(flight).astype(int))
@@ -281,7 +295,7 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
     """
     t = frames / fps
     events = find_events(t, xyz)
-    covs = _pose_covs(rig)
+    covs, responses = _pose_covs(rig)
     prior = drift = None
     offset_sd = 0.0
     try:
@@ -310,7 +324,8 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
         # length, not with its square).
         fits = [fit_rally(rig.cameras[:2], *_subset(*prepared, group), fps,
                           offset_frames=offset_frames, fit_offset=estimate_offset,
-                          pose_covs=covs, offset_prior=prior, drift=drift)
+                          pose_covs=covs, intrinsics=responses, offset_prior=prior,
+                          drift=drift)
                 for group in _groups(specs)]
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise CourtsideError(f"the flights could not be fitted to the pixels: {exc}") from exc

@@ -548,6 +548,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
               fps: float, *, offset_frames: float = 0.0, fit_offset: bool = False,
               params: BallParams = DEFAULT_BALL, sigma_px: Sequence[float] = (0.5, 0.5),
               pose_covs: Sequence[np.ndarray | None] = (None, None),
+              intrinsics: Sequence[tuple[np.ndarray, np.ndarray] | None] = (None, None),
               offset_prior: tuple[float, float] | None = None, fit_rate: bool = False,
               drift: tuple[float, float] | None = None, fit_bias: bool = True
               ) -> PixelFit:
@@ -574,6 +575,10 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
         applied on the left and ``t_cam_court``, :class:`~..geometry.rig.CameraRegistration`),
         propagated into the covariance (:func:`rig_covariance`): one error of the rig
         shifts every observation of the rally alike.
+    intrinsics : pair of (ndarray (6, 9), ndarray (9,)) or None
+        Each camera's pose response to one sigma of its intrinsics and those sigmas
+        (:meth:`~..geometry.rig.CameraRegistration.intrinsics_response`): the intrinsics'
+        errors are then propagated with the pose errors they cause.
     offset_prior : (float, float), optional
         Mean and sigma of the offset from an earlier fit (of the whole flights), when the
         offset is fitted again here.
@@ -627,7 +632,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     res = _raw_residuals(model, theta)
     cov = np.linalg.pinv(J.T @ J)
     if any(c is not None for c in pose_covs):
-        cov = cov + rig_covariance(model, theta, J, cov, sig, keep, pose_covs)
+        cov = cov + rig_covariance(model, theta, J, cov, sig, keep, pose_covs, intrinsics)
     rms = np.array([float(np.sqrt(np.mean(res[keep & (obs.camera == c)] ** 2)))
                     if np.any(keep & (obs.camera == c)) else np.nan for c in (0, 1)])
     off = float(theta[model.i_offset]) if fit_offset else float(offset_frames)
@@ -644,15 +649,24 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
 
 def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np.ndarray,
                    sigma_px: np.ndarray, keep: np.ndarray,
-                   pose_covs: Sequence[np.ndarray | None]) -> np.ndarray:
-    """The share of the parameter covariance due to the cameras' pose errors.
+                   pose_covs: Sequence[np.ndarray | None],
+                   intrinsics: Sequence[tuple[np.ndarray, np.ndarray] | None] = (None, None)
+                   ) -> np.ndarray:
+    """The share of the parameter covariance due to the cameras' errors.
 
     The fit ``theta`` solves ``J^T r(theta, rho) = 0`` for the rig parameters ``rho``; to
     first order a rig error ``d rho`` moves it by ``-(J^T J)^-1 J^T J_rho d rho``, so the
     covariance it adds is ``A C_rho A^T`` with ``A = cov J^T J_rho``. ``J_rho`` (the
     whitened residuals' derivative in each camera's 6 pose parameters) is by central
     differences of the projections of the fitted flights, which do not move.
+
+    Where the registration gives the pose's response ``S`` (6, 9) to one sigma of each
+    intrinsic (``intrinsics``: ``(S, sigma)`` per camera), each intrinsic's error is
+    propagated together with the pose error it causes (the line fit turns the camera to
+    keep the court where its lines are seen, so the two largely cancel on the court), and
+    only the rest of the pose covariance, ``C - S S^T``, alone.
     """
+    from ..geometry.camera import CameraModel
     from ..geometry.rotations import rotation_from_rvec
 
     n_fl = len(model.specs)
@@ -661,34 +675,59 @@ def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np
     X = [model.states(theta[None], k, model.obs_times(offsets, sel)[0] + model.t_ref)[0, :, :3]
          for k, sel in enumerate(sels)]
     n_res = J.shape[0]
-    A_blocks, C_blocks = [], []
+    n_obs = sum(2 * s.size for s in sels)
+
+    def residuals(c: int, camera: CameraModel, d: np.ndarray) -> np.ndarray:
+        pc = model.cameras[c]
+        R = rotation_from_rvec(d[:3]) @ pc.R_cam_world
+        t = pc.t_cam_world + d[3:]
+        parts = []
+        for k, sel in enumerate(sels):
+            m = model.obs.camera[sel] == c
+            r = np.zeros((sel.size, 2))
+            if m.any():
+                r[m] = camera.project(X[k][m], R, t) / sigma_px[c]
+            parts.append(model.decorrelate(r[None], sel)[0].reshape(-1))
+        return np.concatenate(parts)
+
+    out = np.zeros_like(cov)
     for c, pc in enumerate(model.cameras[:2]):
         C = pose_covs[c] if c < len(pose_covs) else None
         if C is None:
             continue
+        C = np.asarray(C, float)
+        resp = intrinsics[c] if c < len(intrinsics) else None
+        if resp is not None:
+            S, sig = (np.asarray(v, float) for v in resp)
+            w, V = np.linalg.eigh(0.5 * (C - S @ S.T + (C - S @ S.T).T))
+            C = (V * np.clip(w, 0.0, None)) @ V.T
         Jr = np.zeros((n_res, 6))
         for j in range(6):
             h = 1e-6 if j < 3 else 1e-5
-            cols = []
-            for sign in (1.0, -1.0):
-                d = np.zeros(6)
-                d[j] = sign * h
-                R = rotation_from_rvec(d[:3]) @ pc.R_cam_world
-                t = pc.t_cam_world + d[3:]
-                parts = []
-                for k, sel in enumerate(sels):
-                    m = model.obs.camera[sel] == c
-                    r = np.zeros((sel.size, 2))
-                    if m.any():
-                        r[m] = pc.camera.project(X[k][m], R, t) / sigma_px[c]
-                    parts.append(model.decorrelate(r[None], sel)[0].reshape(-1))
-                cols.append(np.concatenate(parts))
-            Jr[:sum(2 * s.size for s in sels), j] = (cols[0] - cols[1]) / (2 * h)
-        A_blocks.append(cov @ J.T @ Jr)
-        C_blocks.append(np.asarray(C, float))
-    out = np.zeros_like(cov)
-    for A, C in zip(A_blocks, C_blocks, strict=True):
+            d = np.zeros(6)
+            d[j] = h
+            Jr[:n_obs, j] = (residuals(c, pc.camera, d) - residuals(c, pc.camera, -d)) / (2 * h)
+        A = cov @ J.T @ Jr
         out += A @ C @ A.T
+        if resp is None:
+            continue
+        cam = pc.camera
+        base = np.array([cam.fx, cam.fy, cam.cx, cam.cy, *cam.dist])
+        cols = []
+        for k in np.flatnonzero(sig > 0):
+            h = 1e-3     # of a sigma: the response is linear well beyond
+            col = []
+            for sgn in (1.0, -1.0):
+                v = base.copy()
+                v[k] += sgn * h * sig[k]
+                moved = CameraModel(v[0], v[1], v[2], v[3], cam.skew, v[4:], cam.image_size)
+                col.append(residuals(c, moved, sgn * h * S[:, k]))
+            jq = np.zeros(n_res)
+            jq[:n_obs] = (col[0] - col[1]) / (2 * h)
+            cols.append(jq)
+        if cols:
+            A = cov @ J.T @ np.column_stack(cols)
+            out += A @ A.T
     return out
 
 

@@ -1,7 +1,9 @@
 """Splitting a 3D ball track into flight segments between bounces and hits.
 
 A bounce is where the height reaches a minimum near the ground while the vertical velocity
-turns from down to up; a hit is where the velocity along the court reverses (the racket).
+turns from down to up, or, where the track has a gap (a player hid the bounce from one
+camera), where the ball went down into the gap and came up out of it and both sides reach
+the ground within it; a hit is where the velocity along the court reverses (the racket).
 Both are found on the raw points with a short smoothing window, then the segments between
 them are fitted with the flight model, and each bounce is placed where the incoming and the
 outgoing fits meet the ground (:func:`.bounce_location.bounce_point`).
@@ -15,6 +17,11 @@ import numpy as np
 
 BOUNCE_HEIGHT_M = 0.12   # ball centre below this at the minimum: a ground contact
 MIN_SEGMENT_POINTS = 6
+GAP_STEPS = 3.0
+"""A time step this many times the track's usual one is a gap (the ball hidden in a view, by
+a player or the net, or frames dropped)."""
+GRAVITY_MPS2 = 9.81
+BALL_RADIUS_M = 0.0335
 
 
 @dataclass(frozen=True)
@@ -56,6 +63,9 @@ def find_events(t: np.ndarray, xyz: np.ndarray) -> list[Event]:
                 and v[i - 2, 2] < 0 < v[i + 2, 2]:
             if not events or i - events[-1].index >= MIN_SEGMENT_POINTS:
                 events.append(Event("bounce", i))
+    for i in _gap_bounces(t, xyz):
+        if all(abs(i - e.index) >= MIN_SEGMENT_POINTS for e in events):
+            events.append(Event("bounce", i))
     vx = v[:, 0]
     for i in range(3, len(t) - 3):
         if np.sign(vx[i - 3]) != np.sign(vx[i + 3]) and abs(vx[i - 3]) > 2 and \
@@ -63,6 +73,32 @@ def find_events(t: np.ndarray, xyz: np.ndarray) -> list[Event]:
             if all(abs(i - e.index) >= MIN_SEGMENT_POINTS for e in events):
                 events.append(Event("hit", i))
     return sorted(events, key=lambda e: e.index)
+
+
+def _gap_bounces(t: np.ndarray, xyz: np.ndarray) -> list[int]:
+    """Indices of the first point after each gap the ball bounced in: it was going down at
+    the last points before and up at the first after, and a ballistic extrapolation of each
+    side reaches the ground within the gap (give or take two usual steps)."""
+    dt = np.diff(t)
+    if dt.size == 0:
+        return []
+    usual = float(np.median(dt))
+    out = []
+    for i in np.flatnonzero(dt > GAP_STEPS * usual):
+        a, b = i + 1 - MIN_SEGMENT_POINTS, i + 1 + MIN_SEGMENT_POINTS
+        if a < 0 or b > len(t):
+            continue
+        vz_in = (xyz[i, 2] - xyz[i - 2, 2]) / (t[i] - t[i - 2])
+        vz_out = (xyz[i + 3, 2] - xyz[i + 1, 2]) / (t[i + 3] - t[i + 1])
+        if not (vz_in < 0 < vz_out):
+            continue
+        z_in = max(xyz[i, 2] - BALL_RADIUS_M, 0.0)
+        z_out = max(xyz[i + 1, 2] - BALL_RADIUS_M, 0.0)
+        down = (vz_in + np.sqrt(vz_in ** 2 + 2 * GRAVITY_MPS2 * z_in)) / GRAVITY_MPS2
+        up = (-vz_out + np.sqrt(vz_out ** 2 + 2 * GRAVITY_MPS2 * z_out)) / GRAVITY_MPS2
+        if max(down, up) <= dt[i] + 2 * usual:
+            out.append(int(i + 1))
+    return out
 
 
 def split(t: np.ndarray, xyz: np.ndarray, events: list[Event], *, guard: int = 2
