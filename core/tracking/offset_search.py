@@ -30,6 +30,9 @@ MAX_SHIFT_FRAMES = 60
 than that and want a clap or a flash to align them first)."""
 MOVED_PX = 1.0
 """A candidate is moving when no candidate of the camera's neighbouring frames lies closer."""
+PAIR_BLOCK = 512
+"""Left candidates scored at a time (each against the right ones within the shifts): about
+60 000 pairs, a few MB."""
 
 
 @dataclass(frozen=True)
@@ -107,17 +110,21 @@ def estimate_whole_offset(rig: Rig, left: Mapping[int, Sequence[Candidate]],
         ur = b.camera.undistort_pixels(np.vstack(list(mr.values())))
         order = np.argsort(sr, kind="stable")
         sr, ur = sr[order], ur[order]
-        # all (left, right) pairs whose slots differ by at most max_shift, in one go
+        # all (left, right) pairs whose slots differ by at most max_shift, a block of left
+        # candidates at a time (the memory stays bounded however long the videos)
         lo = np.searchsorted(sr, sl - max_shift, side="left")
         hi = np.searchsorted(sr, sl + max_shift, side="right")
-        n = hi - lo
-        il = np.repeat(np.arange(sl.size), n)
-        ir = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(lo, n)
-        d = symmetric_epipolar_distance(F, ul[il], ur[ir])
-        ok = d <= CONSISTENT_PX
-        shift_of = sr[ir[ok]] - sl[il[ok]]
-        key = np.unique((shift_of + max_shift) * (int(sl.max()) + 1) + sl[il[ok]])
-        counts = np.bincount(key // (int(sl.max()) + 1), minlength=shifts.size)[:shifts.size]
+        width = int(sl.max()) + 1
+        keys = []
+        for start in range(0, sl.size, PAIR_BLOCK):
+            blk = np.arange(start, min(start + PAIR_BLOCK, sl.size))
+            n = hi[blk] - lo[blk]
+            il = np.repeat(blk, n)
+            ir = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(lo[blk], n)
+            ok = symmetric_epipolar_distance(F, ul[il], ur[ir]) <= CONSISTENT_PX
+            keys.append((sr[ir[ok]] - sl[il[ok]] + max_shift) * width + sl[il[ok]])
+        key = np.unique(np.concatenate(keys))
+        counts = np.bincount(key // width, minlength=shifts.size)[:shifts.size]
     best = int(np.argmax(counts)) if counts.size else 0
     far = np.abs(shifts - shifts[best]) >= 2
     runner = int(counts[far].max()) if far.any() else 0
