@@ -136,6 +136,32 @@ def registered(scene):
         points={c.name: clicked_points(images[c.name], rng, 4, 2.0) for c in inst.cameras})
 
 
+def test_the_pose_response_to_the_intrinsics_is_reported_only_for_a_line_fit_pose(scene):
+    """A camera refined on the lines with its intrinsics' sigmas reports how its pose moves
+    with them; once fused with a stereo calibration its pose is no longer the line fit's,
+    and it reports none."""
+    inst, images = scene
+    rng = np.random.default_rng(4)
+    sig = np.array([2.0, 2.0, 0.5, 0.5, 1e-3, 1e-3, 1e-4, 1e-4, 0.0])
+    kwargs = dict(images={c.name: images[c.name].image for c in inst.cameras},
+                  points={c.name: clicked_points(images[c.name], rng, 4, 2.0)
+                          for c in inst.cameras},
+                  intrinsics_sigma={c.name: sig for c in inst.cameras})
+    cams = [(c.name, c.camera) for c in inst.cameras]
+    alone = register_installation(cams, **kwargs).cameras[0].report()
+    S, used = alone.intrinsics_response()
+    assert S.shape == (6, 9) and np.any(S[:, 2] != 0) and used[2] == 0.5
+    # its share of the pose covariance is S S^T
+    assert np.all(np.linalg.eigvalsh(alone.pose_covariance() - S @ S.T) > -1e-15)
+    a, b = inst.cameras
+    posed = tuple(PosedCamera(c.name, c.camera, c.R_cam_court, c.t_cam_court) for c in (a, b))
+    stereo = Rig(posed, "court", StereoReport(0.1, 0.1, 10.0, 0.001, True,
+                                              relative_pose_cov=np.diag([1e-10] * 3 +
+                                                                        [1e-8] * 3)))
+    fused = register_installation(cams, stereo_rig=stereo, **kwargs).cameras[0].report()
+    assert fused.intrinsics_response() is None
+
+
 def test_a_stereo_prior_tightens_both_poses_and_a_bumped_pair_is_detected(scene, registered):
     inst, _ = scene
     a, b = inst.cameras

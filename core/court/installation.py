@@ -74,6 +74,9 @@ class RegisteredCamera:
     start : {"clicks", "found"}
         Where the fit started: the clicks, or the court found in the image.
     line_fit : LineFit or None
+    fused : bool
+        The pose was fused with a stereo calibration after the line fit (its covariance is
+        then no longer the line fit's, nor its response to the intrinsics).
     """
 
     name: str
@@ -89,6 +92,7 @@ class RegisteredCamera:
     click_residuals_px: dict[str, float]
     start: str
     line_fit: LineFit | None = None
+    fused: bool = False
 
     def report(self) -> CameraRegistration:
         """The camera's entry in the rig file's ``"registration"``."""
@@ -99,7 +103,7 @@ class RegisteredCamera:
             tuple(float(v) for v in self.position_3sigma_m), float(self.rotation_3sigma_deg),
             None if self.edge_rms_px is None else float(self.edge_rms_px), lines,
             tuple(tuple(float(v) for v in row) for row in self.pose_cov),
-            *_intrinsics_response(self.line_fit))
+            *_intrinsics_response(None if self.fused else self.line_fit))
 
 
 def _intrinsics_response(fit: LineFit | None) -> tuple:
@@ -361,7 +365,7 @@ def register_installation(cameras: Sequence[tuple[str, CameraModel]], *,
         done[0], done[1] = (_summarize(c.name, c.camera, R, t, cov,
                                        edge_rms_px=c.edge_rms_px, lines=c.lines,
                                        click_residuals_px=c.click_residuals_px,
-                                       start=c.start, line_fit=c.line_fit)
+                                       start=c.start, line_fit=c.line_fit, fused=True)
                             for c, (R, t, cov) in zip(done[:2], fused, strict=True))
         if cov is None and moved.sigmas > bump_sigmas:
             warnings.append(

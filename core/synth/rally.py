@@ -197,17 +197,19 @@ class RallyRenderer:
         return uv, r
 
     @staticmethod
-    def _draw_disc(img: np.ndarray, uv: np.ndarray, r: np.ndarray, colour: np.ndarray) -> None:
+    def _draw_disc(img: np.ndarray, uv: np.ndarray, r: np.ndarray, colour: np.ndarray
+                   ) -> tuple[tuple[slice, slice], np.ndarray] | None:
         """Composite a ball imaged at positions ``uv`` (K, 2) with radii ``r`` (K,) over the
         exposure: the coverage of each pixel is averaged over the K positions (motion
-        blur), each disc anti-aliased by 4x supersampling within the region it touches."""
+        blur), each disc anti-aliased by 4x supersampling within the region it touches.
+        Returns the region drawn and its coverage (h, w, 1), or None off the image."""
         h, w = img.shape[:2]
         x0 = int(np.floor(np.min(uv[:, 0] - r) - 2))
         x1 = int(np.ceil(np.max(uv[:, 0] + r) + 2))
         y0 = int(np.floor(np.min(uv[:, 1] - r) - 2))
         y1 = int(np.ceil(np.max(uv[:, 1] + r) + 2))
         if x1 < 0 or y1 < 0 or x0 >= w or y0 >= h or not np.all(np.isfinite(uv)):
-            return
+            return None
         x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w - 1), min(y1, h - 1)
         s = 4
         ys = y0 + (np.arange((y1 - y0 + 1) * s) + 0.5) / s - 0.5
@@ -219,6 +221,7 @@ class RallyRenderer:
         a = cover.reshape(y1 - y0 + 1, s, x1 - x0 + 1, s).mean(axis=(1, 3))[..., None]
         roi = img[y0:y1 + 1, x0:x1 + 1]
         img[y0:y1 + 1, x0:x1 + 1] = (1 - a) * roi + a * colour[None, None, :]
+        return (slice(y0, y1 + 1), slice(x0, x1 + 1)), a
 
     def _exposure(self, name: str, i: int) -> tuple[float, float]:
         """Shutter time and noise scale of camera ``name`` at frame ``i``."""
@@ -246,12 +249,12 @@ class RallyRenderer:
                 if self.distractors:
                     front = self._distract(img, pc, i, X.mean(axis=0))
                 uv, r = self._project(pc, X)
-                self._draw_disc(img, uv, r, BALL_BGR)
+                drawn = self._draw_disc(img, uv, r, BALL_BGR)
                 uvm, _ = self._project(
                     pc, self.shot.positions(np.array([np.clip(tc, *span)])))
                 covered = False
                 if self.occlusion:
-                    covered = self._occlude(img, pc, X.mean(axis=0), uv, r, uvm[0], front)
+                    covered = self._occlude(img, pc, X.mean(axis=0), drawn, uvm[0], front)
                 if self.noise_std > 0 and img.shape == self._noise[0].shape:
                     noise = self._noise[(i + len(out)) % len(self._noise)]
                     img += noise if gain == 1.0 else gain * noise
@@ -262,24 +265,23 @@ class RallyRenderer:
                 occ[pc.name] = covered
             yield out, RallyFrameTruth(i, t, Xmid, uvs, vis, occ)
 
-    def _occlude(self, img: np.ndarray, pc: PosedCamera, X: np.ndarray, uv: np.ndarray,
-                 r: np.ndarray, centre: np.ndarray, front: np.ndarray | None) -> bool:
+    def _occlude(self, img: np.ndarray, pc: PosedCamera, X: np.ndarray,
+                 drawn: tuple[tuple[slice, slice], np.ndarray] | None, centre: np.ndarray,
+                 front: np.ndarray | None) -> bool:
         """Draw the net and the players nearer the camera than the ball ``X`` over the
-        ball's region; whether its centre is covered."""
-        h, w = img.shape[:2]
-        x0 = max(int(np.floor(np.min(uv[:, 0] - r) - 2)), 0)
-        x1 = min(int(np.ceil(np.max(uv[:, 0] + r) + 2)), w - 1)
-        y0 = max(int(np.floor(np.min(uv[:, 1] - r) - 2)), 0)
-        y1 = min(int(np.ceil(np.max(uv[:, 1] + r) + 2)), h - 1)
-        if x1 < x0 or y1 < y0 or not np.all(np.isfinite(uv)):
+        ball ``drawn`` (its region and coverage, :meth:`_draw_disc`); whether its centre is
+        covered. The background already holds the net, so the net covers only the ball's
+        share of each pixel: ``(1 - a) bg + a ((1 - alpha) ball + alpha net)``."""
+        if drawn is None:
             return False
-        cu, cv = int(np.clip(round(centre[0]), 0, w - 1)), int(np.clip(round(centre[1]), 0,
-                                                                       h - 1))
+        roi, a = drawn
+        h, w = img.shape[:2]
+        cu = int(np.clip(round(centre[0]), 0, w - 1))
+        cv = int(np.clip(round(centre[1]), 0, h - 1))
         covered = False
-        roi = (slice(y0, y1 + 1), slice(x0, x1 + 1))
         if np.sign(X[0]) != np.sign(pc.centre_world[0]):       # beyond the net
             alpha, colour = self._net[pc.name]
-            img[roi] = (1 - alpha[roi]) * img[roi] + alpha[roi] * colour[roi]
+            img[roi] += a * alpha[roi] * (colour[roi] - BALL_BGR[None, None, :])
             covered = bool(alpha[cv, cu, 0] >= 0.75)
         if front is not None:
             m = front[roi] > 0

@@ -187,13 +187,14 @@ def _prepare(rig: Rig, frames: np.ndarray, t: np.ndarray, xyz: np.ndarray, uv: n
         hi = frames[b - 1] + (EDGE_FRAMES if k == len(segs) - 1 else 0.5)
         spans.append((lo, hi))
     # A bounce's two flights share the frames between them (a gap where a player hid the
-    # ball from one camera): a centre there joins whichever of them it fits.
+    # ball from one camera): a centre there joins the one it fits best.
     for j, spec in enumerate(specs):
         if spec.kind == "bounce" and 0 <= spec.link < j:
             i = spec.link
             spans[i], spans[j] = ((spans[i][0], max(spans[i][1], spans[j][0])),
                                   (min(spans[j][0], spans[i][1]), spans[j][1]))
     for sv in singles:
+        best, best_d = -1, SINGLE_GATE_PX
         for j, (lo, hi) in enumerate(spans):
             if not lo <= sv.slot <= hi:
                 continue
@@ -202,12 +203,14 @@ def _prepare(rig: Rig, frames: np.ndarray, t: np.ndarray, xyz: np.ndarray, uv: n
             pc = rig.cameras[sv.camera]
             pred = pc.camera.project(f.position(np.array([ts])), pc.R_cam_world,
                                      pc.t_cam_world)[0]
-            if np.hypot(*(pred - sv.uv)) <= SINGLE_GATE_PX:
-                cams.append(np.array([sv.camera]))
-                slots.append(np.array([float(sv.slot)]))
-                uvs.append(np.asarray(sv.uv, float)[None])
-                flight.append(np.array([j]))
-                break
+            d = float(np.hypot(*(pred - sv.uv)))
+            if d <= best_d:
+                best, best_d = j, d
+        if best >= 0:
+            cams.append(np.array([sv.camera]))
+            slots.append(np.array([float(sv.slot)]))
+            uvs.append(np.asarray(sv.uv, float)[None])
+            flight.append(np.array([best]))
     obs = Observations(np.concatenate(cams).astype(int), np.concatenate(slots),
                        np.vstack(uvs), np.concatenate(flight).astype(int))
     return specs, obs

@@ -85,7 +85,8 @@ def _gap_bounces(t: np.ndarray, xyz: np.ndarray) -> list[int]:
     usual = float(np.median(dt))
     out = []
     for i in np.flatnonzero(dt > GAP_STEPS * usual):
-        a, b = i + 1 - MIN_SEGMENT_POINTS, i + 1 + MIN_SEGMENT_POINTS
+        # enough points each side for a flight once split's guard has left two out
+        a, b = i + 1 - MIN_SEGMENT_POINTS - 2, i + 1 + MIN_SEGMENT_POINTS + 2
         if a < 0 or b > len(t):
             continue
         vz_in = (xyz[i, 2] - xyz[i - 2, 2]) / (t[i] - t[i - 2])

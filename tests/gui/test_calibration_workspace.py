@@ -282,7 +282,10 @@ def test_the_guidance_after_a_capture_runs_on_the_worker(qtbot, window, left_vie
     took = time.perf_counter() - t0
     timer.stop()
     during = [t for t in ticks if t0 <= t <= t0 + took]
-    assert returned < 0.25 * took, f"the capture waited {returned:.2f} s of {took:.2f} s"
+    # (a fast recalibration takes tens of ms: the capture's own work then counts for more
+    # than a quarter of it, and the worker still running above is what shows it was apart)
+    assert returned < max(0.25 * took, 0.05), \
+        f"the capture waited {returned:.2f} s of {took:.2f} s"
     # ... while the event loop keeps turning (a 10 ms timer: most of its ticks arrive)
     assert len(during) >= max(2, 0.3 * took / 0.010)
     assert np.diff([t0, *during]).max() < max(1.0, 0.3 * took)
