@@ -373,7 +373,7 @@ def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: 
     if sigma.shape != (9,):
         raise ValueError(f"intrinsics_sigma must have 9 terms, got shape {sigma.shape}")
     cam0 = problem.camera
-    base = np.array([cam0.fx, cam0.fy, cam0.cx, cam0.cy, *cam0.dist])
+    base = cam0.intrinsics_vector()
     free = [k for k in range(9) if sigma[k] > 0 and k not in problem.camera_terms]
     cols = []
     for k in free:
@@ -382,7 +382,7 @@ def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: 
         for sgn in (1.0, -1.0):
             v = base.copy()
             v[k] += sgn * h
-            cam = CameraModel(v[0], v[1], v[2], v[3], cam0.skew, v[4:], cam0.image_size)
+            cam = cam0.with_intrinsics(v)
             trial = LineProblem(cam, problem.R_ref, problem.geometry, problem.prior,
                                 problem.camera_terms, problem.camera_sigma)
             trial.camera0 = problem.camera0

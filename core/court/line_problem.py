@@ -51,11 +51,6 @@ class Observations:
     weight: np.ndarray
 
 
-def intrinsics_vector(camera: CameraModel) -> np.ndarray:
-    """``[fx, fy, cx, cy, k1, k2, p1, p2, k3]`` of a camera, shape (9,)."""
-    return np.array([camera.fx, camera.fy, camera.cx, camera.cy, *camera.dist], dtype=float)
-
-
 class LineProblem:
     """The parameter vector and the residuals of a line fit.
 
@@ -82,7 +77,7 @@ class LineProblem:
         self.geometry = geometry
         self.prior = np.asarray(width_prior, float)
         self.camera_terms = tuple(camera_terms)
-        self.camera0 = intrinsics_vector(camera)[list(self.camera_terms)]
+        self.camera0 = camera.intrinsics_vector()[list(self.camera_terms)]
         self.camera_sigma = None if camera_sigma is None else np.asarray(camera_sigma, float)
         self.L = len(geometry)
         self._axis_x = np.array([g.axis == "x" for g in geometry])
@@ -113,9 +108,9 @@ class LineProblem:
         R = rotation_from_rvec(p[:3]) @ self.R_ref
         cam = self.camera
         if self.camera_terms:
-            v = intrinsics_vector(cam)
+            v = cam.intrinsics_vector()
             v[list(self.camera_terms)] = p[6 + self.L:]
-            cam = CameraModel(v[0], v[1], v[2], v[3], cam.skew, v[4:], cam.image_size)
+            cam = cam.with_intrinsics(v)
         return cam, R, p[3:6], p[6:6 + self.L]
 
     def _across_unit(self, samples: EdgeSamples) -> np.ndarray:

@@ -93,6 +93,15 @@ class CameraModel:
     def with_dist(self, dist: np.ndarray) -> CameraModel:
         return CameraModel(self.fx, self.fy, self.cx, self.cy, self.skew, dist, self.image_size)
 
+    def intrinsics_vector(self) -> np.ndarray:
+        """``[fx, fy, cx, cy, k1, k2, p1, p2, k3]``, shape (9,)."""
+        return np.array([self.fx, self.fy, self.cx, self.cy, *self.dist], dtype=float)
+
+    def with_intrinsics(self, v: np.ndarray) -> CameraModel:
+        """This camera with the intrinsics ``v`` (:meth:`intrinsics_vector`'s order)."""
+        return CameraModel(v[0], v[1], v[2], v[3], self.skew, np.asarray(v[4:], float),
+                           self.image_size)
+
     # --- projection -------------------------------------------------------------------
     def project(
         self, points: np.ndarray, R_cam_world: np.ndarray | None = None,

@@ -712,7 +712,7 @@ def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np
         if resp is None:
             continue
         cam = pc.camera
-        base = np.array([cam.fx, cam.fy, cam.cx, cam.cy, *cam.dist])
+        base = cam.intrinsics_vector()
         cols = []
         for k in np.flatnonzero(sig > 0):
             h = 1e-3     # of a sigma: the response is linear well beyond
@@ -720,8 +720,7 @@ def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np
             for sgn in (1.0, -1.0):
                 v = base.copy()
                 v[k] += sgn * h * sig[k]
-                moved = CameraModel(v[0], v[1], v[2], v[3], cam.skew, v[4:], cam.image_size)
-                col.append(residuals(c, moved, sgn * h * S[:, k]))
+                col.append(residuals(c, cam.with_intrinsics(v), sgn * h * S[:, k]))
             jq = np.zeros(n_res)
             jq[:n_obs] = (col[0] - col[1]) / (2 * h)
             cols.append(jq)

@@ -15,13 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .physics import BALL_RADIUS, GRAVITY
+
 BOUNCE_HEIGHT_M = 0.12   # ball centre below this at the minimum: a ground contact
 MIN_SEGMENT_POINTS = 6
 GAP_STEPS = 3.0
 """A time step this many times the track's usual one is a gap (the ball hidden in a view, by
 a player or the net, or frames dropped)."""
-GRAVITY_MPS2 = 9.81
-BALL_RADIUS_M = 0.0335
 
 
 @dataclass(frozen=True)
@@ -93,10 +93,10 @@ def _gap_bounces(t: np.ndarray, xyz: np.ndarray) -> list[int]:
         vz_out = (xyz[i + 3, 2] - xyz[i + 1, 2]) / (t[i + 3] - t[i + 1])
         if not (vz_in < 0 < vz_out):
             continue
-        z_in = max(xyz[i, 2] - BALL_RADIUS_M, 0.0)
-        z_out = max(xyz[i + 1, 2] - BALL_RADIUS_M, 0.0)
-        down = (vz_in + np.sqrt(vz_in ** 2 + 2 * GRAVITY_MPS2 * z_in)) / GRAVITY_MPS2
-        up = (-vz_out + np.sqrt(vz_out ** 2 + 2 * GRAVITY_MPS2 * z_out)) / GRAVITY_MPS2
+        z_in = max(xyz[i, 2] - BALL_RADIUS, 0.0)
+        z_out = max(xyz[i + 1, 2] - BALL_RADIUS, 0.0)
+        down = (vz_in + np.sqrt(vz_in ** 2 + 2 * GRAVITY * z_in)) / GRAVITY
+        up = (-vz_out + np.sqrt(vz_out ** 2 + 2 * GRAVITY * z_out)) / GRAVITY
         if max(down, up) <= dt[i] + 2 * usual:
             out.append(int(i + 1))
     return out
