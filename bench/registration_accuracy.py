@@ -20,8 +20,10 @@ For each installation, as a technician would:
    - beside them, **clicks only** with every visible keypoint clicked at 0.5 px and at 1 px
      (no line fit), and the **exact rig**;
 3. a rally rendered with the true cameras (a groundstroke or a serve bouncing within 10 cm
-   of a line of the near half) is tracked with each rig (``core.tracking.pipeline.
-   track_frames``, what ``courtside track`` runs on frames in memory).
+   of a line of the near half, flown and bounced by the truth simulator
+   :mod:`courtside.core.synth.ball_truth`, not by the physics the tracker fits) is tracked
+   with each rig (``core.tracking.pipeline.track_frames``, what ``courtside track`` runs on
+   frames in memory).
 
 Reported per mode: the camera rotation and position errors, the bounce-point error against
 the truth, the calls right where the true |margin| exceeds 10 mm, the pose-error
@@ -51,10 +53,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from support.common import Bench
 from support.installations import CAL_POSES, CAL_VIEWS, quiet
-from support.rallies import aimed_shot
+from support.truth_rallies import true_margin, truth_rally
 
 from courtside.core.court.installation import register_camera, register_installation
-from courtside.core.court.model import signed_margin
 from courtside.core.errors import CourtsideError
 from courtside.core.geometry.rig import PosedCamera, Rig
 from courtside.core.geometry.rotations import log_rotation, rotation_angle
@@ -70,25 +71,11 @@ from courtside.core.synth.installation import (
     write_calibration_views,
 )
 from courtside.core.synth.rally import RallyRenderer
-from courtside.core.tracking.line_call import contact_radius
-from courtside.core.tracking.physics import simulate_shot
 from courtside.core.tracking.pipeline import track_frames
 
 MODES = ("lines, 4 clicks", "lines, no clicks", "clicks only, 0.5 px", "clicks only, 1 px",
          "exact rig")
 LINE_MODES = MODES[:2]
-
-
-def _shot(rng: np.random.Generator, k: int):
-    """A shot bouncing within 10 cm of a line of the near half, ending 0.2 s after the
-    bounce, and its serve box."""
-    shot, _, line, _, _ = aimed_shot(rng, k, serve_speed=(40, 55), stroke_speed=(20, 35),
-                                     spin=(80, 250))
-    b = shot.bounces[0]
-    shot = simulate_shot(shot.positions(np.array([shot.t_start]))[0],
-                         shot.velocities(np.array([shot.t_start]))[0], shot.spins[0],
-                         b.t + 0.2, n_bounces_max=1)
-    return shot, ("near_left" if line == "service" else None)
 
 
 def _pose_errors(rig: Rig, inst) -> dict:
@@ -105,15 +92,14 @@ def _pose_errors(rig: Rig, inst) -> dict:
     return {"rot_deg": rot, "pos_mm": pos, "mahalanobis": maha}
 
 
-def _track(rig: Rig, true: Rig, shot, box, seed: int) -> dict:
-    rend = RallyRenderer(true, shot, fps=340, seed=seed)
+def _track(rig: Rig, true: Rig, rally, seed: int) -> dict:
+    rend = RallyRenderer(true, rally.shot, fps=340, seed=seed)
     a, b = (c.name for c in true.cameras)
     left, right = itertools.tee(rend.frames())
     track = track_frames(rig, ((t.frame, f[a]) for f, t in left),
-                         ((t.frame, f[b]) for f, t in right), 340.0, serve_box=box)
-    bounce = shot.bounces[0]
-    r = contact_radius(abs(bounce.v_in[2]))
-    margin, _ = signed_margin(bounce.xy, "singles", serve_box=box, footprint_radius_m=r)
+                         ((t.frame, f[b]) for f, t in right), 340.0, serve_box=rally.serve_box)
+    bounce = rally.shot.bounces[0]
+    margin = true_margin(rally.shot, rally.serve_box)
     near = [bb for bb in track.bounces if abs(bb.t - bounce.t) < 0.05]
     if not near:
         return {"bounce_mm": float("nan"), "call": None, "true_margin": margin}
@@ -165,7 +151,7 @@ def run(k: int) -> dict:
             MODES[2]: cam_args + ["--points", str(tmp / "c05.json"), "--point-sigma-px", "0.5"],
             MODES[3]: cam_args + ["--points", str(tmp / "c10.json"), "--point-sigma-px", "1"],
         }
-        shot, box = _shot(rng, k)
+        rally = truth_rally(np.random.default_rng(7000 + k), k)
         for mode, args in runs.items():
             t0 = time.perf_counter()
             code, err = quiet(["register-court", *args, "--out", str(tmp / "rig.json")])
@@ -174,10 +160,10 @@ def run(k: int) -> dict:
                 out["modes"][mode] = {"error": err, "seconds": seconds}
                 continue
             rig = load_rig(tmp / "rig.json")
-            out["modes"][mode] = {**_pose_errors(rig, inst), **_track(rig, true, shot, box, k),
+            out["modes"][mode] = {**_pose_errors(rig, inst), **_track(rig, true, rally, k),
                                   "seconds": seconds}
         out["modes"][MODES[4]] = {"rot_deg": [0.0, 0.0], "pos_mm": [0.0, 0.0],
-                                  "mahalanobis": [], **_track(true, true, shot, box, k)}
+                                  "mahalanobis": [], **_track(true, true, rally, k)}
         # the registration's own share: the same clicks and images with the true intrinsics
         exact_k = register_installation([(c.name, c.camera) for c in inst.cameras],
                                         images={n: r.image for n, r in images.items()},
