@@ -119,14 +119,18 @@ def test_memory_is_constant_over_frames():
     frames = [f for f, _, _ in iter_ball_frames(40, image_size=SIZE, seed=5)]
 
     def held_bytes():
-        return sum(v.nbytes for v in vars(det).values() if isinstance(v, np.ndarray))
+        arrays = [v for v in vars(det).values() if isinstance(v, np.ndarray)]
+        arrays += [img for _, img, _ in det._history] + det._spare
+        return sum(a.nbytes for a in arrays)
 
-    det.detect(frames[0], 0)
-    after_one = held_bytes()
-    for i, f in enumerate(frames[1:], start=1):
+    for i, f in enumerate(frames[:10]):
         det.detect(f, i)
-    assert held_bytes() == after_one
-    assert after_one <= 320 * 180 * 3 * 4 + 64   # one downscaled float background
+    after_ten = held_bytes()
+    for i, f in enumerate(frames[10:], start=10):
+        det.detect(f, i)
+    assert held_bytes() == after_ten
+    # one downscaled float background and the six full frames of the temporal background
+    assert after_ten <= 320 * 180 * 3 * 4 + 6 * 1280 * 720 * 3 + 64
 
 
 def test_backwards_seek_restarts_the_background():

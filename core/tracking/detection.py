@@ -12,10 +12,13 @@ Two stages keep it fast enough for 1280x720 frames at 340 fps on one core:
 2. **Colour and shape**, at full resolution but only inside those regions: an HSV gate for
    optic yellow, connected components gated by size, circularity ``4 pi A / P^2`` (relaxed
    for motion-blurred streaks, whose minor axis must fit the radius range instead) and the
-   fraction of the blob that moved. The sub-pixel centre is the centroid weighted by
-   "yellowness" ``min(R, G) - B`` above the local background, over the blob grown by two
-   pixels: partially covered edge pixels weigh in proportion to their coverage, so the
-   centroid is unbiased, and for a streak it is the mid-exposure position.
+   fraction of the blob that moved. The sub-pixel centre is the centroid weighted by each
+   pixel's coverage by the ball, over the blob grown by two pixels: partially covered edge
+   pixels weigh in proportion to their coverage, so the centroid is unbiased, and for a
+   streak it is the mid-exposure position. The coverage is read against the same pixels a
+   few frames earlier, when the ball was elsewhere (:func:`_temporal_centroid`); where no
+   such frame is at hand, against the colours of a ring round the blob
+   (:func:`_coverage_centroid`).
 
 Several candidates per frame are kept, best first; choosing among them is the job of the
 stereo association and the trajectory fit. Pixel (0, 0) is the centre of the top-left
@@ -25,6 +28,7 @@ pixel (OpenCV); coordinates are distorted full-resolution pixels.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import cv2
@@ -35,6 +39,9 @@ from ..errors import CourtsideError, ImageError
 _KERNEL3 = np.ones((3, 3), np.uint8)
 _GROW = 2   # pixels by which a blob is grown for the weighted centroid
 _RING = 4   # and the ring beyond that which shows the background round it
+_HISTORY = 6   # frames kept for the temporal background (the last one 6 frames back)
+_MIN_GAP = 2   # the background frame is at least this many frames before
+_RING_RMS_MAX = 6.0   # grey levels: a background frame whose ring differs more is not used
 
 
 class FrameError(ImageError):
@@ -149,9 +156,11 @@ class Candidate:
 class BallDetector:
     """Streaming tennis-ball detector for one camera; memory stays constant.
 
-    It holds one downscaled background image (and scratch buffers of that size), nothing
-    per frame. The first frame after construction, :meth:`reset` or a backwards jump of
-    ``frame_index`` only initializes the background and yields no candidates.
+    It holds one downscaled background image (and scratch buffers of that size) and copies
+    of the last six frames at full resolution with their candidates, for the temporal
+    background of the sub-pixel centre, in buffers it reuses. The first frame after
+    construction, :meth:`reset` or a backwards jump of ``frame_index`` only initializes the
+    background and yields no candidates.
 
     Parameters
     ----------
@@ -174,6 +183,10 @@ class BallDetector:
         self._halvings = f.bit_length() - 1 if f & (f - 1) == 0 else -1
         self._background: np.ndarray | None = None
         self._last_index: int | None = None
+        # the last frames at full resolution (copies, in preallocated buffers) with their
+        # candidates, for the temporal background of the sub-pixel centre
+        self._history: deque[tuple[int, np.ndarray, list[Candidate]]] = deque()
+        self._spare: list[np.ndarray] = []
         c = self.config
         self._hsv_lo = np.array([c.hue_range[0], c.min_saturation, c.min_value], np.uint8)
         self._hsv_hi = np.array([c.hue_range[1], 255, 255], np.uint8)
@@ -183,6 +196,28 @@ class BallDetector:
         """Forget the background (after a cut or a seek)."""
         self._background = None
         self._last_index = None
+        while self._history:
+            self._spare.append(self._history.popleft()[1])
+
+    def _remember(self, frame: np.ndarray, frame_index: int, found: list[Candidate]) -> None:
+        if len(self._history) >= _HISTORY:
+            self._spare.append(self._history.popleft()[1])
+        buf = self._spare.pop() if self._spare else np.empty_like(frame)
+        np.copyto(buf, frame)
+        self._history.append((frame_index, buf, found))
+
+    def _background_frames(self, frame_index: int, u: float, v: float,
+                          clearance: float) -> list[np.ndarray]:
+        """Earlier frames, newest first, in which no candidate came within ``clearance``
+        pixels of ``(u, v)``."""
+        out = []
+        for j, img, cands in reversed(self._history):
+            if frame_index - j < _MIN_GAP:
+                continue
+            if all((q.u - u) ** 2 + (q.v - v) ** 2 > (clearance + q.radius_px
+                                                      * q.elongation) ** 2 for q in cands):
+                out.append(img)
+        return out
 
     # -- stage 1 -----------------------------------------------------------------------
     def _downscaled(self, frame: np.ndarray) -> np.ndarray:
@@ -240,6 +275,7 @@ class BallDetector:
         small = self._downscaled(frame_bgr)
         if self._background is None:
             self._background = small.astype(np.float32)
+            self._remember(frame_bgr, frame_index, [])
             return []
         db, dg, dr = cv2.split(cv2.absdiff(small, cv2.convertScaleAbs(self._background)))
         diff = cv2.max(cv2.max(db, dg), dr)
@@ -249,6 +285,7 @@ class BallDetector:
         # bounding boxes of the moving regions (contours: ~20x cheaper than labelling)
         contours, _ = cv2.findContours(grown, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         if not contours:
+            self._remember(frame_bgr, frame_index, [])
             return []
         regions = np.array([cv2.boundingRect(ct) for ct in contours]).reshape(-1, 4)
         if len(regions) > c.max_regions:
@@ -261,7 +298,9 @@ class BallDetector:
             x1 = min(math.ceil((lx + lw) * self._sx) + self._pad, w)
             y1 = min(math.ceil((ly + lh) * self._sy) + self._pad, h)
             found.extend(self._blobs_in(frame_bgr, x0, y0, x1, y1, moving, frame_index))
-        return _best_distinct(found, c.max_candidates)
+        kept = _best_distinct(found, c.max_candidates)
+        self._remember(frame_bgr, frame_index, found)
+        return kept
 
     def _blobs_in(self, frame: np.ndarray, x0: int, y0: int, x1: int, y1: int,
                   moving: np.ndarray, frame_index: int) -> list[Candidate]:
@@ -327,9 +366,18 @@ class BallDetector:
                 labels[by:by + bh, bx:bx + bw] == k
             win_mask = cv2.dilate(core_mask.astype(np.uint8), _KERNEL3, iterations=_GROW)
             win = frame[fy0:fy1, fx0:fx1]
-            wb, wg, wr = cv2.split(win)
-            centre = _coverage_centroid(win, core_mask, win_mask,
-                                        cv2.subtract(cv2.min(wg, wr), wb))
+            centre = None
+            clearance = 0.5 * math.hypot(fx1 - fx0, fy1 - fy0)
+            for bg in self._background_frames(frame_index, 0.5 * (fx0 + fx1 - 1),
+                                             0.5 * (fy0 + fy1 - 1), clearance):
+                centre = _temporal_centroid(win, bg[fy0:fy1, fx0:fx1], core_mask, win_mask,
+                                            self._hsv_lo, self._hsv_hi)
+                if centre is not None:
+                    break
+            if centre is None:
+                wb, wg, wr = cv2.split(win)
+                centre = _coverage_centroid(win, core_mask, win_mask,
+                                            cv2.subtract(cv2.min(wg, wr), wb))
             if centre is None:
                 continue
             u, v = fx0 + centre[0], fy0 + centre[1]
@@ -343,6 +391,66 @@ class BallDetector:
                                  elongation=float(elongation), angle_rad=float(angle),
                                  frame_index=frame_index))
         return out
+
+
+def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray,
+                       grown: np.ndarray, hsv_lo: np.ndarray, hsv_hi: np.ndarray
+                       ) -> tuple[float, float] | None:
+    """The ball's sub-pixel centre, its coverage read against an earlier frame.
+
+    A pixel the ball covers by a fraction ``a`` has the colour ``c = a ball + (1 - a) b``,
+    where ``b`` is the same pixel without the ball: the same window of a frame taken a few
+    frames earlier, when the ball was elsewhere. Then ``a = (c - b) . (ball - b) / |ball -
+    b|^2`` pixel by pixel, whatever lies beneath: court, a line, its blurred edges, the net's
+    mesh. A ring round the blob cannot say which of two background colours a pixel under
+    the ball has, and on compressed video (colour at half resolution, in blocks) reading it
+    from the ring biases the centre by a few tenths of a pixel beside a line, the same way
+    frame after frame.
+
+    Parameters
+    ----------
+    win, background : ndarray, shape (h, w, 3), uint8
+        BGR windows round the blob, now and in the earlier frame.
+    core, grown : ndarray, shape (h, w)
+        The blob, and the blob grown by a few pixels (the weighted region).
+    hsv_lo, hsv_hi : ndarray, shape (3,), uint8
+        The ball's colour gate.
+
+    Returns
+    -------
+    (u, v) in window pixels, or None when the earlier frame cannot serve: the ball's colour
+    is in its weighted region, or the ring round it has changed (a shadow, a player, a
+    camera move), or nothing weighs.
+    """
+    grown_b = grown.astype(bool)
+    ring = ~grown_b
+    if np.count_nonzero(ring) < 8 or not np.any(core):
+        return None
+    gate = cv2.inRange(cv2.cvtColor(background, cv2.COLOR_BGR2HSV), hsv_lo, hsv_hi)
+    if cv2.countNonZero(cv2.bitwise_and(gate, gate, mask=grown)):
+        return None
+    c = win.reshape(-1, 3).astype(np.float64)
+    b = background.reshape(-1, 3).astype(np.float64)
+    d = c - b
+    ring_f = ring.ravel()
+    level = d[ring_f].mean(axis=0)        # a change of light or exposure over the window
+    d -= level
+    b += level
+    if float(np.sqrt(np.mean(d[ring_f] ** 2))) > _RING_RMS_MAX:
+        return None
+    inside = core.ravel().astype(bool)
+    dd = np.einsum("ij,ij->i", d, d)
+    strong = inside & (dd >= np.percentile(dd[inside], 75))
+    e = c[strong].mean(axis=0) - b
+    ee = np.einsum("ij,ij->i", e, e)
+    if float(np.median(ee[inside])) < 100.0:     # the ball hardly differs from beneath
+        return None
+    a = np.einsum("ij,ij->i", d, e) / np.maximum(ee, 1.0) * grown_b.ravel()
+    total = a.sum()
+    if total <= 0:
+        return None
+    ys, xs = np.mgrid[0:win.shape[0], 0:win.shape[1]]
+    return float(a @ xs.ravel() / total), float(a @ ys.ravel() / total)
 
 
 def _coverage_centroid(win: np.ndarray, core: np.ndarray, grown: np.ndarray,
