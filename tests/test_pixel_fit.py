@@ -58,16 +58,19 @@ def _candidates(obs):
              for j, u in sorted(o.items())] for o in obs]
 
 
-def _analyse(shot, offset, noise_px, seed=0, given=None, rig: Rig = RIG):
-    """The pixel analysis on frames paired at the offset's whole frames."""
+def _analyse(shot, offset, noise_px, seed=0, given=None, rig: Rig = RIG,
+             full_colour=(None, None), bias_px=(0.0, 0.0)):
+    """The pixel analysis on frames paired at the offset's whole frames; ``bias_px`` shifts
+    every left centre alike."""
     obs = _observe(shot, offset, noise_px, seed, rig)
+    obs[0] = {j: u + np.asarray(bias_px) for j, u in obs[0].items()}
     shift = int(np.round(offset))
     slots = sorted(s for s in obs[0] if s + shift in obs[1])
     uv = np.array([[obs[0][s], obs[1][s + shift]] for s in slots])
     xyz = triangulate(uv[:, 0], uv[:, 1], rig).points
     res = analyse_pixels(rig, np.array(slots, float), xyz, uv, [], FPS,
                          offset_frames=0.0 if given is None else given - shift,
-                         estimate_offset=given is None)
+                         estimate_offset=given is None, full_colour=full_colour)
     return res, shift
 
 
@@ -127,6 +130,40 @@ def test_errors_over_noise_draws_match_the_reported_covariance(shot):
         z.append((fb.xy - shot.bounces[0].xy) / np.sqrt(np.diag(fb.cov_xy)))
     rms = np.sqrt(np.mean(np.square(z), axis=0))
     assert np.all(rms < 2.5) and np.all(rms > 0.2), rms
+
+
+def test_full_colour_frames_are_fitted_under_a_smaller_bias_prior(shot):
+    """Centres without a persistent bias (white noise only) from frames whose colour is at
+    full resolution: the bias prior's scale, re-estimated from the rally, falls to its floor,
+    the sigma shrinks, and error/sigma is still near 1. Unknown colour keeps the cautious
+    prior, whose sigma is about twice the error."""
+    z = {False: [], True: []}
+    sigma = {False: [], True: []}
+    for seed in range(6):
+        for full in (False, True):
+            res, _ = _analyse(shot, 0.3, noise_px=0.3, seed=10 + seed,
+                              full_colour=(True, True) if full else (None, None))
+            fb = res.bounces[0].fitted
+            s = np.sqrt(np.diag(fb.cov_xy))
+            z[full].append((fb.xy - shot.bounces[0].xy) / s)
+            sigma[full].append(s)
+            scale = res.fits[0].model.bias_scale
+            assert scale < 0.5 if full else scale == pytest.approx(1.0)
+    assert np.all(np.mean(sigma[True], axis=0) < 0.8 * np.mean(sigma[False], axis=0))
+    rms = np.sqrt(np.mean(np.square(z[True]), axis=0))
+    assert np.all(rms > 0.35) and np.all(rms < 1.6), rms
+
+
+def test_a_bias_the_cameras_disagree_on_raises_the_bias_prior(shot):
+    """A whole pixel of bias (5 sigma of the noise) across the epipolar lines in the left
+    camera: no flight can absorb it, the rally's own fit sees it, the prior's scale rises
+    above 1, and the sigma covers the error it causes."""
+    res, _ = _analyse(shot, 0.3, noise_px=0.2, seed=3, full_colour=(True, True),
+                      bias_px=(0.0, 1.0))
+    assert res.fits[0].model.bias_scale > 1.2
+    fb = res.bounces[0].fitted
+    err = (fb.xy - shot.bounces[0].xy) / np.sqrt(np.diag(fb.cov_xy))
+    assert np.all(np.abs(err) < 3.0), err
 
 
 def test_the_registration_uncertainty_widens_the_bounce_covariance(shot):

@@ -13,6 +13,7 @@ from ..geometry.rig import Rig
 from ..progress import Cancelled, Progress, check, report
 from ..tracking.detection import BallDetector, Candidate, DetectorConfig
 from ..tracking.pipeline import Track, track_candidates
+from ..tracking.sync import SyncReport
 
 
 @dataclass(frozen=True)
@@ -23,10 +24,14 @@ class FrameCandidates:
     ----------
     left, right : dict of int to tuple of Candidate
         Per frame slot present in that camera's video, best first.
+    full_colour : (bool or None, bool or None)
+        Whether each camera's frames carry full-resolution colour
+        (:attr:`~courtside.core.tracking.detection.BallDetector.full_colour`).
     """
 
     left: dict[int, tuple[Candidate, ...]]
     right: dict[int, tuple[Candidate, ...]]
+    full_colour: tuple[bool | None, bool | None] = (None, None)
 
     def at(self, slot: int) -> tuple[tuple[Candidate, ...], tuple[Candidate, ...]]:
         """Both cameras' candidates at ``slot`` (empty where a camera has none)."""
@@ -49,6 +54,7 @@ def detect_all(left, right, *, config: DetectorConfig | None = None,
     FrameCandidates
     """
     out: list[dict[int, tuple[Candidate, ...]]] = []
+    colour: list[bool | None] = []
     total = len(left) + len(right)
     done = 0
     for k, reader in enumerate((left, right)):
@@ -65,8 +71,9 @@ def detect_all(left, right, *, config: DetectorConfig | None = None,
                 found[int(slot)] = tuple(det.detect(img, int(slot)))
             done += 1
         out.append(found)
+        colour.append(det.full_colour)
     report(progress, 1.0, "ball candidates found")
-    return FrameCandidates(out[0], out[1])
+    return FrameCandidates(out[0], out[1], (colour[0], colour[1]))
 
 
 def track_from_candidates(rig: Rig, candidates: FrameCandidates, fps: float, *,
@@ -80,6 +87,7 @@ def track_from_candidates(rig: Rig, candidates: FrameCandidates, fps: float, *,
         return [(slot, list(found[slot])) for slot in sorted(found)]
 
     n = max(len(candidates.left), len(candidates.right))
+    sync = SyncReport(full_colour=list(candidates.full_colour))
     return track_candidates(rig, listed(candidates.left), listed(candidates.right), fps,
-                            offset=None, n_frames=n, line_set=line_set, serve_box=serve_box,
-                            progress=progress, cancelled=cancelled)
+                            offset=None, sync=sync, n_frames=n, line_set=line_set,
+                            serve_box=serve_box, progress=progress, cancelled=cancelled)

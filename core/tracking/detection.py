@@ -35,6 +35,7 @@ import cv2
 import numpy as np
 
 from ..errors import CourtsideError, ImageError
+from .colour_resolution import chroma_detail, full_colour
 
 _KERNEL3 = np.ones((3, 3), np.uint8)
 _GROW = 2   # pixels by which a blob is grown for the weighted centroid
@@ -42,6 +43,8 @@ _RING = 4   # and the ring beyond that which shows the background round it
 _HISTORY = 6   # frames kept for the temporal background (the last one 6 frames back)
 _MIN_GAP = 2   # the background frame is at least this many frames before
 _RING_RMS_MAX = 6.0   # grey levels: a background frame whose ring differs more is not used
+_COLOUR_EVERY = 64    # frames between two measurements of the colour's resolution
+_COLOUR_KEPT = 32     # the measurements kept (the latest)
 
 
 class FrameError(ImageError):
@@ -185,12 +188,21 @@ class BallDetector:
         self._last_index: int | None = None
         # the last frames at full resolution (copies, in preallocated buffers) with their
         # candidates, for the temporal background of the sub-pixel centre
-        self._history: deque[tuple[int, np.ndarray, list[Candidate]]] = deque()
+        self._history: deque[tuple[int, np.ndarray, list[Candidate] | None]] = deque()
         self._spare: list[np.ndarray] = []
+        self._seen = 0
+        self._colour: deque[float] = deque(maxlen=_COLOUR_KEPT)
         c = self.config
         self._hsv_lo = np.array([c.hue_range[0], c.min_saturation, c.min_value], np.uint8)
         self._hsv_hi = np.array([c.hue_range[1], 255, 255], np.uint8)
         self._pad = math.ceil(c.max_radius_px) + 2 + _GROW
+
+    @property
+    def full_colour(self) -> bool | None:
+        """Whether the frames seen carry their colour at full resolution (lossless frames
+        of a three-colour sensor), not at half (4:2:0 video, demosaiced Bayer frames):
+        :mod:`~.colour_resolution`, on every 64th frame. None before any colour was seen."""
+        return full_colour(self._colour)
 
     def reset(self) -> None:
         """Forget the background (after a cut or a seek)."""
@@ -199,7 +211,8 @@ class BallDetector:
         while self._history:
             self._spare.append(self._history.popleft()[1])
 
-    def _remember(self, frame: np.ndarray, frame_index: int, found: list[Candidate]) -> None:
+    def _remember(self, frame: np.ndarray, frame_index: int,
+                  found: list[Candidate] | None) -> None:
         if len(self._history) >= _HISTORY:
             self._spare.append(self._history.popleft()[1])
         buf = self._spare.pop() if self._spare else np.empty_like(frame)
@@ -207,12 +220,12 @@ class BallDetector:
         self._history.append((frame_index, buf, found))
 
     def _background_frames(self, frame_index: int, u: float, v: float,
-                          clearance: float) -> list[np.ndarray]:
-        """Earlier frames, newest first, in which no candidate came within ``clearance``
-        pixels of ``(u, v)``."""
+                           clearance: float) -> list[np.ndarray]:
+        """Recent earlier frames, newest first, searched without a candidate within
+        ``clearance`` pixels of ``(u, v)``."""
         out = []
         for j, img, cands in reversed(self._history):
-            if frame_index - j < _MIN_GAP:
+            if not _MIN_GAP <= frame_index - j <= 2 * _HISTORY or cands is None:
                 continue
             if all((q.u - u) ** 2 + (q.v - v) ** 2 > (clearance + q.radius_px
                                                       * q.elongation) ** 2 for q in cands):
@@ -272,10 +285,13 @@ class BallDetector:
         if self._last_index is not None and frame_index <= self._last_index:
             self.reset()
         self._last_index = frame_index
+        if self._seen % _COLOUR_EVERY == 0:
+            self._colour.append(chroma_detail(frame_bgr))
+        self._seen += 1
         small = self._downscaled(frame_bgr)
         if self._background is None:
             self._background = small.astype(np.float32)
-            self._remember(frame_bgr, frame_index, [])
+            self._remember(frame_bgr, frame_index, None)     # not searched
             return []
         db, dg, dr = cv2.split(cv2.absdiff(small, cv2.convertScaleAbs(self._background)))
         diff = cv2.max(cv2.max(db, dg), dr)
@@ -418,9 +434,10 @@ def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray
 
     Returns
     -------
-    (u, v) in window pixels, or None when the earlier frame cannot serve: the ball's colour
-    is in its weighted region, or the ring round it has changed (a shadow, a player, a
-    camera move), or nothing weighs.
+    centre : (float, float) or None
+        ``(u, v)`` in window pixels, or None when the earlier frame cannot serve: the ball's
+        colour is in its weighted region, or the ring round it has changed (a shadow, a
+        player, a camera move), or nothing weighs.
     """
     grown_b = grown.astype(bool)
     ring = ~grown_b
@@ -436,7 +453,11 @@ def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray
     level = d[ring_f].mean(axis=0)        # a change of light or exposure over the window
     d -= level
     b += level
-    if float(np.sqrt(np.mean(d[ring_f] ** 2))) > _RING_RMS_MAX:
+    # The earlier frame must show the ring as it is now: within a few grey levels, or (with
+    # noisy frames) at least far better than one flat colour does.
+    change = float(np.sqrt(np.mean(d[ring_f] ** 2)))
+    spread = float(np.sqrt(np.mean((c[ring_f] - c[ring_f].mean(axis=0)) ** 2)))
+    if change > _RING_RMS_MAX and change > 0.5 * spread:
         return None
     inside = core.ravel().astype(bool)
     dd = np.einsum("ij,ij->i", d, d)

@@ -35,14 +35,19 @@ def _detect_worker(source: FrameSource, offset: int, image_size, config, out) ->
         frames = (FrameStream(source, offset=offset) if isinstance(source, str | Path)
                   else source())
         batch = []
+        colour = None
         for i, img in frames:
             batch.append((i, det.detect(img, i)))
             if len(batch) >= BATCH:
                 out.put(("frames", batch))
                 batch = []
+                if det.full_colour != colour:   # as soon as it is known: the pairing may
+                    colour = det.full_colour    # stop reading before this stream ends
+                    out.put(("colour", colour))
         out.put(("frames", batch))
         if getattr(frames, "truncation", None):
             out.put(("warning", frames.truncation))
+        out.put(("colour", det.full_colour))
         out.put(("end", None))
     except CourtsideError as exc:
         out.put(("error", str(exc)))
@@ -50,10 +55,11 @@ def _detect_worker(source: FrameSource, offset: int, image_size, config, out) ->
         out.put(("error", f"internal error in the detector process: {exc!r}"))
 
 
-def _next_message(q, proc, timeout: float, notes: list[str]):
+def _next_message(q, proc, timeout: float, sync: SyncReport, camera: int):
     """The next ``(kind, payload)`` from a detector process, ``kind`` "frames" or "end", or
-    None when none came within ``timeout``; a warning it sent goes to ``notes``, an error
-    it sent, or its death, is raised."""
+    None when none came within ``timeout``; a warning it sent goes to ``sync.notes`` and
+    what it saw of the frames' colour to ``sync.full_colour``; an error it sent, or its
+    death, is raised."""
     try:
         kind, payload = q.get(timeout=timeout)
     except queue.Empty:
@@ -63,21 +69,24 @@ def _next_message(q, proc, timeout: float, notes: list[str]):
     if kind == "error":
         raise CourtsideError(payload)
     if kind == "warning":
-        notes.append(str(payload))
+        sync.notes.append(str(payload))
+        return None
+    if kind == "colour":
+        sync.full_colour[camera] = payload
         return None
     return kind, payload
 
 
-def _frames_of(q, proc, notes: list[str]):
+def _frames_of(q, proc, sync: SyncReport, camera: int):
     while True:
-        msg = _next_message(q, proc, 5.0, notes)
+        msg = _next_message(q, proc, 5.0, sync, camera)
         if msg is not None:
             if msg[0] == "end":
                 return
             yield from msg[1]
 
 
-def _collect(queues, procs, notes: list[str], n_frames: int | None,
+def _collect(queues, procs, sync: SyncReport, n_frames: int | None,
              progress: Progress | None, cancelled: Cancelled | None) -> list[list]:
     """Every camera's candidates, read from both processes in turn (so both keep working)."""
     out: list[list] = [[] for _ in queues]
@@ -85,7 +94,7 @@ def _collect(queues, procs, notes: list[str], n_frames: int | None,
     while open_:
         check(cancelled)
         for k in sorted(open_):
-            msg = _next_message(queues[k], procs[k], 0.05, notes)
+            msg = _next_message(queues[k], procs[k], 0.05, sync, k)
             if msg is not None and msg[0] == "end":
                 open_.discard(k)
             elif msg is not None:
@@ -128,7 +137,7 @@ def track_videos(rig: Rig, left: FrameSource, right: FrameSource, fps: float, *,
     sync = SyncReport()
     try:
         if offset is None:
-            found_l, found_r = _collect(qs, procs, sync.notes, n_frames, progress, cancelled)
+            found_l, found_r = _collect(qs, procs, sync, n_frames, progress, cancelled)
 
             def later(value, text):
                 report(progress, 0.9 + 0.1 * value, text)
@@ -137,8 +146,8 @@ def track_videos(rig: Rig, left: FrameSource, right: FrameSource, fps: float, *,
                                     serve_box=serve_box, method=method,
                                     progress=later if progress else None,
                                     cancelled=cancelled)
-        return track_candidates(rig, _frames_of(qs[0], procs[0], sync.notes),
-                                _frames_of(qs[1], procs[1], sync.notes), fps, offset=offset,
+        return track_candidates(rig, _frames_of(qs[0], procs[0], sync, 0),
+                                _frames_of(qs[1], procs[1], sync, 1), fps, offset=offset,
                                 sync=sync, n_frames=n_frames, line_set=line_set,
                                 serve_box=serve_box, method=method, progress=progress,
                                 cancelled=cancelled)

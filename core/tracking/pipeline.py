@@ -141,16 +141,27 @@ def track_frames(rig: Rig, left: Iterable[tuple[int, np.ndarray]],
     check_inputs(rig, fps, line_set)
     check_offset(offset)
     a, b = rig.cameras[0], rig.cameras[1]
-    det_l = BallDetector(config or DetectorConfig(), image_size=a.camera.image_size)
-    det_r = BallDetector(config or DetectorConfig(), image_size=b.camera.image_size)
-    found_l = ((i, det_l.detect(img, i)) for i, img in left)
-    found_r = ((i, det_r.detect(img, i)) for i, img in right)
+    sync = SyncReport()
+    found_l = _detected(BallDetector(config or DetectorConfig(), image_size=a.camera.image_size),
+                        left, sync, 0)
+    found_r = _detected(BallDetector(config or DetectorConfig(), image_size=b.camera.image_size),
+                        right, sync, 1)
     if offset is None:
         found_l, found_r = list(found_l), list(found_r)
-    return track_candidates(rig, found_l, found_r, fps, offset=offset, n_frames=n_frames,
-                            line_set=line_set, serve_box=serve_box,
+    return track_candidates(rig, found_l, found_r, fps, offset=offset, sync=sync,
+                            n_frames=n_frames, line_set=line_set, serve_box=serve_box,
                             max_reproj_px=max_reproj_px, method=method, progress=progress,
                             cancelled=cancelled)
+
+
+def _detected(det: BallDetector, frames: Iterable[tuple[int, np.ndarray]], sync: SyncReport,
+              camera: int) -> Iterator[tuple[int, list]]:
+    """Each frame's candidates; what the detector saw of the frames' colour goes to
+    ``sync`` as it goes (the pairing may stop reading before the stream ends)."""
+    for i, img in frames:
+        found = det.detect(img, i)
+        sync.full_colour[camera] = det.full_colour
+        yield i, found
 
 
 def check_offset(offset: float | None) -> None:
@@ -268,7 +279,8 @@ def track_detections(rig: Rig, detected: Iterable[tuple[int, Any, Any]], fps: fl
         bounces = analyse(points, line_set=line_set, serve_box=serve_box)
     else:
         bounces, fitted, sync_warn = _analyse_in_pixels(
-            rig, points, singles, fps, offset_frames, line_set, serve_box)
+            rig, points, singles, fps, offset_frames, line_set, serve_box,
+            tuple(sync.full_colour) if sync is not None else (None, None))
         warnings += sync_warn
         if offset_frames is None and fitted is not None and fitted.flights:
             rate, ref = fitted.drift if fitted.drift is not None else (0.0, 0.0)
@@ -286,7 +298,8 @@ def track_detections(rig: Rig, detected: Iterable[tuple[int, Any, Any]], fps: fl
 
 def _analyse_in_pixels(rig: Rig, points: list[TrackPoint], singles: list[SingleView],
                        fps: float, offset_frames: float | None, line_set: str,
-                       serve_box: str | None):
+                       serve_box: str | None,
+                       full_colour: tuple[bool | None, bool | None] = (None, None)):
     """Bounce calls from the pixel fit; falls back to the point fit when the flights
     cannot be fitted in the pixels (too few points), with a warning."""
     frames = np.array([p.frame for p in points], float)
@@ -296,7 +309,7 @@ def _analyse_in_pixels(rig: Rig, points: list[TrackPoint], singles: list[SingleV
         res = analyse_pixels(rig, frames, xyz, uv, singles, fps,
                              offset_frames=0.0 if offset_frames is None else offset_frames,
                              estimate_offset=offset_frames is None, line_set=line_set,
-                             serve_box=serve_box)
+                             serve_box=serve_box, full_colour=full_colour)
     except CourtsideError as exc:
         return (analyse(points, line_set=line_set, serve_box=serve_box), None,
                 [f"{exc}; the bounces are from the triangulated points"])

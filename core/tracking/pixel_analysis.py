@@ -273,7 +273,8 @@ def _drift(whole: PixelFit, obs: Observations) -> tuple[float, float] | None:
 def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray,
                    singles: Sequence[SingleView], fps: float, *, offset_frames: float = 0.0,
                    estimate_offset: bool = False, line_set: str = "singles",
-                   serve_box: str | None = None, window_s: float = WINDOW_S
+                   serve_box: str | None = None, window_s: float = WINDOW_S,
+                   full_colour: tuple[bool | None, bool | None] = (None, None)
                    ) -> PixelAnalysis:
     """Find the flights in the triangulated track, fit them in the pixels, call the bounces.
 
@@ -295,6 +296,9 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
     estimate_offset : bool
     line_set, serve_box
         As for :func:`~.line_call.call_bounce`; the serve box applies to the first bounce.
+    full_colour : (bool or None, bool or None)
+        Whether each camera's frames carry full-resolution colour (see
+        :func:`~.pixel_fit.fit_rally`).
     """
     t = frames / fps
     events = find_events(t, xyz)
@@ -328,7 +332,7 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
         fits = [fit_rally(rig.cameras[:2], *_subset(*prepared, group), fps,
                           offset_frames=offset_frames, fit_offset=estimate_offset,
                           pose_covs=covs, intrinsics=responses, offset_prior=prior,
-                          drift=drift)
+                          drift=drift, full_colour=full_colour)
                 for group in _groups(specs)]
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise CourtsideError(f"the flights could not be fitted to the pixels: {exc}") from exc

@@ -65,11 +65,17 @@ CONTACT_GUARD_S = 1.0e-3
 """Observations this close to a bounce's contact are left out: their exposure may reach
 into it (1 ms is half of a long exposure)."""
 BIAS_SCALE = 1.0
-"""Prior sigma of a camera's centring bias over one flight, in units of its pixel noise: a
-ball crossing a line, or a codec's halved colour resolution, shifts its centres alike over
-the frames near a bounce by about as much as they scatter from frame to frame. The bias is
-fitted (it is confounded with the flight, so it mostly widens the covariance, as it
-should)."""
+"""Starting prior sigma of a camera's centring bias over one flight, in units of its pixel
+noise: a ball crossing a line, or a codec's halved colour resolution, can shift its centres
+alike over the frames near a bounce by about as much as they scatter from frame to frame. The
+bias is fitted (it is confounded with the flight, so it mostly widens the covariance), and the
+scale is then re-estimated from the rally itself (:func:`bias_scale`)."""
+BIAS_SCALE_RANGE = (0.25, 3.0)
+"""The range of the re-estimated scale: the data see only the bias's parts that no flight
+can absorb (a shift the two cameras disagree on), so a rally whose biases hide in the
+flights must not be believed free of them."""
+BIAS_SCALE_LOG_SIGMA = 1.0
+"""Prior sigma of the scale's natural log around :data:`BIAS_SCALE`."""
 OUTLIER_SIGMAS = 4.0
 START_GATE_PX = 20.0
 """Observations this far from the starting flights are left out of the first fit: a centre
@@ -228,6 +234,7 @@ class _RallyModel:
         self.fit_bias = bool(fit_bias)
         self.n_params = self.i_bias + (4 * n if self.fit_bias else 0)
         self.bias_sigma = np.ones(2)
+        self.bias_scale = BIAS_SCALE   # the prior's scale the last solve used
         self.bases = []
         self.t_nominal = np.zeros(n)   # anchor time of each flight (updated with theta)
         theta0 = []
@@ -550,8 +557,8 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
               pose_covs: Sequence[np.ndarray | None] = (None, None),
               intrinsics: Sequence[tuple[np.ndarray, np.ndarray] | None] = (None, None),
               offset_prior: tuple[float, float] | None = None, fit_rate: bool = False,
-              drift: tuple[float, float] | None = None, fit_bias: bool = True
-              ) -> PixelFit:
+              drift: tuple[float, float] | None = None, fit_bias: bool = True,
+              full_colour: Sequence[bool | None] = (None, None)) -> PixelFit:
     """Fit the rally's flights to the ball centres in the pixels (see the module).
 
     Parameters
@@ -590,7 +597,14 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
         offset is ``offset_frames`` (the rate and :attr:`PixelFit.rate_ref_slot` of an
         earlier fit).
     fit_bias : bool
-        Fit each flight's centring bias per camera under its prior (:data:`BIAS_SCALE`).
+        Fit each flight's centring bias per camera under its prior (:data:`BIAS_SCALE`),
+        whose scale is then re-estimated from the rally (:func:`bias_scale`).
+    full_colour : pair of (bool or None)
+        Whether each camera's frames carry full-resolution colour
+        (:mod:`~.colour_resolution`). Only when both do may the bias prior's scale fall
+        below :data:`BIAS_SCALE` (to ``BIAS_SCALE_RANGE[0]``): colour at half resolution
+        biases the centres beside a line, and the rally's own data see only part of such a
+        bias.
 
     Returns
     -------
@@ -629,8 +643,17 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     model.rho = _lag_correlation(model, res, keep)
     model.bias_sigma = BIAS_SCALE * sig
     theta, J = _solve(model, theta, sig, keep)
-    res = _raw_residuals(model, theta)
     cov = np.linalg.pinv(J.T @ J)
+    if model.fit_bias:
+        full = all(x is True for x in list(full_colour)[:2])
+        floor = BIAS_SCALE_RANGE[0] if full else BIAS_SCALE
+        scale = bias_scale(model, theta, cov, sig, BIAS_SCALE, floor)
+        if abs(np.log(scale / BIAS_SCALE)) > 0.2:
+            model.bias_sigma = scale * sig
+            model.bias_scale = scale
+            theta, J = _solve(model, theta, sig, keep)
+            cov = np.linalg.pinv(J.T @ J)
+    res = _raw_residuals(model, theta)
     if any(c is not None for c in pose_covs):
         cov = cov + rig_covariance(model, theta, J, cov, sig, keep, pose_covs, intrinsics)
     rms = np.array([float(np.sqrt(np.mean(res[keep & (obs.camera == c)] ** 2)))
@@ -645,6 +668,63 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
                    model.rate_ref_slot)
     return PixelFit(theta, cov, off, off_sd, sig, rms, tuple(_bounces(fit)), n_obs, n_out,
                     model, rate, model.rate_ref_slot)
+
+
+def bias_scale(model: _RallyModel, theta: np.ndarray, cov: np.ndarray,
+               sigma_px: np.ndarray, scale0: float, floor: float = BIAS_SCALE_RANGE[0]
+               ) -> float:
+    """The centring bias prior's scale that best explains the rally's own fitted biases.
+
+    Empirical Bayes on the linearized fit (a variance component by marginal likelihood, as
+    REML estimates one): with the biases in units of each camera's pixel noise and a prior
+    ``N(0, s0^2 I)``, the posterior ``N(b, P)`` gives the data's own information on the
+    biases, ``I_d = P^-1 - I / s0^2`` (the flights' parameters already integrated out), and
+    their data-only estimate, ``I_d^-1 P^-1 b``. Along each eigenvector of ``I_d``
+    (eigenvalue ``l_i``) its component ``z_i`` is ``N(0, s^2 + 1 / l_i)`` under the prior of
+    scale ``s``; ``s`` maximizes that likelihood times a log-normal prior around ``s0``
+    (:data:`BIAS_SCALE_LOG_SIGMA`), between ``floor`` and the top of
+    :data:`BIAS_SCALE_RANGE`. Directions the flights absorb (``l_i`` near 0) say nothing
+    either way.
+
+    Parameters
+    ----------
+    model : _RallyModel
+        The fitted rally (its bias columns: ``i_bias + 4 k + 2 c`` for flight ``k``, camera
+        ``c``, u then v).
+    theta : ndarray, shape (P,)
+        The solution under the prior of scale ``scale0``.
+    cov : ndarray, shape (P, P)
+        Its posterior covariance.
+    sigma_px : ndarray, shape (2,)
+        Each camera's pixel noise, the unit of the scale.
+    scale0 : float
+        The scale of the prior the solution was found under, and the centre of the scale's
+        own prior.
+    floor : float
+        The least scale allowed.
+
+    Returns
+    -------
+    scale : float
+        The prior sigma of the bias, in units of the pixel noise.
+    """
+    n = len(model.specs)
+    idx = model.i_bias + np.arange(4 * n)
+    noise = np.tile(np.repeat(np.asarray(sigma_px, float), 2), n)   # each column's noise
+    b = theta[idx] / noise
+    P = cov[np.ix_(idx, idx)] / np.outer(noise, noise)
+    info = np.linalg.pinv(P)
+    info_d = 0.5 * (info + info.T) - np.eye(idx.size) / scale0 ** 2
+    lam, V = np.linalg.eigh(info_d)
+    ok = lam > 1e-6 * max(float(lam.max()), 1e-12)
+    if not np.any(ok):
+        return float(max(scale0, floor))
+    z = (V[:, ok].T @ (info @ b)) / lam[ok]
+    grid = np.exp(np.linspace(np.log(floor), np.log(BIAS_SCALE_RANGE[1]), 120))
+    var = grid[:, None] ** 2 + 1.0 / lam[ok][None]
+    cost = np.sum(np.log(var) + z[None] ** 2 / var, axis=1) \
+        + (np.log(grid / scale0) / BIAS_SCALE_LOG_SIGMA) ** 2
+    return float(grid[int(np.argmin(cost))])
 
 
 def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np.ndarray,

@@ -15,7 +15,7 @@ from typing import Any
 
 @dataclass
 class SyncReport:
-    """What the pairing saw, for the warnings of the track.
+    """What the streams and their pairing showed, for the warnings of the track and the fit.
 
     Attributes
     ----------
@@ -25,11 +25,16 @@ class SyncReport:
         The camera whose stream ended while the other still had frames.
     notes : list of str
         Other warnings from the streams (a video that ended before its stated length).
+    full_colour : list of (bool or None)
+        Per camera (left, right), whether its frames carry their colour at full resolution
+        (the detector's :attr:`~.detection.BallDetector.full_colour`, as far as it has
+        read); None when unknown.
     """
 
     dropped: dict[str, list[int]] = field(default_factory=lambda: {"left": [], "right": []})
     ended_first: str | None = None
     notes: list[str] = field(default_factory=list)
+    full_colour: list[bool | None] = field(default_factory=lambda: [None, None])
 
     def warnings(self) -> list[str]:
         out = list(self.notes)
