@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from courtside.core.demo.cache import default_cache_dir
-from courtside.core.demo.review import demo_from, review_demo
+from courtside.core.demo.review import DATA_VERSION, demo_from, review_demo
 from courtside.core.review import open_review
 
 
@@ -17,7 +17,7 @@ def test_review_demo_builds_a_close_call_and_reuses_its_cache():
     # (the build itself is locked, so parallel test workers wait for one another).
     root = default_cache_dir()
     demo = review_demo()
-    assert demo.rig_path.parent == root / "review-demo-v2"
+    assert demo.rig_path.parent == root / f"review-demo-v{DATA_VERSION}"
     truth = json.loads(demo.truth_path.read_text())
     assert truth["line"] == "near_baseline"
     assert abs(demo.true_margin_mm) < 10.0
@@ -35,12 +35,12 @@ def test_review_demo_builds_a_close_call_and_reuses_its_cache():
     again = review_demo()
     assert time.perf_counter() - t0 < 3.0
     assert again == demo
-    assert not list(root.glob(".review-demo-v2.*.tmp"))                # no temp left
+    assert not list(root.glob(f".review-demo-v{DATA_VERSION}.*.tmp"))                # no temp left
 
 
 def test_an_incomplete_review_demo_is_not_reused(tmp_path):
 
-    folder = tmp_path / "review-demo-v2"
+    folder = tmp_path / f"review-demo-v{DATA_VERSION}"
     (folder / "left").mkdir(parents=True)
     (folder / "truth.json").write_text('{"true_margin_m": -0.004}')
     assert demo_from(folder) is None
