@@ -14,7 +14,7 @@ from courtside.core.tracking.colour_resolution import (
     full_colour,
 )
 from courtside.core.tracking.detection import BallDetector
-from courtside.core.tracking.parallel import _detect_worker
+from courtside.core.tracking.parallel import detect_worker
 
 SIZE = (640, 360)
 
@@ -71,7 +71,7 @@ def test_the_detector_process_sends_the_colour_before_its_end():
     q: queue.Queue = queue.Queue()
     threads = cv2.getNumThreads()
     try:
-        _detect_worker(source, 0, SIZE, None, q)
+        detect_worker(source, 0, SIZE, None, q)
     finally:
         cv2.setNumThreads(threads)   # the worker sets one thread for its own process
     messages = []

@@ -25,8 +25,11 @@ BATCH = 64
 FrameSource = str | Path | Callable[[], Iterable[tuple[int, np.ndarray]]]
 
 
-def _detect_worker(source: FrameSource, offset: int, image_size, config, out) -> None:
-    """Runs in a child process: detect in every frame, send batches of candidates."""
+def detect_worker(source: FrameSource, offset: int, image_size, config, out) -> None:
+    """The detector process of one camera: detect in every frame of ``source`` and send to
+    ``out`` (a queue) ``("frames", [(slot, candidates), ...])`` batches, ``("colour", full)``
+    as soon as the frames' colour resolution is known or changes, a ``("warning", text)`` for
+    a video shorter than its header says, then ``("end", None)``; or ``("error", text)``."""
     import cv2
 
     cv2.setNumThreads(1)
@@ -128,7 +131,7 @@ def track_videos(rig: Rig, left: FrameSource, right: FrameSource, fps: float, *,
     for path, cam in ((left, rig.cameras[0]), (right, rig.cameras[1])):
         q = ctx.Queue(maxsize=8)  # bounded: a fast reader waits, memory stays flat
         src = str(path) if isinstance(path, str | Path) else path
-        p = ctx.Process(target=_detect_worker,
+        p = ctx.Process(target=detect_worker,
                         args=(src, 0, cam.camera.image_size, config, q), daemon=True)
         p.start()
         qs.append(q)
