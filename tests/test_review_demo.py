@@ -8,7 +8,12 @@ import time
 import numpy as np
 
 from courtside.core.demo.cache import default_cache_dir
-from courtside.core.demo.review import DATA_VERSION, demo_from, review_demo
+from courtside.core.demo.review import (
+    DATA_VERSION,
+    demo_from,
+    remove_earlier_versions,
+    review_demo,
+)
 from courtside.core.review import open_review
 
 
@@ -44,3 +49,16 @@ def test_an_incomplete_review_demo_is_not_reused(tmp_path):
     (folder / "left").mkdir(parents=True)
     (folder / "truth.json").write_text('{"true_margin_m": -0.004}')
     assert demo_from(folder) is None
+
+
+def test_earlier_versions_of_the_demo_are_removed(tmp_path):
+    # run after a build: each earlier version is some 450 MB nobody reads any more
+    for name in (f"review-demo-v{DATA_VERSION - 1}", "review-demo-v1", "review-demo-vX"):
+        (tmp_path / name / "left").mkdir(parents=True)
+    current = tmp_path / f"review-demo-v{DATA_VERSION}"
+    current.mkdir()
+    (tmp_path / "review-demo-v9999").write_text("a file, not a demo")
+    remove_earlier_versions(tmp_path)
+    left = sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith("."))
+    assert left == sorted([current.name, "review-demo-v9999", "review-demo-vX"])
+    assert not list(tmp_path.glob(".demo-trash-*"))

@@ -30,7 +30,7 @@ import numpy as np
 from ..court.model import HALF_LENGTH_M
 from ..errors import CourtsideError
 from ..progress import Cancelled, Progress, check, report, sub_progress
-from .cache import build_lock, default_cache_dir, remove_stale_temps
+from .cache import build_lock, default_cache_dir, remove_stale_temps, remove_tree
 
 DATA_VERSION = 3  # raise when the track changes (tracker, detector): old caches are rebuilt
 FPS = 340.0
@@ -252,8 +252,18 @@ def _build_into(root: Path, final: Path, progress: Progress | None,
     if demo is None:
         raise CourtsideError(f"the review demo in {final} is incomplete after building it; "
                              "check the free space and build it again (refresh)")
+    remove_earlier_versions(root)
     report(progress, 1.0, "review demo built")
     return demo
 
 
-__all__ = ["ReviewDemo", "review_demo"]
+def remove_earlier_versions(root: Path) -> None:
+    """Delete the review demos of earlier :data:`DATA_VERSION` s in ``root`` (each some
+    450 MB of frames no version of this program reads any more)."""
+    for folder in root.glob("review-demo-v*"):
+        version = folder.name.removeprefix("review-demo-v")
+        if folder.is_dir() and version.isdigit() and int(version) < DATA_VERSION:
+            remove_tree(folder, root)
+
+
+__all__ = ["ReviewDemo", "remove_earlier_versions", "review_demo"]
