@@ -29,13 +29,14 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from ..errors import CourtsideError, ImageError
-from .colour_resolution import chroma_detail, full_colour
+from . import colour_resolution
 
 _KERNEL3 = np.ones((3, 3), np.uint8)
 _GROW = 2   # pixels by which a blob is grown for the weighted centroid
@@ -192,6 +193,7 @@ class BallDetector:
         self._spare: list[np.ndarray] = []
         self._seen = 0
         self._colour: deque[float] = deque(maxlen=_COLOUR_KEPT)
+        self._full_colour: bool | None = None     # from _colour, renewed as it grows
         c = self.config
         self._hsv_lo = np.array([c.hue_range[0], c.min_saturation, c.min_value], np.uint8)
         self._hsv_hi = np.array([c.hue_range[1], 255, 255], np.uint8)
@@ -202,7 +204,7 @@ class BallDetector:
         """Whether the frames seen carry their colour at full resolution (lossless frames
         of a three-colour sensor), not at half (4:2:0 video, demosaiced Bayer frames):
         :mod:`~.colour_resolution`, on every 64th frame. None before any colour was seen."""
-        return full_colour(self._colour)
+        return self._full_colour
 
     def reset(self) -> None:
         """Forget the background (after a cut or a seek)."""
@@ -220,17 +222,15 @@ class BallDetector:
         self._history.append((frame_index, buf, found))
 
     def _background_frames(self, frame_index: int, u: float, v: float,
-                           clearance: float) -> list[np.ndarray]:
+                           clearance: float) -> Iterator[np.ndarray]:
         """Recent earlier frames, newest first, searched without a candidate within
         ``clearance`` pixels of ``(u, v)``."""
-        out = []
         for j, img, cands in reversed(self._history):
             if not _MIN_GAP <= frame_index - j <= 2 * _HISTORY or cands is None:
                 continue
             if all((q.u - u) ** 2 + (q.v - v) ** 2 > (clearance + q.radius_px
                                                       * q.elongation) ** 2 for q in cands):
-                out.append(img)
-        return out
+                yield img
 
     # -- stage 1 -----------------------------------------------------------------------
     def _downscaled(self, frame: np.ndarray) -> np.ndarray:
@@ -286,7 +286,8 @@ class BallDetector:
             self.reset()
         self._last_index = frame_index
         if self._seen % _COLOUR_EVERY == 0:
-            self._colour.append(chroma_detail(frame_bgr))
+            self._colour.append(colour_resolution.chroma_detail(frame_bgr))
+            self._full_colour = colour_resolution.full_colour(self._colour)
         self._seen += 1
         small = self._downscaled(frame_bgr)
         if self._background is None:
@@ -467,11 +468,17 @@ def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray
     if float(np.median(ee[inside])) < 100.0:     # the ball hardly differs from beneath
         return None
     a = np.einsum("ij,ij->i", d, e) / np.maximum(ee, 1.0) * grown_b.ravel()
-    total = a.sum()
+    return _weighted_centre(a, win.shape[:2])
+
+
+def _weighted_centre(weights: np.ndarray, shape: tuple[int, int]) -> tuple[float, float] | None:
+    """The centroid ``(u, v)`` of a window of ``shape`` (h, w) under per-pixel ``weights``,
+    shape (h * w,); None when they do not sum to more than 0."""
+    total = weights.sum()
     if total <= 0:
         return None
-    ys, xs = np.mgrid[0:win.shape[0], 0:win.shape[1]]
-    return float(a @ xs.ravel() / total), float(a @ ys.ravel() / total)
+    ys, xs = np.mgrid[0:shape[0], 0:shape[1]]
+    return float(weights @ xs.ravel() / total), float(weights @ ys.ravel() / total)
 
 
 def _coverage_centroid(win: np.ndarray, core: np.ndarray, grown: np.ndarray,
@@ -501,7 +508,6 @@ def _coverage_centroid(win: np.ndarray, core: np.ndarray, grown: np.ndarray,
     -------
     (u, v) in window pixels, or None when nothing weighs.
     """
-    ys, xs = np.mgrid[0:win.shape[0], 0:win.shape[1]]
     col = win.reshape(-1, 3).astype(np.float64)
     ring = ~grown.ravel().astype(bool)
     inside = core.ravel()
@@ -522,10 +528,9 @@ def _coverage_centroid(win: np.ndarray, core: np.ndarray, grown: np.ndarray,
             e = e - (e @ d) * d
         if e @ e > 100.0:                              # the ball stands out of the ring
             a = (col - m) @ (e / (e @ e))
-            w = a * grown.ravel()
-            total = w.sum()
-            if total > 0:
-                return (float(w @ xs.ravel() / total), float(w @ ys.ravel() / total))
+            centre = _weighted_centre(a * grown.ravel(), win.shape[:2])
+            if centre is not None:
+                return centre
     outside = cv2.bitwise_not(grown * 255)
     level = cv2.mean(yellow, mask=outside)[0] if cv2.countNonZero(outside) else 0.0
     weights = cv2.subtract(yellow, level + 4.0)
