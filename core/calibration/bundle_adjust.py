@@ -1,7 +1,8 @@
-"""Levenberg-Marquardt refinement of intrinsics, distortion and board poses together.
+"""Levenberg-Marquardt refinement of intrinsics, distortion, board bow and poses together.
 
 The residual is the reprojection error of every used corner. The Jacobian is analytic and
-block-sparse (each corner depends on the intrinsics and on its own view's six pose terms),
+block-sparse (each corner depends on the global terms, the intrinsics and the board's bow
+(:mod:`.board_warp`), and on its own view's six pose terms),
 so the normal equations are assembled from a sparse matrix and solved densely: a problem of
 50 views has ~310 unknowns. Uncertainties follow the MATLAB calibration toolbox that the
 seed paper used: ``3 * sqrt(diag((J^T J)^-1)) * sigma``, with ``sigma`` the standard
@@ -26,8 +27,10 @@ from ..geometry.camera import (
 from ..geometry.rotations import rotation_and_jacobian, rvec_from_rotation
 from ..progress import Cancelled
 from . import lm
+from .board_warp import CENTRE_BOW, RICH_WARP_NAMES, BoardWarp
 
 INTRINSIC_NAMES = ("fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3")
+GLOBAL_NAMES = (*INTRINSIC_NAMES, *RICH_WARP_NAMES)
 FULL_MODEL = ("k1", "k2", "p1", "p2", "k3")
 
 
@@ -43,9 +46,10 @@ class LMFit:
     residuals : tuple of ndarray
         Per view, ``observed - projected``, shape (N_i, 2); NaN where the corner is masked.
     free : tuple of str
-        The estimated intrinsic names, in the order of ``covariance``'s first block.
+        The estimated global names (intrinsics, then ``warp_x, warp_y`` when the bow was
+        estimated), in the order of ``covariance``'s first block.
     normal_matrix : ndarray, shape (P, P)
-        ``J^T J`` over all free parameters (intrinsics first, then 6 per view); its inverse,
+        ``J^T J`` over all free parameters (global terms first, then 6 per view); its inverse,
         :attr:`covariance`, is computed when first asked for.
     sigma : float
         Standard deviation of the residual (x and y together).
@@ -60,6 +64,7 @@ class LMFit:
     normal_matrix: np.ndarray
     sigma: float
     iterations: int
+    warp: BoardWarp | None = None
 
     @functools.cached_property
     def covariance(self) -> np.ndarray:
@@ -76,8 +81,19 @@ class LMFit:
         r = self.all_residuals
         return float(np.sqrt(np.mean(np.sum(r * r, axis=1)))) if len(r) else float("nan")
 
+    @property
+    def warp_sigma3_m(self) -> np.ndarray:
+        """Three-sigma uncertainty of the centre's bow along x and y
+        (:attr:`BoardWarp.warp_m`), metres; 0 when the board was held flat."""
+        idx = [self.free.index(n) for n in RICH_WARP_NAMES if n in self.free]
+        if not idx:
+            return np.zeros(2)
+        A = CENTRE_BOW[:, [RICH_WARP_NAMES.index(self.free[i]) for i in idx]]
+        C = self.covariance[np.ix_(idx, idx)]
+        return 3.0 * np.sqrt(np.maximum(np.diag(A @ C @ A.T), 0.0)) * self.sigma
+
     def sigma3(self, name: str) -> float:
-        """Three-sigma uncertainty of one intrinsic (0 when it was held fixed)."""
+        """Three-sigma uncertainty of one global term (0 when it was held fixed)."""
         if name not in self.free:
             return 0.0
         i = self.free.index(name)
@@ -100,7 +116,8 @@ def _camera_from(vec: np.ndarray, image_size) -> CameraModel:
 class _Problem:
     """Corners of all views stacked, with the bookkeeping for the Jacobian's sparsity."""
 
-    def __init__(self, object_points, image_points, masks, free_idx: np.ndarray):
+    def __init__(self, object_points, image_points, masks, free_idx: np.ndarray,
+                 warp: BoardWarp):
         self.n_views = len(object_points)
         keep = [np.asarray(m, bool) for m in masks]
         self.keep = keep
@@ -109,6 +126,8 @@ class _Problem:
         self.uv = np.concatenate([np.asarray(p, float)[k] for p, k in zip(image_points, keep,
                                                                            strict=True)])
         self.view = np.concatenate([np.full(int(k.sum()), i) for i, k in enumerate(keep)])
+        self.warp = warp
+        self.warp_basis = warp.basis(self.X[:, :2])  # (m, 5): dz / d coefficients
         self.free_idx = free_idx
         self.n_intr = len(free_idx)
         m = len(self.X)
@@ -119,12 +138,15 @@ class _Problem:
         self.row_ranges = list(zip(ends - 2 * counts, ends, strict=True))
         assert m == int(counts.sum())
 
-    def evaluate(self, intr: np.ndarray, rvecs: np.ndarray, tvecs: np.ndarray,
+    def evaluate(self, glob: np.ndarray, rvecs: np.ndarray, tvecs: np.ndarray,
                  want_jac: bool = True):
         Rs, dRs = zip(*(rotation_and_jacobian(r) for r in rvecs), strict=True)
         Rs, dRs = np.asarray(Rs), np.asarray(dRs)
         v = self.view
-        Xc = np.einsum("mkj,mj->mk", Rs[v], self.X) + tvecs[v]
+        intr = glob[:10]
+        X = self.X.copy()
+        X[:, 2] += self.warp_basis @ glob[10:15]
+        Xc = np.einsum("mkj,mj->mk", Rs[v], X) + tvecs[v]
         Z = Xc[:, 2]
         if np.any(Z <= 1e-9):
             return None, None
@@ -140,10 +162,14 @@ class _Problem:
         A[:, 0, 0], A[:, 0, 1], A[:, 1, 1] = fx, s, fy
         d_xc = perspective_jacobian(Xc)
         d_uv_xc = A @ d_xn @ d_xc  # (m, 2, 3)
-        d_xc_r = np.einsum("mikj,mj->mki", dRs[v], self.X)  # (m, 3, 3): d Xc_k / d r_i
+        d_xc_r = np.einsum("mikj,mj->mki", dRs[v], X)  # (m, 3, 3): d Xc_k / d r_i
         d_uv_r = d_uv_xc @ d_xc_r
         d_intr = intrinsics_jacobian(xd, d_dist, A)
-        blocks = np.concatenate([d_intr[:, :, self.free_idx], d_uv_r, d_uv_xc], axis=2)
+        # The bow moves a corner along the board's z, R[:, 2] in the camera frame.
+        d_uv_z = np.einsum("mij,mj->mi", d_uv_xc, Rs[v][:, :, 2])  # (m, 2)
+        d_glob = np.concatenate([d_intr, d_uv_z[:, :, None] * self.warp_basis[:, None, :]],
+                                axis=2)
+        blocks = np.concatenate([d_glob[:, :, self.free_idx], d_uv_r, d_uv_xc], axis=2)
         return res, self._normal_equations(blocks.reshape(2 * m, -1), res)
 
     def _normal_equations(self, J: np.ndarray, res: np.ndarray) -> lm.NormalEquations:
@@ -178,11 +204,12 @@ def bundle_adjust(
     *,
     free: Sequence[str] = ("fx", "fy", "cx", "cy", *FULL_MODEL),
     masks: Sequence[np.ndarray] | None = None,
+    warp: BoardWarp | None = None,
     max_iterations: int = 100,
     tolerance: float = 1e-10,
     cancelled: Cancelled | None = None,
 ) -> LMFit:
-    """Minimize the reprojection error over the free intrinsics and all view poses.
+    """Minimize the reprojection error over the free global terms and all view poses.
 
     Parameters
     ----------
@@ -195,26 +222,33 @@ def bundle_adjust(
     image_points : sequence of ndarray, shape (N_i, 2)
         Observed pixels.
     free : sequence of str
-        Intrinsics to estimate, from ``INTRINSIC_NAMES``. An empty sequence fits poses only.
+        Terms to estimate, from ``GLOBAL_NAMES``: intrinsics and the board's shape
+        (``warp_x, warp_y`` for the parabola, and ``warp_x4, warp_y4, warp_xy`` for the
+        richer shape). An empty sequence fits poses only.
     masks : sequence of ndarray of bool, shape (N_i,), optional
         Corners to use (others are left out, e.g. outliers).
+    warp : BoardWarp, optional
+        The board's bow to start from (or to hold, when its terms are not free); flat over
+        the corners' extent by default. ``object_points`` are the flat nominal corners.
 
     Returns
     -------
     LMFit
     """
-    unknown = set(free) - set(INTRINSIC_NAMES)
+    unknown = set(free) - set(GLOBAL_NAMES)
     if unknown:
-        raise ValueError(f"unknown intrinsic names {sorted(unknown)}")
-    free_idx = np.array([INTRINSIC_NAMES.index(n) for n in INTRINSIC_NAMES if n in free], int)
-    free_names = tuple(INTRINSIC_NAMES[i] for i in free_idx)
+        raise ValueError(f"unknown parameter names {sorted(unknown)}")
+    free_idx = np.array([GLOBAL_NAMES.index(n) for n in GLOBAL_NAMES if n in free], int)
+    free_names = tuple(GLOBAL_NAMES[i] for i in free_idx)
     if masks is None:
         masks = [np.ones(len(p), bool) for p in image_points]
-    prob = _Problem(object_points, image_points, masks, free_idx)
+    if warp is None:
+        warp = BoardWarp.flat(np.concatenate([np.asarray(o, float) for o in object_points]))
+    prob = _Problem(object_points, image_points, masks, free_idx, warp)
     if 2 * len(prob.X) <= prob.n_params:
         raise CalibrationError(
             f"{len(prob.X)} corners cannot determine {prob.n_params} unknowns; add views")
-    intr = _pack_intrinsics(camera)
+    intr = np.concatenate([_pack_intrinsics(camera), warp.coefficients])
     rvecs = np.array([rvec_from_rotation(R) for R in R_cam_board])
     tvecs = np.array([np.asarray(t, float).reshape(3) for t in t_cam_board])
 
@@ -232,6 +266,7 @@ def bundle_adjust(
     x, res, it = sol.x, sol.residuals, sol.iterations
     intr_f, rv, tv = unpack(x)
     cam = _camera_from(intr_f, camera.image_size)
+    warp_f = warp.with_warp(intr_f[10:15])
     if not (cam.fx > 0 and cam.fy > 0):
         raise CalibrationError("the refinement diverged; check the board size and the views")
     r = res.reshape(-1, 2)
@@ -247,4 +282,4 @@ def bundle_adjust(
         out_res.append(full)
     Rs = tuple(rotation_and_jacobian(v)[0] for v in rv)
     return LMFit(cam, Rs, tuple(t.copy() for t in tv), tuple(out_res), free_names,
-                 sol.normal_matrix, sigma, it)
+                 sol.normal_matrix, sigma, it, warp_f)

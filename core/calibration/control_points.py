@@ -19,7 +19,9 @@ checkerboard is point-symmetric about every inner corner, and so is its image un
 point-symmetric blur once mapped back to the plane (locally an affine map), so this estimate
 is unbiased where a detector's square window in the tilted, distorted image is not. Sampling
 the original image through the model (rather than a resampled fronto-parallel image) keeps
-one interpolation between the data and the estimate.
+one interpolation between the data and the estimate. A bowed board
+(:mod:`.board_warp`) is sampled on its bowed surface: over the half-square disc the bow is a
+plane to within microns, so the symmetry holds there as well.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import numpy as np
 
 from ..board.spec import BoardSpec
 from ..geometry.camera import CameraModel
+from .board_warp import BoardWarp
 
 SYMMETRY_RADIUS = 0.55  # squares
 GN_ITERATIONS = 10
@@ -69,6 +72,7 @@ def _sample(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
 def symmetric_corners(
     gray: np.ndarray, camera: CameraModel, R_cam_board: np.ndarray, t_cam_board: np.ndarray,
     board: BoardSpec, *, square_px: float | None = None, start_uv: np.ndarray | None = None,
+    warp: BoardWarp | None = None,
 ) -> np.ndarray:
     """Re-localize the corners of one view by point symmetry in the board plane.
 
@@ -85,6 +89,8 @@ def symmetric_corners(
     start_uv : ndarray, shape (cols * rows, 2), optional
         Where to start (the corners of the previous round); the board's nominal corners
         otherwise.
+    warp : BoardWarp, optional
+        The board's current estimated bow (flat without it).
 
     Returns
     -------
@@ -96,23 +102,26 @@ def symmetric_corners(
     gx_img = cv2.Sobel(img, cv2.CV_32F, 1, 0, ksize=3, scale=0.125)
     gy_img = cv2.Sobel(img, cv2.CV_32F, 0, 1, ksize=3, scale=0.125)
     obj = board.object_points()
+    if warp is None:
+        warp = BoardWarp.for_board(board)
+
+    def project_xy(xy: np.ndarray) -> np.ndarray:
+        return camera.project(np.column_stack([xy, warp.height(xy)]), R_cam_board,
+                              t_cam_board)
+
     if square_px is None:
-        uv0 = camera.project(obj, R_cam_board, t_cam_board).reshape(board.rows, board.cols, 2)
+        uv0 = project_xy(obj[:, :2]).reshape(board.rows, board.cols, 2)
         square_px = float(np.median(np.linalg.norm(np.diff(uv0, axis=1), axis=2)))
     d, w = _offsets(board, square_px)
     sw = np.sqrt(w)
     m = d.shape[0]
     q = obj[:, :2].copy()
     if start_uv is not None:
-        q0 = board_plane_points(camera, R_cam_board, t_cam_board, start_uv)
+        q0 = board_plane_points(camera, R_cam_board, t_cam_board, start_uv, warp=warp)
         ok = np.all(np.isfinite(q0), axis=1) & (np.linalg.norm(q0 - q, axis=1)
                                                  < 0.1 * board.square_m)
         q[ok] = q0[ok]
     h = 0.25 * board.square_m / max(square_px, 4.0)
-
-    def project_xy(xy: np.ndarray) -> np.ndarray:
-        return camera.project(np.column_stack([xy, np.zeros(len(xy))]), R_cam_board,
-                              t_cam_board)
 
     for _ in range(GN_ITERATIONS):
         # Local Jacobian of the board-to-image map at each corner (for the GN step only).
@@ -146,21 +155,30 @@ def symmetric_corners(
         q = q + step
         if np.max(np.linalg.norm(step, axis=1)) < 1e-3 * h:
             break
-    out = camera.project(np.column_stack([q, np.zeros(len(q))]), R_cam_board, t_cam_board)
+    out = project_xy(q)
     drift = np.linalg.norm(q - obj[:, :2], axis=1)
     out[drift > 0.25 * board.square_m] = np.nan
     return out
 
 
 def board_plane_points(camera: CameraModel, R_cam_board: np.ndarray, t_cam_board: np.ndarray,
-                       uv: np.ndarray) -> np.ndarray:
-    """Where the viewing rays of pixels, shape (N, 2), meet the board plane: board (x, y)."""
+                       uv: np.ndarray, *, warp: BoardWarp | None = None) -> np.ndarray:
+    """Where the viewing rays of pixels, shape (N, 2), meet the board: board (x, y).
+
+    The board is the plane ``z = 0``, or the bowed surface of ``warp`` (reached from the
+    plane by fixed-point steps: the bow's slope is a few thousandths).
+    """
     rays = camera.rays(np.nan_to_num(np.asarray(uv, float)))
     Rt = np.asarray(R_cam_board).T
     d = rays @ Rt.T  # ray directions in the board frame
     o = -Rt @ np.asarray(t_cam_board).reshape(3)  # camera centre in the board frame
-    lam = -o[2] / np.where(np.abs(d[:, 2]) < 1e-12, np.nan, d[:, 2])
+    dz = np.where(np.abs(d[:, 2]) < 1e-12, np.nan, d[:, 2])
+    lam = -o[2] / dz
     out = o[None, :2] + lam[:, None] * d[:, :2]
+    if warp is not None and not warp.is_flat:
+        for _ in range(4):
+            lam = (warp.height(out) - o[2]) / dz
+            out = o[None, :2] + lam[:, None] * d[:, :2]
     out[~np.all(np.isfinite(uv), axis=1)] = np.nan
     return out
 
@@ -168,9 +186,9 @@ def board_plane_points(camera: CameraModel, R_cam_board: np.ndarray, t_cam_board
 def refine_control_points(
     images: Sequence[np.ndarray], camera: CameraModel,
     R_cam_board: Sequence[np.ndarray], t_cam_board: Sequence[np.ndarray], board: BoardSpec,
-    start_uv: Sequence[np.ndarray] | None = None,
+    start_uv: Sequence[np.ndarray] | None = None, warp: BoardWarp | None = None,
 ) -> list[np.ndarray]:
     """:func:`symmetric_corners` for every view, shape (cols * rows, 2) each."""
     starts = start_uv if start_uv is not None else [None] * len(images)
-    return [symmetric_corners(g, camera, R, t, board, start_uv=s)
+    return [symmetric_corners(g, camera, R, t, board, start_uv=s, warp=warp)
             for g, R, t, s in zip(images, R_cam_board, t_cam_board, starts, strict=True)]

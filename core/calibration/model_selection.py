@@ -19,6 +19,7 @@ import numpy as np
 from ..errors import CalibrationError
 from ..geometry.camera import CameraModel
 from ..progress import Cancelled, Progress, check, report
+from .board_warp import BoardWarp
 from .bundle_adjust import LMFit, bundle_adjust
 
 CANDIDATE_MODELS: tuple[tuple[str, ...], ...] = (
@@ -59,7 +60,7 @@ def _zeroed(camera: CameraModel, terms: Sequence[str]) -> CameraModel:
 def heldout_rms(fit_train: LMFit, R0, t0, object_points, image_points, masks) -> np.ndarray:
     """Fit only the poses of held-out views with the training intrinsics; their residuals."""
     test = bundle_adjust(fit_train.camera, R0, t0, object_points, image_points, free=(),
-                         masks=masks)
+                         masks=masks, warp=fit_train.warp)
     return test.all_residuals
 
 
@@ -72,6 +73,7 @@ def select_model(
     masks: Sequence[np.ndarray],
     *,
     base_free: Sequence[str] = ("fx", "fy", "cx", "cy"),
+    warp: BoardWarp | None = None,
     candidates: Sequence[tuple[str, ...]] = CANDIDATE_MODELS,
     folds: int = 5,
     tolerance: float = 0.01,
@@ -79,6 +81,9 @@ def select_model(
     cancelled: Cancelled | None = None,
 ) -> tuple[ModelSelection, dict[tuple[str, ...], LMFit]]:
     """Score every candidate distortion model by K-fold cross-validation over views.
+
+    ``base_free`` are the terms every candidate estimates (the board's bow among them when
+    it is estimated, starting from ``warp``).
 
     Returns
     -------
@@ -100,7 +105,7 @@ def select_model(
         check(cancelled)
         start = _zeroed(camera, terms)
         full = bundle_adjust(start, R_cam_board, t_cam_board, object_points, image_points,
-                      free=(*base_free, *terms), masks=masks, cancelled=cancelled)
+                      free=(*base_free, *terms), masks=masks, warp=warp, cancelled=cancelled)
         fits[terms] = full
         step += 1
         errs = []
@@ -113,7 +118,7 @@ def select_model(
             train = bundle_adjust(full.camera, [full.R_cam_board[i] for i in tr],
                            [full.t_cam_board[i] for i in tr], [object_points[i] for i in tr],
                            [image_points[i] for i in tr], free=(*base_free, *terms),
-                           masks=[masks[i] for i in tr], max_iterations=10)
+                           masks=[masks[i] for i in tr], warp=full.warp, max_iterations=10)
             errs.append(heldout_rms(train, [full.R_cam_board[i] for i in te],
                                     [full.t_cam_board[i] for i in te],
                                     [object_points[i] for i in te],

@@ -6,8 +6,9 @@
 ``refined``
     What the seed paper asks for without "judgement by naked eyes": outlier corners and
     views rejected at stated thresholds (:mod:`.outliers`), the distortion terms chosen by
-    cross-validation (:mod:`.model_selection`), and the control points refined iteratively
-    in fronto-parallel views (:mod:`.control_points`).
+    cross-validation (:mod:`.model_selection`), the control points refined iteratively
+    in fronto-parallel views (:mod:`.control_points`), and the board's bow estimated with
+    everything else (:mod:`.board_warp`), since no printed board is flat.
 """
 
 from __future__ import annotations
@@ -21,10 +22,12 @@ from ..board.spec import BoardSpec
 from ..errors import CalibrationError
 from ..geometry.camera import DIST_NAMES, CameraModel
 from ..progress import Cancelled, Progress, check, report, sub_progress
+from .board_warp import RICH_WARP_NAMES, WARP_NAMES, check_warp, z_points_away
 from .bundle_adjust import FULL_MODEL, LMFit, bundle_adjust
 from .control_points import refine_control_points
 from .model_selection import select_model
 from .outliers import find_outliers
+from .residual_structure import check_model
 from .result import CalibrationResult, Intrinsics3Sigma, ViewReport
 from .zhang import PARALLEL_VIEWS_MESSAGE, zhang_calibrate
 
@@ -32,6 +35,7 @@ METHODS = ("default", "refined")
 MIN_VIEWS = 3
 CONTROL_POINT_ROUNDS = 3
 CONTROL_POINT_TOL_PX = 0.01
+SHAPE_TOLERANCE = 0.01  # the richer board shape must predict held-out views 1% better
 
 
 def _base_free(fix_skew: bool) -> tuple[str, ...]:
@@ -64,6 +68,7 @@ def calibrate(
     method: str = "refined",
     images: Sequence[np.ndarray] | None = None,
     fix_skew: bool = True,
+    fit_warp: bool | None = None,
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
 ) -> CalibrationResult:
@@ -82,6 +87,9 @@ def calibrate(
         to refine the control points (without them it skips that step and says so).
     fix_skew : bool
         Hold the skew at 0 (the MATLAB toolbox's default ``est_alpha = 0``).
+    fit_warp : bool, optional
+        Estimate the board's bow (:mod:`.board_warp`). By default the refined method does
+        and the default method (what OpenCV gives) holds the board flat.
 
     Returns
     -------
@@ -90,7 +98,8 @@ def calibrate(
     Raises
     ------
     CalibrationError
-        Fewer than 3 usable views, views too close to parallel, or a diverged solve.
+        Fewer than 3 usable views, views too close to parallel, a diverged solve, or a
+        bow too large for a printed plane.
     """
     if method not in METHODS:
         raise CalibrationError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
@@ -105,7 +114,8 @@ def calibrate(
             "are needed. Capture more views" + (f" (not found: {'; '.join(missing[:4])})"
                                                 if missing else ""))
     uv = [np.asarray(detections[i].corners, float) for i in used]
-    base = _base_free(fix_skew)
+    warp = (method == "refined") if fit_warp is None else bool(fit_warp)
+    base = (*_base_free(fix_skew), *(WARP_NAMES if warp else ()))
     report(progress, 0.02, "closed-form solution")
     fit = initial_fit(uv, board, image_size, free=(*base, *FULL_MODEL), fix_skew=fix_skew,
                       cancelled=cancelled)
@@ -117,6 +127,10 @@ def calibrate(
     if method == "refined":
         fit, uv, masks, rejected, terms, notes = _refined(
             fit, uv, masks, board, used, images, base, progress, cancelled)
+    if warp:
+        check_warp(fit.warp, fit.warp_sigma3_m)
+        notes.append(fit.warp.describe(fit.warp_sigma3_m,
+                                       z_away_from_camera=z_points_away(fit.R_cam_board)))
     report(progress, 1.0, "calibrated")
     return _result(method, fit, detections, used, uv, masks, rejected, board, terms, notes)
 
@@ -143,7 +157,8 @@ def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
             idx = [k for k in range(len(uv)) if k not in rejected]
             new = refine_control_points([imgs[k] for k in idx], fit.camera, fit.R_cam_board,
                                         fit.t_cam_board, board,
-                                        start_uv=[uv[k] for k in idx] if rounds > 1 else None)
+                                        start_uv=[uv[k] for k in idx] if rounds > 1 else None,
+                                        warp=fit.warp)
             moved = 0.0
             for k, c in zip(idx, new, strict=True):
                 ok = np.all(np.isfinite(c), axis=1)
@@ -152,7 +167,7 @@ def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
                 uv[k] = np.where(ok[:, None], c, uv[k])
             fit = bundle_adjust(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(idx),
                          [uv[k] for k in idx], free=full, masks=[masks[k] for k in idx],
-                         cancelled=cancelled)
+                         warp=fit.warp, cancelled=cancelled)
             if moved < CONTROL_POINT_TOL_PX:
                 break
         notes.append(f"control points refined in fronto-parallel views: {rounds} rounds, "
@@ -166,11 +181,27 @@ def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
         notes.append("control points not refined: the images were not given")
     # (a) the distortion model, by cross-validation over the views still in use.
     keep = [k for k in range(len(uv)) if k not in rejected]
-    sel, fits = _select(fit, uv, masks, keep, obj, base, sub_progress(progress, 0.55, 0.99),
+    sel, fits = _select(fit, uv, masks, keep, obj, base, sub_progress(progress, 0.55, 0.9),
                         cancelled)
     terms = sel.chosen
     fit = fits[terms]
     notes.insert(0, sel.describe())
+    if "warp_x" in base:
+        # (d) the board's shape: the richer one is kept only where it predicts held-out
+        # views better than mrcal's parabola, by the distortion terms' own test.
+        report(progress, 0.9, "cross-validating the board's shape")
+        rich = (*[n for n in base if n not in WARP_NAMES], *RICH_WARP_NAMES)
+        sel_rich, fits_rich = select_model(
+            fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(keep),
+            [uv[k] for k in keep], [masks[k] for k in keep], base_free=rich, warp=fit.warp,
+            candidates=(terms,), cancelled=cancelled)
+        cv_bow = next(x.cv_rms_px for x in sel.scores if x.terms == terms)
+        cv_rich = sel_rich.scores[0].cv_rms_px
+        if cv_bow > cv_rich * (1.0 + SHAPE_TOLERANCE):
+            fit = fits_rich[terms]
+        notes.append(f"board shape chosen by the same cross-validation: "
+                     f"{'5-term sag' if fit is not fits[terms] else 'parabolic bow'} "
+                     f"(held-out RMS px: bow {cv_bow:.4f}, 5-term {cv_rich:.4f})")
     n_out = sum(int((~m).sum()) for k, m in enumerate(masks) if k not in rejected)
     notes.append(f"{n_out} outlier corners and {len(rejected)} views rejected "
                  f"(corner threshold 5 robust sigma)")
@@ -193,19 +224,21 @@ def _reject(fit, uv, masks, rejected, obj, free, *, views: bool = True):
     pos = {k: j for j, k in enumerate(keep)}
     fit2 = bundle_adjust(fit.camera, [fit.R_cam_board[pos[k]] for k in keep2],
                   [fit.t_cam_board[pos[k]] for k in keep2], [obj] * len(keep2),
-                  [uv[k] for k in keep2], free=free, masks=[new_masks[k] for k in keep2])
+                  [uv[k] for k in keep2], free=free, masks=[new_masks[k] for k in keep2],
+                  warp=fit.warp)
     return fit2, new_masks, new_rejected
 
 
 def _select(fit, uv, masks, keep, obj, base, progress, cancelled):
     return select_model(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(keep),
                         [uv[k] for k in keep], [masks[k] for k in keep], base_free=base,
-                        progress=progress, cancelled=cancelled)
+                        warp=fit.warp, progress=progress, cancelled=cancelled)
 
 
 def _restrict(fit, uv, masks, keep, obj, free):
     return bundle_adjust(fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(keep),
-                  [uv[k] for k in keep], free=free, masks=[masks[k] for k in keep])
+                  [uv[k] for k in keep], free=free, masks=[masks[k] for k in keep],
+                  warp=fit.warp)
 
 
 def _result(method, fit: LMFit, detections, used, uv, masks, rejected, board, terms, notes
@@ -227,6 +260,12 @@ def _result(method, fit: LMFit, detections, used, uv, masks, rejected, board, te
         views.append(ViewReport(d.image, True, rms, None, int((~ok).sum())))
     all_r = fit.all_residuals
     err = (float(np.std(all_r[:, 0])), float(np.std(all_r[:, 1])))
+    warp = fit.warp if "warp_x" in fit.free else None
+    corners = tuple(uv[k] for k in keep)
+    model_check = check_model(fit.camera, fit.R_cam_board, fit.t_cam_board, corners,
+                              fit.residuals, board, warp)
+    if model_check.warning:
+        notes = [*notes, f"warning: {model_check.warning}"]
     s3 = Intrinsics3Sigma(fit.sigma3("fx"), fit.sigma3("fy"), fit.sigma3("cx"),
                           fit.sigma3("cy"), fit.sigma3("skew"),
                           np.array([fit.sigma3(n) for n in DIST_NAMES]))
@@ -234,4 +273,6 @@ def _result(method, fit: LMFit, detections, used, uv, masks, rejected, board, te
         method=method, camera=fit.camera, sigma3=s3, rms_px=fit.rms_px, err_px=err,
         views=tuple(views), board=board, R_cam_board=fit.R_cam_board,
         t_cam_board=fit.t_cam_board, estimated=tuple(terms), residuals=fit.residuals,
-        corners=tuple(uv[k] for k in keep), notes=tuple(notes))
+        corners=corners, notes=tuple(notes), warp=warp,
+        warp_sigma3_m=None if warp is None else fit.warp_sigma3_m,
+        model_check=model_check)

@@ -8,6 +8,8 @@ import numpy as np
 
 from ..board.spec import BoardSpec
 from ..geometry.camera import CameraModel
+from .board_warp import BoardWarp
+from .residual_structure import ModelCheck
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,14 @@ class CalibrationResult:
         Per used view, the corners the final solution was fitted to, shape (N, 2).
     notes : tuple of str
         What the method decided, in words (model chosen, corners refined, views dropped).
+    warp : BoardWarp or None
+        The board's estimated bow; None when the board was held flat.
+    warp_sigma3_m : ndarray, shape (2,), or None
+        The three-sigma uncertainty of its bow at the centre (:attr:`BoardWarp.warp_m`),
+        metres; None when the board was held flat.
+    model_check : ModelCheck or None
+        Whether the residuals carry structure the model cannot explain (None for a loaded
+        file: its residuals are not stored).
     """
 
     method: str
@@ -79,6 +89,10 @@ class CalibrationResult:
     residuals: tuple[np.ndarray, ...] = ()
     corners: tuple[np.ndarray, ...] = ()
     notes: tuple[str, ...] = field(default=())
+    # Stored in session files only when set, so results saved before them read back alike.
+    warp: BoardWarp | None = field(default=None, metadata={"omit_if_default": True})
+    warp_sigma3_m: np.ndarray | None = field(default=None, metadata={"omit_if_default": True})
+    model_check: ModelCheck | None = field(default=None, metadata={"omit_if_default": True})
 
     def intrinsics_sigma(self) -> np.ndarray:
         """One standard deviation of ``fx, fy, cx, cy, k1, k2, p1, p2, k3``, shape (9,):

@@ -194,6 +194,20 @@ def _joint_solve(left: CameraModel, right: CameraModel, free_l, free_r, obj, uv_
     return sol.x, cl, cr, sol.residuals, lm.covariance(sol.normal_matrix) * sigma**2
 
 
+def _board_points(board: BoardSpec, *cals: CalibrationResult) -> np.ndarray:
+    """The board's corners, shape (N, 3), bowed as the cameras' calibrations estimated it:
+    one board, so one bow, the inverse-variance mean of the cameras' estimates."""
+    obj = board.object_points()
+    bows = [c for c in cals if c.warp is not None]
+    if not bows:
+        return obj
+    # Weights from the centre bows' uncertainty (mean over the two axes) per camera.
+    wt = np.array([1.0 / max(float(np.mean((c.warp_sigma3_m / 3.0) ** 2)), 1e-18)
+                   for c in bows])
+    coef = np.sum([w * c.warp.coefficients for w, c in zip(wt, bows, strict=True)], axis=0)
+    return bows[0].warp.with_warp(coef / wt.sum()).apply(obj)
+
+
 def stereo_calibrate(
     left_detections: Sequence[Detection],
     right_detections: Sequence[Detection],
@@ -204,6 +218,7 @@ def stereo_calibrate(
     method: str = "refined",
     left_images: Sequence[np.ndarray] | None = None,
     right_images: Sequence[np.ndarray] | None = None,
+    fit_warp: bool | None = None,
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
 ) -> StereoCalibration:
@@ -220,6 +235,9 @@ def stereo_calibrate(
         The single-camera method for each camera.
     left_images, right_images : sequence of ndarray, optional
         Grayscale images, for the refined method's control-point refinement.
+    fit_warp : bool, optional
+        Estimate the board's bow (see :func:`calibrate`); the pair is then solved on the
+        bowed corners, one bow for both cameras.
 
     Returns
     -------
@@ -236,12 +254,14 @@ def stereo_calibrate(
             "stereo calibration needs the images in pairs shot at the same moment")
     report(progress, 0.0, "calibrating the left camera")
     cal_l = calibrate(left_detections, board, left_size, method=method, images=left_images,
-                      progress=sub_progress(progress, 0.0, 0.4), cancelled=cancelled)
+                      fit_warp=fit_warp, progress=sub_progress(progress, 0.0, 0.4),
+                      cancelled=cancelled)
     cal_r = calibrate(right_detections, board, right_size, method=method, images=right_images,
-                      progress=sub_progress(progress, 0.4, 0.8), cancelled=cancelled)
+                      fit_warp=fit_warp, progress=sub_progress(progress, 0.4, 0.8),
+                      cancelled=cancelled)
     check(cancelled)
     report(progress, 0.8, "solving the pair")
-    obj = board.object_points()
+    obj = _board_points(board, cal_l, cal_r)
     idx_l = {v.image: k for k, v in enumerate(v for v in cal_l.views if v.used)}
     idx_r = {v.image: k for k, v in enumerate(v for v in cal_r.views if v.used)}
     pairs = [i for i in range(len(left_detections))

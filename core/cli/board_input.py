@@ -26,11 +26,20 @@ def add_board_args(q: argparse.ArgumentParser) -> None:
                         "outlier rejection (default: refined)")
     q.add_argument("--detector", choices=("auto", "sb", "classic"), default="auto",
                    help="corner detector (default: auto, SB then classic)")
+    q.add_argument("--board-shape", choices=("auto", "bowed", "flat"), default="auto",
+                   help="bowed: estimate the board's bow (mrcal's parabola) with the rest; "
+                        "flat: hold the board flat; auto: bowed for the refined method, "
+                        "flat for the default one (default: auto)")
 
 
 
 def board_from_args(args):
     return BoardSpec.parse(args.board, args.square)
+
+
+def fit_warp_from_args(args) -> bool | None:
+    """``calibrate``'s ``fit_warp`` from ``--board-shape`` (None: the method decides)."""
+    return {"auto": None, "bowed": True, "flat": False}[args.board_shape]
 
 
 def detect_images(paths: Sequence[Path], board, detector: str, label: str):

@@ -1,9 +1,11 @@
 """``courtside.camera/1``: one calibrated camera, with its uncertainties and its views.
 
-The layout is the one of docs/design.md, plus two optional fields:
-``"estimated_terms"`` (the distortion terms the method estimated) and ``"notes"`` (what it
-decided, in words). Board poses, residuals and corners stay in memory: a loaded result has
-them empty.
+The layout is the one of docs/design.md, plus optional fields: ``"estimated_terms"`` (the
+distortion terms the method estimated), ``"notes"`` (what it decided, in words), and in
+``"board"`` the estimated bow, ``"warp_m"`` with ``"warp_3sigma_m"``, and
+``"warp_shape_m"`` (the five coefficients) when the richer shape was chosen
+(:mod:`courtside.core.calibration.board_warp`). Board poses, residuals and corners stay in
+memory: a loaded result has them empty.
 """
 
 from __future__ import annotations
@@ -11,8 +13,12 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
+
 from ..board.spec import BoardSpec
+from ..calibration.board_warp import BoardWarp, check_warp
 from ..calibration.result import CalibrationResult, Intrinsics3Sigma, ViewReport
+from ..errors import CourtsideError
 from ..files.fields import Fields
 from ..files.json_writing import write_json
 from ..files.reading import format_tag, read_json
@@ -59,6 +65,12 @@ def camera_to_dict(result: CalibrationResult) -> dict:
         "board": {"cols": int(result.board.cols), "rows": int(result.board.rows),
                   "square_m": float(result.board.square_m)},
     }
+    if result.warp is not None:
+        doc["board"]["warp_m"] = [float(w) for w in result.warp.warp_m]
+        sigma3 = result.warp_sigma3_m if result.warp_sigma3_m is not None else np.zeros(2)
+        doc["board"]["warp_3sigma_m"] = [float(w) for w in sigma3]
+        if result.warp.rich:
+            doc["board"]["warp_shape_m"] = [float(c) for c in result.warp.coefficients]
     if result.estimated:
         doc["estimated_terms"] = list(result.estimated)
     if result.notes:
@@ -122,6 +134,24 @@ def camera_from_dict(doc: dict, source: str | os.PathLike = "<camera>", *,
     b = f.sub("board")
     board = BoardSpec(b.integer("cols", minimum=2), b.integer("rows", minimum=2),
                       b.number("square_m", positive=True))
+    warp, warp_sigma3 = None, None
+    if b.has("warp_m"):
+        warp_sigma3 = np.zeros(2)
+        bow = b.array("warp_m", (2,))
+        warp = BoardWarp.for_board(board, bow)
+        if b.has("warp_shape_m"):
+            warp = BoardWarp.for_board(board, b.array("warp_shape_m", (5,)))
+            if not np.allclose(warp.warp_m, bow, rtol=1e-6, atol=1e-9):
+                b.fail("warp_shape_m", f"gives a bow of {warp.warp_m.tolist()} m at the "
+                       f"centre, but warp_m says {bow.tolist()}")
+        try:
+            check_warp(warp)
+        except CourtsideError as e:
+            b.fail("warp_m", str(e))
+        if b.has("warp_3sigma_m"):
+            warp_sigma3 = b.array("warp_3sigma_m", (2,))
+            if (warp_sigma3 < 0).any():
+                b.fail("warp_3sigma_m", "must hold two non-negative uncertainties")
 
     estimated = f.strings("estimated_terms")
     unknown = [t for t in estimated if t not in DIST_NAMES]
@@ -131,7 +161,7 @@ def camera_from_dict(doc: dict, source: str | os.PathLike = "<camera>", *,
     return CalibrationResult(
         method=method, camera=camera, sigma3=sigma3, rms_px=rms,
         err_px=(float(err[0]), float(err[1])), views=tuple(views), board=board,
-        estimated=estimated, notes=f.strings("notes"),
+        estimated=estimated, notes=f.strings("notes"), warp=warp, warp_sigma3_m=warp_sigma3,
     )
 
 

@@ -32,6 +32,15 @@ _DICT = "__dict__"   # a dict whose keys are not all strings
 _ALLOWED_DTYPES = {"float64", "float32", "int64", "int32", "int16", "uint16", "uint8", "bool"}
 
 
+def _is_default(value: Any, default: Any) -> bool:
+    """Whether a field holds its default (an array never equals a scalar default)."""
+    if value is default:
+        return True
+    if isinstance(value, np.ndarray) or isinstance(default, np.ndarray):
+        return False
+    return bool(value == default)
+
+
 def to_jsonable(obj: Any) -> Any:
     """Encode ``obj`` (registered result types, arrays, tuples, dicts, scalars) as JSON
     values.
@@ -64,7 +73,8 @@ def to_jsonable(obj: Any) -> Any:
                               "result type (courtside.core.io.result_types)")
         fields = {f.name: to_jsonable(getattr(obj, f.name))
                   for f in dataclasses.fields(obj) if f.init and not (
-                      f.metadata.get("omit_if_default") and getattr(obj, f.name) == f.default)}
+                      f.metadata.get("omit_if_default")
+                      and _is_default(getattr(obj, f.name), f.default))}
         return {_TYPE: tag, "fields": fields}
     if isinstance(obj, tuple):
         return {_TUPLE: [to_jsonable(v) for v in obj]}

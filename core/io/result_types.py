@@ -16,6 +16,8 @@ from ..beacons.experiments import TrialOutcome
 from ..beacons.spec import RunSpec
 from ..board.detection import Detection
 from ..board.spec import BoardSpec
+from ..calibration.board_warp import BoardWarp
+from ..calibration.residual_structure import ModelCheck, ResidualField
 from ..calibration.result import CalibrationResult, Intrinsics3Sigma, ViewReport
 from ..calibration.split_halves import SplitHalvesReport
 from ..calibration.stereo import PairConsistency, StereoCalibration
@@ -41,6 +43,9 @@ _REGISTRY: dict[str, tuple[type, str]] = {
     "intrinsics-3sigma/1": (Intrinsics3Sigma, "core.calibration.result:Intrinsics3Sigma"),
     "view-report/1": (ViewReport, "core.calibration.result:ViewReport"),
     "calibration-result/1": (CalibrationResult, "core.calibration.result:CalibrationResult"),
+    "board-warp/1": (BoardWarp, ""),
+    "residual-field/1": (ResidualField, ""),
+    "model-check/1": (ModelCheck, ""),
     "split-halves-report/1": (SplitHalvesReport,
                               "core.calibration.split_halves:SplitHalvesReport"),
     "pair-consistency/1": (PairConsistency, "core.calibration.stereo:PairConsistency"),

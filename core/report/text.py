@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..calibration.result import CalibrationResult
 from ..calibration.stereo import StereoCalibration
 
@@ -24,6 +26,10 @@ def calibration_table(result: CalibrationResult) -> str:
         f"  kc      = {_vec(c.dist)} +- {_vec(s.dist)}",
         f"  err     = {_vec(result.err_px)}",
     ]
+    if result.warp is not None:
+        s3 = result.warp_sigma3_m if result.warp_sigma3_m is not None else (0.0, 0.0)
+        lines.insert(5, f"  warp    = {_vec(1e3 * result.warp.warp_m)} +- "
+                        f"{_vec(1e3 * np.asarray(s3))} mm (board bow at its centre, x y)")
     for note in result.notes:
         lines.append(f"  note: {note}")
     for v in result.views:
@@ -54,6 +60,15 @@ def stereo_table(st: StereoCalibration) -> str:
     return "\n".join(lines)
 
 
+def bow_text(result: CalibrationResult) -> str:
+    """The board's bow at its centre along x and y, mm ± 3 sigma, or "held flat"."""
+    if result.warp is None:
+        return "held flat"
+    w = 1e3 * result.warp.warp_m
+    s3 = 1e3 * (result.warp_sigma3_m if result.warp_sigma3_m is not None else np.zeros(2))
+    return f"{w[0]:+.3f} ± {s3[0]:.3f}, {w[1]:+.3f} ± {s3[1]:.3f}"
+
+
 def side_by_side(a: CalibrationResult, b: CalibrationResult) -> list[tuple[str, str, str]]:
     """Rows ``(parameter, a, b)`` of two calibrations, for reports."""
     def fmt(v, s):
@@ -73,7 +88,8 @@ def side_by_side(a: CalibrationResult, b: CalibrationResult) -> list[tuple[str, 
     rows.append(("RMS px", f"{a.rms_px:.5f}", f"{b.rms_px:.5f}"))
     rows.append(("views used", str(sum(v.used for v in a.views)),
                  str(sum(v.used for v in b.views))))
+    rows.append(("board bow x, y (mm)", bow_text(a), bow_text(b)))
     return rows
 
 
-__all__ = ["calibration_table", "side_by_side", "stereo_table"]
+__all__ = ["bow_text", "calibration_table", "side_by_side", "stereo_table"]

@@ -23,6 +23,7 @@ import numpy as np
 from ..board.spec import BoardSpec
 from ..errors import CourtsideError
 from ..geometry.camera import CameraModel, distort
+from .board_shape import BentBoard
 
 BLACK_LEVEL = 30.0
 WHITE_LEVEL = 220.0
@@ -213,6 +214,7 @@ def render_checkerboard(
     lighting: float = 0.25,
     rng: np.random.Generator | int | None = None,
     margin_squares: float = 1.0,
+    shape: BentBoard | None = None,
 ) -> RenderedView:
     """Render a grayscale photograph of a checkerboard and its true corners.
 
@@ -238,6 +240,9 @@ def render_checkerboard(
         Peak-to-peak relative amplitude of the smooth lighting gain (0: uniform light).
     rng : numpy Generator, int or None
         Source of the background, lighting and noise (an int seeds a new one).
+    shape : BentBoard, optional
+        The board bent out of its plane (each ray meets the bent surface; the true corners
+        are the bent corners' projections). Flat without it.
 
     Returns
     -------
@@ -277,10 +282,15 @@ def render_checkerboard(
             r1 = min(r_hi, r0 + rows_per_chunk)
             x = xs[r0 * s : r1 * s, c0 * s : c1 * s]
             y = ys[r0 * s : r1 * s, c0 * s : c1 * s]
-            w = Hi[2, 0] * x + Hi[2, 1] * y + Hi[2, 2]
-            inv = 1.0 / w
-            bx = (Hi[0, 0] * x + Hi[0, 1] * y + Hi[0, 2]) * inv
-            by = (Hi[1, 0] * x + Hi[1, 1] * y + Hi[1, 2]) * inv
+            if shape is None:
+                w = Hi[2, 0] * x + Hi[2, 1] * y + Hi[2, 2]
+                inv = 1.0 / w
+                bx = (Hi[0, 0] * x + Hi[0, 1] * y + Hi[0, 2]) * inv
+                by = (Hi[1, 0] * x + Hi[1, 1] * y + Hi[1, 2]) * inv
+            else:   # the ray (x, y, 1) in the board frame, from the camera's centre there
+                x64, y64 = x.astype(np.float64), y.astype(np.float64)
+                d = [R[0, k] * x64 + R[1, k] * y64 + R[2, k] for k in range(3)]
+                bx, by, w = shape.intersect(-R.T @ t, *d)
             on = (w > 0) & (bx >= x0) & (bx < x1) & (by >= y0) & (by < y1)
             squares = (bx >= -sq) & (bx < board.cols * sq) & (by >= -sq) & (by < board.rows * sq)
             black = on & squares & board.is_black(bx, by)
@@ -298,7 +308,7 @@ def render_checkerboard(
     if noise_std > 0:
         image += rng.normal(0.0, noise_std, image.shape).astype(np.float32)
     image_u8 = np.clip(np.rint(image), 0, 255).astype(np.uint8)
-    corners = camera.project(board.object_points(), R, t)
+    corners = camera.project(board.object_points() if shape is None else shape.points(), R, t)
     return RenderedView(image_u8, corners, R.copy(), t.copy())
 
 
