@@ -1,6 +1,7 @@
 """Steps 4 and 5: calibrate (on the worker, with progress and Cancel) and the results:
 the paper's tables side by side, residual scatters, per-view RMS with a draggable
-threshold, the boards in 3D, an undistorted preview and the split-halves map."""
+threshold, the boards in 3D, an undistorted preview, the split-halves map and the model
+check (the residual fields fixed in the image and to the board, with the warning)."""
 
 from __future__ import annotations
 
@@ -20,10 +21,12 @@ from PySide6.QtWidgets import (
 )
 
 from courtside.core.calibration.result import CalibrationResult
+from courtside.core.report.text import bow_text
 from courtside.widgets.blend_view import BlendView
 from courtside.widgets.board_3d_view import Board3DView
 from courtside.widgets.heatmap import HeatmapView
 from courtside.widgets.parameter_table import ParameterTable
+from courtside.widgets.residual_field import ResidualFieldView
 from courtside.widgets.residual_plot import ResidualScatter
 from courtside.widgets.rms_bars import ViewRmsBars
 
@@ -54,7 +57,9 @@ def comparison_rows(a: CalibrationResult, b: CalibrationResult):
     rows.append(("views used", f"{used_a} of {len(a.views)}", f"{used_b} of {len(b.views)}", ""))
     rows.append(("distortion terms", ", ".join(a.estimated) or "none",
                  ", ".join(b.estimated) or "none", ""))
-    hl += [False, False, used_a != used_b, a.estimated != b.estimated]
+    rows.append(("board bow x, y (mm)", bow_text(a), bow_text(b), ""))
+    hl += [False, False, used_a != used_b, a.estimated != b.estimated,
+           (a.warp is None) != (b.warp is None)]
     return ["parameter", "default (Table 2)", "refined (Table 3)", "refined - default"], rows, hl
 
 
@@ -167,6 +172,16 @@ class ResultsPage(QWidget):
         v5.addWidget(self.verdict)
         v5.addWidget(self.split, 1)
         tabs.addTab(t5, "Enough views?")
+        self.field_default = ResidualFieldView()
+        self.field_refined = ResidualFieldView()
+        t6 = QWidget()
+        v6 = QVBoxLayout(t6)
+        v6.addWidget(QLabel("Where the residuals hold a pattern the model cannot explain: "
+                            "fixed in the image (the lens model), or fixed to the board (its "
+                            "shape). Noise alone means the model fits."))
+        v6.addWidget(self.field_default, 1)
+        v6.addWidget(self.field_refined, 1)
+        tabs.addTab(t6, "Model check")
         self.tabs = tabs
         top = QHBoxLayout()
         top.addWidget(QLabel("<h2>Results</h2>"))
@@ -220,7 +235,7 @@ class ResultsPage(QWidget):
             return
         self._stale.discard(k)
         [self._draw_tables, self._draw_bars, self._draw_boards, self._draw_blend,
-         self._draw_split][k](a, b)
+         self._draw_split, self._draw_fields][k](a, b)
 
     def _draw_tables(self, a: CalibrationResult, b: CalibrationResult) -> None:
         self.table.set_rows(*comparison_rows(a, b))
@@ -268,6 +283,17 @@ class ResultsPage(QWidget):
                                 "difference between the halves' projections", units="px",
                                 label="difference", image_size=self.model.camera(
                                     self.camera.currentText()).size)
+
+    def _draw_fields(self, a: CalibrationResult, b: CalibrationResult) -> None:
+        board = self.model.board
+        for view, res in ((self.field_default, a), (self.field_refined, b)):
+            mc = res.model_check
+            if mc is None:
+                continue
+            shape = "bowed board" if res.warp is not None else "flat board"
+            view.set_fields(f"{res.method} ({shape})", res.camera.image_size, mc.image.centres,
+                            mc.image.mean_px, mc.image.count, mc.board.centres,
+                            mc.board.height_m, (board.cols, board.rows), mc.warning)
 
     @staticmethod
     def _residuals_by_view(res: CalibrationResult) -> list[np.ndarray]:

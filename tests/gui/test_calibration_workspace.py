@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 from PySide6.QtCore import QSettings, QTimer
@@ -14,8 +15,16 @@ from PySide6.QtGui import QImage
 from courtside.app.calibration.results_page import comparison_rows
 from courtside.app.calibration.workspace import CalibrationWorkspace
 from courtside.app.main_window import MainWindow
+from courtside.core.board.spec import BoardSpec
+from courtside.core.geometry.camera import CameraModel
 from courtside.core.io import load_rig
-from courtside.core.synth import render_stereo_capture, write_stereo_capture
+from courtside.core.synth import (
+    random_board_poses,
+    render_checkerboard,
+    render_stereo_capture,
+    write_stereo_capture,
+)
+from courtside.core.synth.board_shape import BentBoard
 from tests.conftest import real_set
 from tests.gui import helpers
 from tests.test_stereo import BOARD, LEFT, R_RL, RIGHT, T_RL
@@ -319,3 +328,41 @@ def test_captures_during_a_recalibration_are_coalesced_into_one_more(qtbot, wind
     found = [d for d in cam.detections if d is not None and d.found]
     assert len(found) == 9
     assert page.guidance.advice == guidance_as_before(BOARD, cam.size, found).advice
+
+
+BOWED_CAMERA = CameraModel(700.0, 699.0, 322.4, 238.1, 0.0, [-0.1, 0.04, 0, 0, 0], (640, 480))
+BOWED_BOARD = BoardSpec(9, 6, 0.03)
+
+
+@pytest.fixture(scope="module")
+def bowed_folder(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("bowed")
+    rng = np.random.default_rng(21)
+    shape = BentBoard(BOWED_BOARD, (1.6e-3, 0.6e-3), (0.3, 0.0))
+    for k, (R, t) in enumerate(random_board_poses(BOWED_CAMERA, BOWED_BOARD, 12, rng)):
+        view = render_checkerboard(BOWED_CAMERA, BOWED_BOARD, R, t, rng=rng, shape=shape)
+        cv2.imwrite(str(folder / f"view{k + 1:02d}.png"), view.image)
+    return folder
+
+
+def test_the_model_check_tells_a_bowed_board_fitted_flat(qtbot, window, bowed_folder):
+    cal = window.cal
+    cal.model.set_board(BOWED_BOARD)
+    assert cal.capture_page.add_folder_path(str(bowed_folder)) == 12
+    qtbot.waitUntil(lambda: not window.busy, timeout=120_000)
+    cal.calibrate_page.start()
+    qtbot.waitUntil(lambda: not window.busy, timeout=300_000)
+    assert window.errors == []
+    res = cal.model.outcome.results[cal.model.cameras[0].name]
+    assert res["default"].model_check.likely == "board"
+    assert res["refined"].model_check.likely is None
+    assert np.allclose(res["refined"].warp.warp_m, (1.6e-3, 0.6e-3), atol=0.1e-3)
+    cal.go(4)
+    page = cal.results_page
+    page.tabs.setCurrentIndex(page.tabs.count() - 1)
+    qtbot.wait(100)
+    assert "not flat" in page.field_default.verdict.text()
+    assert "the model fits" in page.field_refined.verdict.text()
+    shown = page.field_default._heights.image
+    assert shown is not None and np.nanmax(np.abs(shown)) > 100    # a dome of over 0.1 mm
+    shoot(window, "5-results-model-check")
