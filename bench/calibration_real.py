@@ -43,6 +43,7 @@ from support.common import Bench
 
 from courtside.core.board.detection import detect_views
 from courtside.core.board.spec import BoardSpec
+from courtside.core.calibration.board_warp import BoardWarp
 from courtside.core.calibration.bundle_adjust import bundle_adjust
 from courtside.core.calibration.control_points import symmetric_corners
 from courtside.core.calibration.pipeline import calibrate
@@ -60,11 +61,14 @@ SETS = {  # name: (board, square, cameras)
 }
 
 
-def _predict(camera: CameraModel, board: BoardSpec, corners: np.ndarray) -> np.ndarray:
-    """Residuals of held-out corners with the intrinsics frozen (pose from PnP, then LM)."""
+def _predict(camera: CameraModel, board: BoardSpec, corners: np.ndarray,
+             warp: BoardWarp | None = None) -> np.ndarray:
+    """Residuals of held-out corners with the intrinsics (and the board's bow, when the
+    method estimated one) frozen: pose from PnP, then LM."""
     obj = board.object_points()
     _ok, rv, tv = cv2.solvePnP(obj, corners.astype(np.float64), camera.K, camera.dist)
-    fit = bundle_adjust(camera, [cv2.Rodrigues(rv)[0]], [tv.reshape(3)], [obj], [corners], free=())
+    fit = bundle_adjust(camera, [cv2.Rodrigues(rv)[0]], [tv.reshape(3)], [obj], [corners],
+                        free=(), warp=warp)
     return fit.all_residuals
 
 
@@ -101,18 +105,24 @@ def run_camera(job: tuple[str, str]) -> dict:
         for i in found:
             train = [d for j, d in enumerate(dets) if j != i]
             timgs = [g for j, g in enumerate(images) if j != i]
-            m = calibrate(train, board, size, method=method, images=timgs).camera
+            trained = calibrate(train, board, size, method=method, images=timgs)
+            m, warp = trained.camera, trained.warp
             corners = dets[i].corners
             if method == "refined":  # re-locate the held-out corners with the trained model
                 _ok, rv, tv = cv2.solvePnP(board.object_points(), corners, m.K, m.dist)
-                c2 = symmetric_corners(images[i], m, cv2.Rodrigues(rv)[0], tv.reshape(3), board)
+                c2 = symmetric_corners(images[i], m, cv2.Rodrigues(rv)[0], tv.reshape(3), board,
+                                       warp=warp)
                 corners = np.where(np.isfinite(c2), c2, corners)
-            own.append(_predict(m, board, corners))
+            own.append(_predict(m, board, corners, warp))
             if common[i] is not None:
-                com.append(_predict(m, board, common[i]))
+                com.append(_predict(m, board, common[i], warp))
         out[method] = dict(rms=res.rms_px, loo_own=rms(np.concatenate(own)),
                            loo_common=rms(np.concatenate(com)), fx=res.camera.fx,
-                           fx3=res.sigma3.fx, time=dt, model="+".join(res.estimated))
+                           fx3=res.sigma3.fx, time=dt, model="+".join(res.estimated),
+                           warp_mm=None if res.warp is None else (1e3 * res.warp.warp_m).tolist(),
+                           warp_3sigma_mm=None if res.warp_sigma3_m is None else
+                           (1e3 * res.warp_sigma3_m).tolist(),
+                           warning=res.model_check.warning)
     for how, label in (("classic11", "opencv classic 11x11"), ("sb", "opencv SB")):
         corners = [opencv_detect(g, board.pattern_size, how) for g in images]
         idx = [i for i, c in enumerate(corners) if c is not None]
@@ -281,6 +291,13 @@ def main() -> int:
             v = r[m]
             print(f"  {m:<22}{v['rms']:8.4f}{v['loo_own']:9.4f}{v['loo_common']:12.4f}"
                   f"{v['fx']:11.2f}{v['fx3']:10.2f}{v['time']:8.3f}  {v['model']}")
+        for m in ("default", "refined"):
+            v = r[m]
+            bow = ("board held flat" if v["warp_mm"] is None else
+                   "board bow {:+.3f} +- {:.3f} mm along x, {:+.3f} +- {:.3f} mm along y".format(
+                       v["warp_mm"][0], v["warp_3sigma_mm"][0], v["warp_mm"][1],
+                       v["warp_3sigma_mm"][1]))
+            print(f"  courtside {m}: {bow}; model check: {v['warning'] or 'no warning'}")
         own = r["refined"]["loo_own"] / min(r[m]["loo_own"] for m in methods[2:])
         common = r["refined"]["loo_common"] / min(r[m]["loo_common"] for m in methods[2:])
         print(f"  refined LOO / OpenCV's best LOO: own corners {own:.2f}, common corners "

@@ -104,6 +104,20 @@ def opencv_calibrate(object_points: np.ndarray, corners: list[np.ndarray], size)
     return K, D.reshape(-1)[:5], [cv2.Rodrigues(r)[0] for r in rv], [t.reshape(3) for t in tv]
 
 
+def opencv_calibrate_model(object_points: np.ndarray, corners: list[np.ndarray], size,
+                           coefficients: int):
+    """``cv2.calibrateCamera`` with the 5, 8 (rational) or 12-coefficient (rational and thin
+    prism) model and :data:`OPENCV_CRITERIA`. Returns ``K``, shape (3, 3), and the
+    distortion, shape (coefficients,)."""
+    flags = {5: 0, 8: cv2.CALIB_RATIONAL_MODEL,
+             12: cv2.CALIB_RATIONAL_MODEL | cv2.CALIB_THIN_PRISM_MODEL}[coefficients]
+    obj = [object_points.astype(np.float32)] * len(corners)
+    img = [c.astype(np.float32).reshape(-1, 1, 2) for c in corners]
+    _rms, K, D, _rv, _tv = cv2.calibrateCamera(obj, img, size, None, None, flags=flags,
+                                               criteria=OPENCV_CRITERIA)
+    return K, D.reshape(-1)[:coefficients]
+
+
 def rms(e: np.ndarray) -> float:
     """Root mean square of 2D residuals, shape (..., 2): over the points of their norms."""
     e = np.asarray(e).reshape(-1, 2)
