@@ -2,6 +2,7 @@
 the residual test that says when a model (a flat board, a lens model) is wrong."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -183,3 +184,24 @@ def test_noisy_corners_point_to_blur():
     res = [rng.normal(0, 2 * NOISY_PX, u.shape) for u in uv]
     mc = _check(poses, uv, res)
     assert mc.likely == "blur" and "blurred" in mc.warning
+
+
+@pytest.mark.parametrize(("model", "dist", "message"), [
+    ("pinhole-opencv7", [0.0] * 5, "unknown lens model 'pinhole-opencv7'"),
+    ("pinhole-opencv8", [0.0] * 5, "holds 5 coefficients, but the 'pinhole-opencv8' model has 8"),
+    ("fisheye-kb4", [0.1, 0.0, 0.0, 0.0], "cannot use yet"),
+])
+def test_a_camera_file_names_its_lens_model_and_a_wrong_one_is_refused(flat, tmp_path, model,
+                                                                        dist, message):
+    _imgs, dets = flat
+    path = save_camera(tmp_path / "cam.json", calibrate(dets, BOARD, CAMERA.image_size,
+                                                       method="default"))
+    doc = json.loads(path.read_text())
+    assert doc["model"] == "pinhole-opencv5"
+    del doc["model"]                              # absent: the 5-term model, as before
+    (tmp_path / "old.json").write_text(json.dumps(doc))
+    load_camera(tmp_path / "old.json")
+    doc["model"], doc["dist_coeffs"] = model, dist
+    (tmp_path / "bad.json").write_text(json.dumps(doc))
+    with pytest.raises(FormatError, match=re.escape(message)):
+        load_camera(tmp_path / "bad.json")

@@ -117,8 +117,9 @@ def test_camera_file_has_the_contract_keys(tmp_path):
     doc = json.loads((tmp_path / "camera.json").read_text())
     assert set(doc) == {"format", "method", "image_size", "camera_matrix", "dist_coeffs",
                         "uncertainty_3sigma", "rms_px", "err_px", "views", "board",
-                        "estimated_terms", "notes"}
+                        "estimated_terms", "notes", "model"}
     assert doc["format"] == "courtside.camera/1"
+    assert doc["model"] == "pinhole-opencv5"
     assert doc["image_size"] == [640, 480]
     assert doc["camera_matrix"][0] == [LEFT.fx, 0.0, LEFT.cx]
     assert doc["camera_matrix"][2] == [0.0, 0.0, 1.0]
@@ -238,7 +239,8 @@ def test_rig_file_has_the_contract_keys(tmp_path):
     assert set(doc) == {"format", "frame", "cameras", "stereo"}
     assert doc["format"] == "courtside.rig/1" and doc["frame"] == "left"
     for cam in doc["cameras"]:
-        assert set(cam) == {"name", "image_size", "camera_matrix", "dist_coeffs", "R", "t"}
+        assert set(cam) == {"name", "image_size", "model", "camera_matrix", "dist_coeffs", "R",
+                            "t"}
     assert {"rms_px", "epipolar_px", "baseline_m", "baseline_3sigma_m", "rigid",
             "flagged_pairs"} <= set(doc["stereo"])
     assert doc["stereo"]["flagged_pairs"] == [

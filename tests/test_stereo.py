@@ -92,3 +92,29 @@ def test_real_wide_pair_is_solved_and_its_moved_camera_found():
     # The first three pairs were shot before the right camera moved by about 3 degrees.
     assert {0, 1, 2} <= {f.pair for f in rep.flagged_pairs}
     assert rep.epipolar_px < 1.0
+
+
+def test_a_bowed_board_gives_the_rig_of_a_flat_one_when_its_bow_is_estimated():
+    from courtside.core.synth.board_shape import BentBoard
+
+    bow = (1.5e-3, 0.8e-3)
+    cap = render_stereo_capture(LEFT, RIGHT, R_RL, T_RL, BOARD, 12, seed=11,
+                                shape=BentBoard(BOARD, bow, (0.2, 0.0)))
+    li = [v.image for v in cap.left.views]
+    ri = [v.image for v in cap.right.views]
+    ld = detect_views(li, BOARD, [f"left{i:02d}.png" for i in range(12)])
+    rd = detect_views(ri, BOARD, [f"right{i:02d}.png" for i in range(12)])
+    out = {}
+    for fit_warp in (False, True):
+        st = stereo_calibrate(ld, rd, BOARD, (640, 480), (640, 480), method="refined",
+                              left_images=li, right_images=ri, fit_warp=fit_warp)
+        out[fit_warp] = (np.degrees(rotation_angle(st.R_right_left @ R_RL.T)),
+                         float(np.linalg.norm(st.t_right_left - T_RL)), st)
+    _, _, bowed = out[True]
+    for cal in (bowed.left, bowed.right):
+        assert np.max(np.abs(cal.warp.warp_m - bow)) < 0.1e-3
+    # With its bow the rig is recovered about as well as from a flat board (0.008 deg and
+    # 0.5 mm here); held flat, the bow turns it by some 2 degrees and moves it by 4 mm.
+    assert out[True][0] < 0.04 and out[True][1] < 1e-3
+    assert out[False][0] > 10 * out[True][0] and out[False][1] > 3 * out[True][1]
+    assert bowed.rig.stereo.epipolar_px < 0.05

@@ -52,6 +52,13 @@ def _describe(value: Any) -> str:
     return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
 
 
+#: The lens models a camera file may name, with their number of distortion coefficients
+#: (OpenCV's order; ``cv2.fisheye``'s for Kannala-Brandt). Files without a model are the first.
+LENS_MODELS: tuple[tuple[str, int], ...] = (
+    ("pinhole-opencv5", 5), ("pinhole-opencv8", 8), ("pinhole-opencv12", 12),
+    ("fisheye-kb4", 4))
+
+
 class Fields:
     """Checked access to the fields of one parsed document (a JSON or YAML mapping).
 
@@ -257,6 +264,33 @@ class Fields:
             self.fail(key, "has non-zero terms beyond k3 (a rational or thin-prism model); "
                       "courtside supports [k1, k2, p1, p2, k3] only")
         return np.concatenate([d, np.zeros(5)])[:5] if d.size < 5 else d[:5]
+
+    def lens_model(self, key: str = "model", dist_key: str = "dist_coeffs") -> str:
+        """The camera's lens model named in field ``key`` (absent: ``"pinhole-opencv5"``),
+        checked against the coefficients in ``dist_key`` and against what this version of
+        courtside can use.
+
+        Raises
+        ------
+        FormatError
+            An unknown model name, coefficients that do not match the model, or a model
+            that this version cannot use (the message says what to do).
+        """
+        name = self.string(key, optional=True) or LENS_MODELS[0][0]
+        known = dict(LENS_MODELS)
+        if name not in known:
+            self.fail(key, f"names an unknown lens model {name!r}; expected one of "
+                      f"{', '.join(repr(m) for m, _ in LENS_MODELS)}")
+        if self.has(dist_key):
+            n = len(self.array(dist_key, (-1,)))
+            if n != known[name]:
+                self.fail(dist_key, f"holds {n} coefficients, but the {name!r} model has "
+                          f"{known[name]}, in OpenCV's order")
+        if name != LENS_MODELS[0][0]:
+            self.fail(key, f"is {name!r}, a lens model this version of courtside cannot use "
+                      "yet; calibrate the camera with courtside calibrate (the 5-term "
+                      "pinhole-opencv5 model)")
+        return name
 
     def rotation(self, key: str, *, tol: float = 1e-6) -> np.ndarray:
         """A 3x3 rotation: orthonormal within ``tol`` with determinant +1."""

@@ -53,6 +53,7 @@ def camera_to_dict(result: CalibrationResult) -> dict:
         "format": format_tag(KIND),
         "method": result.method,
         "image_size": [int(cam.image_size[0]), int(cam.image_size[1])],
+        "model": "pinhole-opencv5",
         "camera_matrix": cam.K.tolist(),
         "dist_coeffs": [float(d) for d in cam.dist],
         "uncertainty_3sigma": {
@@ -105,6 +106,7 @@ def camera_from_dict(doc: dict, source: str | os.PathLike = "<camera>", *,
     method = f.string("method")
     size = f.image_size("image_size")
     K = f.camera_matrix("camera_matrix")
+    f.lens_model()
     dist = f.dist("dist_coeffs")
     camera = CameraModel.from_matrix(K, dist, size)
 

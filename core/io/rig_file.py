@@ -62,6 +62,7 @@ def rig_to_dict(rig: Rig) -> dict:
         cameras.append({
             "name": pc.name,
             "image_size": [int(cam.image_size[0]), int(cam.image_size[1])],
+            "model": "pinhole-opencv5",
             "camera_matrix": cam.K.tolist(),
             "dist_coeffs": _floats(cam.dist),
             "R": np.asarray(pc.R_cam_world, dtype=float).reshape(3, 3).tolist(),
@@ -252,6 +253,7 @@ def rig_from_dict(doc: dict, source: str | os.PathLike = "<rig>", *,
         if name in seen:
             f.fail("cameras", f"names the camera {name!r} twice; camera names must be unique")
         seen.add(name)
+        c.lens_model()
         camera = CameraModel.from_matrix(c.camera_matrix("camera_matrix"),
                                          c.dist("dist_coeffs"), c.image_size("image_size"))
         cameras.append(PosedCamera(name, camera, c.rotation("R"), c.array("t", (3,))))
