@@ -15,7 +15,7 @@ DEBIAN_PACKAGES := libusb-1.0-0 libgl1 libegl1 libglib2.0-0 libfontconfig1 libdb
 	libxcb-keysyms1 libxcb-randr0 libxcb-render-util0 libxcb-shape0 libxcb-xinerama0 \
 	libxcb-xkb1 libx11-xcb1 libgl1-mesa-dri xvfb xauth
 
-.PHONY: demo test fuzz lint bench setup system-deps clean
+.PHONY: demo test fuzz lint bench bench-deps setup system-deps clean
 
 setup: $(STAMP)
 
@@ -59,10 +59,26 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check $(wildcard core app widgets tests bench tools)
 	$(VENV)/bin/lint-imports
 
+# mrcal, the calibration benchmarks' second reference (Debian's packages, for the system
+# Python; the benchmarks run it as a command). Optional: where it does not install, the
+# benchmarks say so and compare with OpenCV alone.
+BENCH_PACKAGES := mrcal python3-mrcal
+
+bench-deps:
+	@missing=""; for p in $(BENCH_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ] && command -v apt-get >/dev/null; then \
+	  echo "courtside: installing Debian packages for the benchmarks:$$missing"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi; \
+	  ($$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing >/dev/null) \
+	    || echo "courtside: mrcal did not install; the benchmarks compare with OpenCV alone"; \
+	fi
+
 # Every benchmark in turn (their shared modules are in bench/support/); each writes
 # bench-out/NAME.json and ends with a line "RESULT NAME: ... PASS|FAIL". Stops at the first
 # benchmark that misses a target (or fails to run), after the results so far.
-bench: $(STAMP)
+bench: $(STAMP) bench-deps
 	@mkdir -p bench-out; rm -f bench-out/results.txt; status=0; \
 	for b in bench/*.py; do \
 	  name=$$(basename $$b .py); echo "== $$b"; \

@@ -43,6 +43,30 @@ def test_calibrate_prints_the_paper_table_and_writes_the_camera_file(tmp_path, c
     assert abs(load_camera(out).camera.fx - 532) < 3
 
 
+def test_calibrate_measures_a_bowed_board_and_warns_when_told_it_is_flat(tmp_path, capsys):
+    from courtside.core.synth import random_board_poses, render_checkerboard
+    from courtside.core.synth.board_shape import BentBoard
+
+    rng = np.random.default_rng(8)
+    views = tmp_path / "views"
+    views.mkdir()
+    for k, (R, t) in enumerate(random_board_poses(LEFT, BOARD, 12, rng)):
+        img = render_checkerboard(LEFT, BOARD, R, t, rng=rng,
+                                  shape=BentBoard(BOARD, (1.2e-3, -0.5e-3))).image
+        cv2.imwrite(str(views / f"view{k:02d}.png"), img)
+    args = ["calibrate", views, "--board", "9x6", "--square", "0.03"]
+    code, stdout, _ = _run(capsys, *args, "--out", tmp_path / "bowed.json")
+    assert code == 0 and "warp    =" in stdout and "warning:" not in stdout
+    bowed = load_camera(tmp_path / "bowed.json")
+    assert np.allclose(bowed.warp.warp_m, (1.2e-3, -0.5e-3), atol=0.05e-3)
+    code, stdout, _ = _run(capsys, *args, "--board-shape", "flat", "--out", tmp_path / "flat.json")
+    assert code == 0 and "warp    =" not in stdout
+    assert "warning: the model is wrong" in stdout and "not flat" in stdout
+    flat = json.loads((tmp_path / "flat.json").read_text())
+    assert "warp_m" not in flat["board"]
+    assert any(n.startswith("warning:") for n in flat["notes"])
+
+
 def test_stereo_calibrate_writes_a_rig_in_the_left_frame(tmp_path, capsys, stereo_folder):
     out = tmp_path / "rig.json"
     code, stdout, _ = _run(capsys, "stereo-calibrate",

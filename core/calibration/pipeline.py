@@ -194,7 +194,8 @@ def _refined(fit, uv, masks, board, used, images, base, progress, cancelled):
         sel_rich, fits_rich = select_model(
             fit.camera, fit.R_cam_board, fit.t_cam_board, [obj] * len(keep),
             [uv[k] for k in keep], [masks[k] for k in keep], base_free=rich, warp=fit.warp,
-            candidates=(terms,), cancelled=cancelled)
+            candidates=(terms,), progress=sub_progress(progress, 0.9, 0.99),
+            cancelled=cancelled)
         cv_bow = next(x.cv_rms_px for x in sel.scores if x.terms == terms)
         cv_rich = sel_rich.scores[0].cv_rms_px
         if cv_bow > cv_rich * (1.0 + SHAPE_TOLERANCE):
