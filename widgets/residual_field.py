@@ -89,6 +89,14 @@ class ResidualFieldView(QWidget):
         lay.addLayout(top)
         lay.addWidget(self.graphics, 1)
 
+    def clear(self, message: str) -> None:
+        """Show no fields, and ``message`` in place of the verdict."""
+        self._arrows.setData([], [])
+        self._frame.setData([], [])
+        self._heights.clear()
+        self.verdict.setText(message)
+        self.verdict.setStyleSheet(label_style(WARN_COLOUR))
+
     def set_fields(self, title: str, image_size: tuple[int, int], image_centres: np.ndarray,
                    image_mean_px: np.ndarray, image_count: np.ndarray,
                    board_xy_m: np.ndarray, board_height_m: np.ndarray, grid: tuple[int, int],

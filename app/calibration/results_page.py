@@ -289,6 +289,8 @@ class ResultsPage(QWidget):
         for view, res in ((self.field_default, a), (self.field_refined, b)):
             mc = res.model_check
             if mc is None:
+                view.clear(f"<b>{res.method}</b>: no model check is stored with this result "
+                           "(it was saved before the check existed); calibrate again to see it")
                 continue
             shape = "bowed board" if res.warp is not None else "flat board"
             view.set_fields(f"{res.method} ({shape})", res.camera.image_size, mc.image.centres,

@@ -146,7 +146,7 @@ def z_points_away(R_cam_board) -> bool:
         if len(R_cam_board) else True
 
 
-def check_warp(warp: BoardWarp, sigma3_m: np.ndarray | None = None) -> None:
+def check_warp(warp: BoardWarp) -> None:
     """Refuse a bow that a printed plane cannot have.
 
     Raises

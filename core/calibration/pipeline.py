@@ -128,7 +128,7 @@ def calibrate(
         fit, uv, masks, rejected, terms, notes = _refined(
             fit, uv, masks, board, used, images, base, progress, cancelled)
     if warp:
-        check_warp(fit.warp, fit.warp_sigma3_m)
+        check_warp(fit.warp)
         notes.append(fit.warp.describe(fit.warp_sigma3_m,
                                        z_away_from_camera=z_points_away(fit.R_cam_board)))
     report(progress, 1.0, "calibrated")

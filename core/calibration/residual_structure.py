@@ -18,9 +18,10 @@ fit's residuals:
   (:data:`IMAGE_BINS`), tested the same way.
 
 A field is reported as structure when it is both significant (``p <`` :data:`P_VALUE`) and
-large enough to matter: its RMS in pixels at least :data:`STRUCTURE_RATIO` times the noise
-and at least :data:`MIN_STRUCTURE_PX` (a pattern of a few hundredths of a pixel is real but
-harmless: it moves no court measurement).
+large enough to matter: its RMS per coordinate at least :data:`STRUCTURE_RATIO` times the
+noise's (so the residual RMS is at least sqrt(2) times the noise) and at least
+:data:`MIN_STRUCTURE_PX` (a pattern of a few hundredths of a pixel is real but harmless: it
+moves no court measurement).
 The board field points to a board that is not flat, the image field to a lens model too
 simple; corners much noisier than a sharp board gives (:data:`NOISY_PX`) to blurred views.
 """
@@ -40,7 +41,7 @@ from .board_warp import BoardWarp
 IMAGE_BINS = (8, 6)
 P_VALUE = 1e-6
 STRUCTURE_RATIO = 1.0
-MIN_STRUCTURE_PX = 0.05
+MIN_STRUCTURE_PX = 0.035
 NOISY_PX = 0.2
 MIN_BIN_CORNERS = 5
 _DZ = 1e-4  # metres: the step of the numerical d uv / d z
@@ -56,15 +57,15 @@ class ResidualField:
         Bin centres: pixels for the image field, board metres for the board field.
     mean_px : ndarray, shape (B, 2)
         Mean residual (``detected - projected``) per bin, pixels; for the board field, the
-        image displacement of the fitted height, averaged over views (so the arrows of both
-        fields read in pixels).
+        magnitude of the image displacement of the fitted height along u and v, averaged
+        over views.
     count : ndarray, shape (B,)
         Residuals per bin.
     height_m : ndarray, shape (B,) or None
         The board field's height off the plane at each corner, metres (None for the image).
     rms_px : float
-        RMS over the residuals of the part this field explains, less what the noise alone
-        would explain.
+        RMS per coordinate, over the residuals, of the part this field explains, less what
+        the noise alone would explain (the unit of :attr:`ModelCheck.noise_px`).
     p_value : float
         Probability of so large a chi-square from noise alone.
     """
@@ -143,7 +144,8 @@ def _noise(residuals: Sequence[np.ndarray], board: BoardSpec) -> float:
 
 
 def _board_field(camera: CameraModel, R_cam_board, t_cam_board, residuals, board: BoardSpec,
-                 warp: BoardWarp | None, sigma: float, n_total: int) -> ResidualField:
+                 warp: BoardWarp | None, fitted_terms: int, sigma: float,
+                 n_total: int) -> ResidualField:
     obj = board.object_points() if warp is None else warp.apply(board.object_points())
     up = obj + [0.0, 0.0, _DZ]
     num = np.zeros(len(obj))
@@ -163,8 +165,8 @@ def _board_field(camera: CameraModel, R_cam_board, t_cam_board, residuals, board
         disp[ok] += np.abs(J[ok] * h[ok, None])
         views[ok] += 1
     stat = float(np.sum(num[seen] ** 2 / den[seen]) / sigma**2)
-    dof = max(int(seen.sum()) - 3, 1)
-    rms = float(np.sqrt(max(0.0, stat - dof) * sigma**2 / max(n_total, 1)))
+    dof = max(int(seen.sum()) - 3 - fitted_terms, 1)   # a plane, and the fitted bow's terms
+    rms = float(np.sqrt(max(0.0, stat - dof) * sigma**2 / max(2 * n_total, 1)))
     mean = disp / np.maximum(views, 1)[:, None]
     return ResidualField(obj[:, :2], mean, views.astype(int), h, rms, float(chi2.sf(stat, dof)))
 
@@ -185,7 +187,7 @@ def _image_field(corners, residuals, image_size, sigma: float, n_total: int) -> 
     mean = np.where(use[:, None], sums / np.maximum(count, 1)[:, None], 0.0)
     stat = float(np.sum(count[use, None] * mean[use] ** 2) / sigma**2)
     dof = max(2 * int(use.sum()), 1)
-    rms = float(np.sqrt(max(0.0, stat - dof) * sigma**2 / max(n_total, 1)))
+    rms = float(np.sqrt(max(0.0, stat - dof) * sigma**2 / max(2 * n_total, 1)))
     gx, gy = np.meshgrid((np.arange(nx) + 0.5) * w / nx - 0.5, (np.arange(ny) + 0.5) * h / ny - 0.5)
     centres = np.column_stack([gx.ravel(), gy.ravel()])
     return ResidualField(centres, mean, count, None, rms, float(chi2.sf(stat, dof)))
@@ -222,7 +224,8 @@ def check_model(camera: CameraModel, R_cam_board: Sequence[np.ndarray],
     sigma = _noise(residuals, board)
     if not np.isfinite(sigma) or sigma <= 0:
         sigma = max(rms, 1e-6)
-    bf = _board_field(camera, R_cam_board, t_cam_board, residuals, board, warp, sigma, n)
+    terms = 0 if warp is None else (5 if warp.rich else 2)
+    bf = _board_field(camera, R_cam_board, t_cam_board, residuals, board, warp, terms, sigma, n)
     imf = _image_field(corners, residuals, camera.image_size, sigma, n)
     check = ModelCheck(sigma, rms, bf, imf, None, warp is not None)
     likely = None
