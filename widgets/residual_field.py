@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtWidgets import QHBoxLayout, QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from .style import label_style, set_plot_title, style_plot_item
 
@@ -84,9 +84,7 @@ class ResidualFieldView(QWidget):
         self.graphics.ci.layout.setColumnStretchFactor(1, 1)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
-        top = QHBoxLayout()
-        top.addWidget(self.verdict, 1)
-        lay.addLayout(top)
+        lay.addWidget(self.verdict)
         lay.addWidget(self.graphics, 1)
 
     def clear(self, message: str) -> None:

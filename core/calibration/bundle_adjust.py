@@ -126,7 +126,6 @@ class _Problem:
         self.uv = np.concatenate([np.asarray(p, float)[k] for p, k in zip(image_points, keep,
                                                                            strict=True)])
         self.view = np.concatenate([np.full(int(k.sum()), i) for i, k in enumerate(keep)])
-        self.warp = warp
         self.warp_basis = warp.basis(self.X[:, :2])  # (m, 5): dz / d coefficients
         self.free_idx = free_idx
         self.n_intr = len(free_idx)

@@ -103,10 +103,6 @@ class ModelCheck:
     likely: str | None
     bow_fitted: bool = False
 
-    def structured(self, field: ResidualField) -> bool:
-        return (field.p_value < P_VALUE and field.rms_px >= MIN_STRUCTURE_PX
-                and field.rms_px >= STRUCTURE_RATIO * self.noise_px)
-
     @property
     def warning(self) -> str | None:
         """The warning for the user, or None when the residuals look like noise."""
@@ -128,6 +124,12 @@ class ModelCheck:
                     f"under {NOISY_PX} px): the views are likely blurred (focus, motion) or too "
                     "far; capture sharper views")
         return None
+
+
+def _structured(field: ResidualField, noise_px: float) -> bool:
+    """A significant field, as large as the noise and as :data:`MIN_STRUCTURE_PX`."""
+    return (field.p_value < P_VALUE and field.rms_px >= MIN_STRUCTURE_PX
+            and field.rms_px >= STRUCTURE_RATIO * noise_px)
 
 
 def _noise(residuals: Sequence[np.ndarray], board: BoardSpec) -> float:
@@ -227,11 +229,10 @@ def check_model(camera: CameraModel, R_cam_board: Sequence[np.ndarray],
     terms = 0 if warp is None else (5 if warp.rich else 2)
     bf = _board_field(camera, R_cam_board, t_cam_board, residuals, board, warp, terms, sigma, n)
     imf = _image_field(corners, residuals, camera.image_size, sigma, n)
-    check = ModelCheck(sigma, rms, bf, imf, None, warp is not None)
+    board_share = bf.rms_px if _structured(bf, sigma) else 0.0
+    image_share = imf.rms_px if _structured(imf, sigma) else 0.0
     likely = None
-    if check.structured(bf) or check.structured(imf):
-        board_share = bf.rms_px if check.structured(bf) else 0.0
-        image_share = imf.rms_px if check.structured(imf) else 0.0
+    if board_share or image_share:
         likely = "board" if board_share >= image_share else "lens"
     elif sigma > NOISY_PX:
         likely = "blur"

@@ -70,7 +70,7 @@ class CalibrationResult:
         The board's estimated bow; None when the board was held flat.
     warp_sigma3_m : ndarray, shape (2,), or None
         The three-sigma uncertainty of its bow at the centre (:attr:`BoardWarp.warp_m`),
-        metres; None when the board was held flat.
+        metres; None when the board was held flat (zeros for a bow given without one).
     model_check : ModelCheck or None
         Whether the residuals carry structure the model cannot explain (None for a loaded
         file: its residuals are not stored).
@@ -93,6 +93,10 @@ class CalibrationResult:
     warp: BoardWarp | None = field(default=None, metadata={"omit_if_default": True})
     warp_sigma3_m: np.ndarray | None = field(default=None, metadata={"omit_if_default": True})
     model_check: ModelCheck | None = field(default=None, metadata={"omit_if_default": True})
+
+    def __post_init__(self) -> None:
+        if self.warp is not None and self.warp_sigma3_m is None:   # a bow of unknown sigma
+            object.__setattr__(self, "warp_sigma3_m", np.zeros(2))
 
     def intrinsics_sigma(self) -> np.ndarray:
         """One standard deviation of ``fx, fy, cx, cy, k1, k2, p1, p2, k3``, shape (9,):

@@ -68,8 +68,7 @@ def camera_to_dict(result: CalibrationResult) -> dict:
     }
     if result.warp is not None:
         doc["board"]["warp_m"] = [float(w) for w in result.warp.warp_m]
-        sigma3 = result.warp_sigma3_m if result.warp_sigma3_m is not None else np.zeros(2)
-        doc["board"]["warp_3sigma_m"] = [float(w) for w in sigma3]
+        doc["board"]["warp_3sigma_m"] = [float(w) for w in result.warp_sigma3_m]
         if result.warp.rich:
             doc["board"]["warp_shape_m"] = [float(c) for c in result.warp.coefficients]
     if result.estimated:
@@ -138,7 +137,6 @@ def camera_from_dict(doc: dict, source: str | os.PathLike = "<camera>", *,
                       b.number("square_m", positive=True))
     warp, warp_sigma3 = None, None
     if b.has("warp_m"):
-        warp_sigma3 = np.zeros(2)
         bow = b.array("warp_m", (2,))
         warp = BoardWarp.for_board(board, bow)
         if b.has("warp_shape_m"):

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..calibration.result import CalibrationResult
 from ..calibration.stereo import StereoCalibration
 
@@ -27,9 +25,8 @@ def calibration_table(result: CalibrationResult) -> str:
         f"  err     = {_vec(result.err_px)}",
     ]
     if result.warp is not None:
-        s3 = result.warp_sigma3_m if result.warp_sigma3_m is not None else (0.0, 0.0)
         lines.insert(5, f"  warp    = {_vec(1e3 * result.warp.warp_m)} +- "
-                        f"{_vec(1e3 * np.asarray(s3))} mm (board bow at its centre, x y)")
+                        f"{_vec(1e3 * result.warp_sigma3_m)} mm (board bow at its centre, x y)")
     for note in result.notes:
         lines.append(f"  note: {note}")
     for v in result.views:
@@ -65,7 +62,7 @@ def bow_text(result: CalibrationResult) -> str:
     if result.warp is None:
         return "held flat"
     w = 1e3 * result.warp.warp_m
-    s3 = 1e3 * (result.warp_sigma3_m if result.warp_sigma3_m is not None else np.zeros(2))
+    s3 = 1e3 * result.warp_sigma3_m
     return f"{w[0]:+.3f} ± {s3[0]:.3f}, {w[1]:+.3f} ± {s3[1]:.3f}"
 
 
