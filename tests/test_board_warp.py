@@ -189,7 +189,7 @@ def test_noisy_corners_point_to_blur():
 @pytest.mark.parametrize(("model", "dist", "message"), [
     ("pinhole-opencv7", [0.0] * 5, "unknown lens model 'pinhole-opencv7'"),
     ("pinhole-opencv8", [0.0] * 5, "holds 5 coefficients, but the 'pinhole-opencv8' model has 8"),
-    ("fisheye-kb4", [0.1, 0.0, 0.0, 0.0], "cannot use yet"),
+    ("fisheye-kb4", [0.1, 0.0, 0.0, 0.0, 0.0], "holds 5 coefficients, but the 'fisheye-kb4'"),
 ])
 def test_a_camera_file_names_its_lens_model_and_a_wrong_one_is_refused(flat, tmp_path, model,
                                                                         dist, message):

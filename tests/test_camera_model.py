@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from courtside.core.errors import FormatError
-from courtside.core.geometry.camera import CameraModel, distort_jacobians
+from courtside.core.geometry.camera import CameraModel
+from courtside.core.geometry.distortion import MODEL_TERMS, distort_jacobians
 from courtside.core.geometry.rotations import rotation_from_rvec
 
 LENSES = {
@@ -58,22 +59,62 @@ def test_skew_enters_like_the_camera_matrix():
     assert np.allclose(cam.undistort_pixels(cam.project(X)), cam.project(X))
 
 
-def test_distortion_jacobian_matches_finite_differences():
+WIDE12 = np.array([-0.28, 0.09, 0.0005, -0.0004, -0.012, 0.02, -0.01, 0.003, 0.0012, -0.0003,
+                   -0.0009, 0.0002])
+FISHEYE = np.array([0.02, -0.005, 0.001, -0.0002])
+LENS_CASES = [("pinhole-opencv5", np.array(LENSES["wide"])), ("pinhole-opencv8", WIDE12[:8]),
+              ("pinhole-opencv12", WIDE12), ("fisheye-kb4", FISHEYE)]
+
+
+@pytest.mark.parametrize(("model", "d"), LENS_CASES)
+def test_distortion_jacobian_matches_finite_differences(model, d):
     rng = np.random.default_rng(4)
     xn = rng.uniform(-0.5, 0.5, (20, 2))
-    d = np.array(LENSES["wide"])
-    _, Jx, Jd = distort_jacobians(xn, d)
+    xn[0] = 0.0
+    _, Jx, Jd = distort_jacobians(xn, d, model)
     h = 1e-7
     for k in range(2):
         e = np.zeros(2)
         e[k] = h
-        num = (distort_jacobians(xn + e, d)[0] - distort_jacobians(xn - e, d)[0]) / (2 * h)
+        num = (distort_jacobians(xn + e, d, model)[0]
+               - distort_jacobians(xn - e, d, model)[0]) / (2 * h)
         assert np.allclose(Jx[:, :, k], num, atol=1e-7)
-    for k in range(5):
-        e = np.zeros(5)
+    for k in range(len(d)):
+        e = np.zeros(len(d))
         e[k] = h
-        num = (distort_jacobians(xn, d + e)[0] - distort_jacobians(xn, d - e)[0]) / (2 * h)
+        num = (distort_jacobians(xn, d + e, model)[0]
+               - distort_jacobians(xn, d - e, model)[0]) / (2 * h)
         assert np.allclose(Jd[:, :, k], num, atol=1e-7)
+
+
+@pytest.mark.parametrize(("model", "d"), LENS_CASES)
+def test_every_lens_model_projects_as_opencv_and_inverts(model, d):
+    cam = CameraModel(700.0, 702.0, 641.0, 358.0, 0.0, d, (1280, 720), model)
+    rng = np.random.default_rng(5)
+    reach = 1.5 if model == "fisheye-kb4" else 0.9
+    X = np.column_stack([rng.uniform(-reach, reach, (300, 2)), np.ones(300)]) * 3.0
+    uv = cam.project(X)
+    if model == "fisheye-kb4":
+        ref, _ = cv2.fisheye.projectPoints(X.reshape(-1, 1, 3), np.zeros(3), np.zeros(3),
+                                           cam.K, d)
+    else:
+        ref, _ = cv2.projectPoints(X, np.zeros(3), np.zeros(3), cam.K, d)
+    assert np.abs(uv - ref.reshape(-1, 2)).max() < 1e-9
+    back = cam.undistort_normalized(uv)
+    assert np.abs(back - X[:, :2] / X[:, 2:]).max() < 1e-12
+    assert cam.dist_names == MODEL_TERMS[model]
+
+
+def test_lens_model_and_coefficients_must_agree():
+    with pytest.raises(FormatError, match="fisheye-kb4 lens model has 4"):
+        CameraModel(500, 500, 320, 240, 0.0, np.zeros(5), (640, 480), "fisheye-kb4")
+    with pytest.raises(FormatError, match="unknown lens model"):
+        CameraModel(500, 500, 320, 240, 0.0, np.zeros(5), (640, 480), "pinhole-opencv6")
+    cam = CameraModel.from_matrix(np.diag([500.0, 500.0, 1.0]), WIDE12[:8], (640, 480))
+    assert cam.model == "pinhole-opencv8"
+    cam = CameraModel.from_matrix(np.diag([500.0, 500.0, 1.0]), [0.1, 0, 0, 0, 0, 0, 0, 0],
+                                  (640, 480))
+    assert cam.model == "pinhole-opencv5"
 
 
 def test_bad_intrinsics_are_refused():
@@ -81,5 +122,22 @@ def test_bad_intrinsics_are_refused():
         CameraModel(np.nan, 500, 320, 240)
     with pytest.raises(FormatError, match="positive"):
         CameraModel(-5, 500, 320, 240)
-    with pytest.raises(FormatError, match="5 terms"):
+    with pytest.raises(FormatError, match="has 5 distortion terms"):
         CameraModel(500, 500, 320, 240, 0.0, np.zeros(8))
+
+
+@pytest.mark.parametrize(("model", "d"), LENS_CASES)
+def test_undistortion_maps_match_opencv(model, d):
+    from courtside.core.geometry.camera import undistortion_map
+
+    cam = CameraModel(700.0, 702.0, 321.0, 238.0, 0.0, d, (640, 480), model)
+    R = cv2.Rodrigues(np.array([0.01, -0.02, 0.005]))[0]
+    P = np.array([[650.0, 0, 330.0, 0], [0, 650.0, 240.0, 0], [0, 0, 1.0, 0]])
+    mx, my = undistortion_map(cam, R, P)
+    if model == "fisheye-kb4":
+        rx, ry = cv2.fisheye.initUndistortRectifyMap(cam.K, d, R, P[:, :3], (640, 480),
+                                                     cv2.CV_32FC1)
+    else:
+        rx, ry = cv2.initUndistortRectifyMap(cam.K, d, R, P, (640, 480), cv2.CV_32FC1)
+    assert mx.shape == (480, 640) and mx.dtype == np.float32
+    assert np.abs(mx - rx).max() < 1e-2 and np.abs(my - ry).max() < 1e-2

@@ -13,7 +13,7 @@ import yaml
 
 from courtside.core.cli.main import main
 from courtside.core.errors import CourtsideError, FormatError
-from courtside.core.geometry.camera import CameraModel, distort
+from courtside.core.geometry.camera import CameraModel
 from courtside.core.geometry.rig import PosedCamera, Rig
 from courtside.core.io import (
     ExportResult,
@@ -43,7 +43,7 @@ def rig_of(left: CameraModel, right: CameraModel) -> Rig:
 def pixels_moved(full: CameraModel, approx: CameraModel, uv: np.ndarray) -> np.ndarray:
     """How far ``approx`` puts the rays that ``full`` sees at ``uv``, shape (N,)."""
     xn = full.undistort_normalized(uv)
-    return np.linalg.norm(approx.normalized_to_pixels(distort(xn, approx.dist)) - uv, axis=1)
+    return np.linalg.norm(approx.normalized_to_pixels(approx.distort(xn)) - uv, axis=1)
 
 
 # --- the same bytes as before the split -----------------------------------------------------
@@ -97,7 +97,7 @@ def test_kalibr_refits_a_small_k3_and_the_file_reprojects_within_the_figure(tmp_
     cam = with_k3(LEFT, 0.02)
     written = export_camera(cam, "kalibr", tmp_path, name="left")
     [refit] = written.refits
-    assert refit.name == "left" and refit.k3 == 0.02
+    assert refit.name == "left" and refit.dropped == (("k3", 0.02),)
     assert 0.0 < refit.max_px < 0.05 and refit.rms_px < refit.max_px
     back = import_kalibr_yaml(written[0])
     assert_same_camera(back, refit.camera, tol=1e-15)
@@ -164,7 +164,8 @@ def test_cli_prints_the_refit_on_one_line(tmp_path, capsys):
     assert main(["export", str(src), "--to", "kalibr", "--out", str(out)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines == [f"kalibr: {refit_radtan(left, 'left').summary()}", f"wrote {out}"]
-    assert "camera 'left': k3 = 0.02 refit into radtan" in lines[0] and " px (RMS " in lines[0]
+    assert "camera 'left': pinhole-opencv5 with k3 = 0.02 refit into radtan" in lines[0]
+    assert " px (RMS " in lines[0]
 
 
 def test_cli_refuses_a_large_k3_with_exit_2_and_writes_nothing(tmp_path, capsys):

@@ -108,7 +108,7 @@ class ExportPage(QWidget):
             self.log.appendPlainText(f"{fmt}: {exc}")
             self.ws.window.show_error("Export", str(exc))
             return []
-        for refit in refits:   # Kalibr's radtan has no k3: what the refit costs, in pixels
+        for refit in refits:   # a format without the lens model: what the refit costs, in pixels
             self.log.appendPlainText(f"{fmt}: {refit.summary()}")
         for p in written:
             self.log.appendPlainText(f"wrote {p}")

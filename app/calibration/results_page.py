@@ -20,8 +20,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from courtside.core.calibration.model_selection import LENS_CHOICES
 from courtside.core.calibration.result import CalibrationResult
-from courtside.core.report.text import bow_text
+from courtside.core.geometry.camera import undistortion_map
+from courtside.core.report.text import bow_text, lens_rows
 from courtside.widgets.blend_view import BlendView
 from courtside.widgets.board_3d_view import Board3DView
 from courtside.widgets.heatmap import HeatmapView
@@ -31,6 +33,9 @@ from courtside.widgets.residual_plot import ResidualScatter
 from courtside.widgets.rms_bars import ViewRmsBars
 
 from .view_model import run_calibration
+
+#: The board-shape choices and what :func:`calibrate` makes of them.
+BOARD_SHAPES = {"auto": None, "bowed": True, "flat": False}
 
 
 def comparison_rows(a: CalibrationResult, b: CalibrationResult):
@@ -43,12 +48,17 @@ def comparison_rows(a: CalibrationResult, b: CalibrationResult):
     vals = [("fx", ca.fx, sa.fx, cb.fx, sb.fx), ("fy", ca.fy, sa.fy, cb.fy, sb.fy),
             ("cx", ca.cx, sa.cx, cb.cx, sb.cx), ("cy", ca.cy, sa.cy, cb.cy, sb.cy),
             ("alpha_c", ca.skew / ca.fx, sa.skew / ca.fx, cb.skew / cb.fx, sb.skew / cb.fx)]
-    for i, n in enumerate(("k1", "k2", "p1", "p2", "k3")):
-        vals.append((n, ca.dist[i], sa.dist[i], cb.dist[i], sb.dist[i]))
     rows, hl = [], []
     for n, va, s_a, vb, s_b in vals:
         rows.append((n, pm(va, s_a), pm(vb, s_b), f"{vb - va:+.5f}"))
         hl.append(bool(abs(vb - va) > np.hypot(s_a, s_b) and (s_a > 0 or s_b > 0)))
+    rows.append(("lens model", ca.model, cb.model, ""))
+    hl.append(ca.model != cb.model)
+    for n, ta, tb in lens_rows(a, b):
+        rows.append((n, pm(*ta) if ta else "", pm(*tb) if tb else "",
+                     f"{tb[0] - ta[0]:+.5f}" if ta and tb else ""))
+        hl.append(bool(ta and tb and abs(tb[0] - ta[0]) > np.hypot(ta[1], tb[1])
+                       and (ta[1] > 0 or tb[1] > 0)))
     rows.append(("err x, y (px)", f"{a.err_px[0]:.5f}, {a.err_px[1]:.5f}",
                  f"{b.err_px[0]:.5f}, {b.err_px[1]:.5f}", ""))
     rows.append(("RMS (px)", f"{a.rms_px:.5f}", f"{b.rms_px:.5f}", f"{b.rms_px - a.rms_px:+.5f}"))
@@ -70,6 +80,21 @@ class CalibratePage(QWidget):
         self.model = workspace.model
         self.button = QPushButton("Calibrate (default and refined)")
         self.button.setMinimumHeight(36)
+        self.lens = QComboBox()
+        self.lens.addItems(LENS_CHOICES)
+        self.lens.setToolTip("auto: the 5-term model for the default method, and for the "
+                             "refined method the lens model that predicts held-out views best")
+        self.shape = QComboBox()
+        self.shape.addItems(list(BOARD_SHAPES))
+        self.shape.setToolTip("bowed: estimate the board's bow; flat: hold the board flat; "
+                              "auto: bowed for the refined method, flat for the default one")
+        options = QHBoxLayout()
+        options.addWidget(QLabel("Lens model"))
+        options.addWidget(self.lens)
+        options.addSpacing(16)
+        options.addWidget(QLabel("Board shape"))
+        options.addWidget(self.shape)
+        options.addStretch(1)
         self.summary = QLabel()
         self.summary.setWordWrap(True)
         self.log = QPlainTextEdit(readOnly=True)
@@ -78,6 +103,7 @@ class CalibratePage(QWidget):
                              "stays responsive and Cancel stops them, leaving earlier results "
                              "as they were."))
         lay.addWidget(self.summary)
+        lay.addLayout(options)
         lay.addWidget(self.button)
         lay.addWidget(self.log, 1)
         self.button.clicked.connect(self.start)
@@ -101,7 +127,9 @@ class CalibratePage(QWidget):
             return
         self.log.appendPlainText("calibrating ...")
         self.ws.window.run_task("calibrating", run_calibration, self.model.board,
-                                self.model.cameras, on_done=self._done,
+                                self.model.cameras, lens_model=self.lens.currentText(),
+                                fit_warp=BOARD_SHAPES[self.shape.currentText()],
+                                on_done=self._done,
                                 on_failed=self._failed, on_cancelled=self._cancelled)
 
     def _done(self, outcome) -> None:
@@ -331,7 +359,7 @@ class ResultsPage(QWidget):
             self.blend.set_images(None, None)
             return
         c = b.camera
-        und = cv2.undistort(img, c.K, c.dist)
+        und = cv2.remap(img, *undistortion_map(c), cv2.INTER_LINEAR)
         self.blend.set_images(img, und)
 
     def _open(self, view: int, corner: int, method: str) -> None:

@@ -90,9 +90,12 @@ class CalibrationOutcome:
 
 
 def run_calibration(board: BoardSpec, cameras: list[CameraCapture], *,
+                    lens_model: str = "auto", fit_warp: bool | None = None,
                     progress: Progress | None = None,
                     cancelled: Cancelled | None = None) -> CalibrationOutcome:
-    """Both methods for every camera, split halves, and the pair (on the worker thread)."""
+    """Both methods for every camera, split halves, and the pair (on the worker thread).
+    ``lens_model`` and ``fit_warp`` are :func:`calibrate`'s, for every solve."""
+    options = {"lens_model": lens_model, "fit_warp": fit_warp}
     results: dict[str, dict[str, CalibrationResult]] = {}
     split: dict[str, SplitHalvesReport | str] = {}
     n = len(cameras)
@@ -108,12 +111,13 @@ def run_calibration(board: BoardSpec, cameras: list[CameraCapture], *,
         for method in METHODS:
             check(cancelled)
             results[cam.name][method] = calibrate(
-                dets, board, size, method=method, images=images,
+                dets, board, size, method=method, images=images, **options,
                 progress=sub_progress(progress, k / steps, (k + 1) / steps),
                 cancelled=cancelled)
             k += 1
         try:
             split[cam.name] = split_halves(dets, board, size, method="refined", images=images,
+                                           **options,
                                            progress=sub_progress(progress, k / steps,
                                                                  (k + 1) / steps),
                                            cancelled=cancelled)
@@ -130,7 +134,7 @@ def run_calibration(board: BoardSpec, cameras: list[CameraCapture], *,
                 stereo[method] = stereo_calibrate(
                     a.usable(), b.usable(), board, a.size, b.size, method=method,
                     left_images=[a.image_safe(i) for i in range(len(a))],
-                    right_images=[b.image_safe(i) for i in range(len(b))],
+                    right_images=[b.image_safe(i) for i in range(len(b))], **options,
                     progress=sub_progress(progress, k / steps, (k + 1) / steps),
                     cancelled=cancelled)
                 k += 1

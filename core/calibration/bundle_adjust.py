@@ -18,20 +18,28 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import CalibrationError
-from ..geometry.camera import (
-    CameraModel,
-    distort_jacobians,
-    intrinsics_jacobian,
-    perspective_jacobian,
-)
+from ..geometry.camera import CameraModel, intrinsics_jacobian, perspective_jacobian
+from ..geometry.distortion import DEFAULT_MODEL, MODEL_TERMS, distort_jacobians
 from ..geometry.rotations import rotation_and_jacobian, rvec_from_rotation
 from ..progress import Cancelled
 from . import lm
 from .board_warp import CENTRE_BOW, RICH_WARP_NAMES, BoardWarp
 
-INTRINSIC_NAMES = ("fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3")
+PINHOLE_NAMES = ("fx", "fy", "cx", "cy", "skew")
+FULL_MODEL = MODEL_TERMS[DEFAULT_MODEL]
+INTRINSIC_NAMES = (*PINHOLE_NAMES, *FULL_MODEL)
 GLOBAL_NAMES = (*INTRINSIC_NAMES, *RICH_WARP_NAMES)
-FULL_MODEL = ("k1", "k2", "p1", "p2", "k3")
+
+
+def intrinsic_names(model: str = DEFAULT_MODEL) -> tuple[str, ...]:
+    """The intrinsics of a camera with lens ``model``: ``fx, fy, cx, cy, skew`` and the
+    distortion's terms."""
+    return (*PINHOLE_NAMES, *MODEL_TERMS[model])
+
+
+def global_names(model: str = DEFAULT_MODEL) -> tuple[str, ...]:
+    """Every global term of a refinement: the intrinsics, then the board's shape."""
+    return (*intrinsic_names(model), *RICH_WARP_NAMES)
 
 
 @dataclass(frozen=True)
@@ -109,15 +117,18 @@ def _pack_intrinsics(cam: CameraModel) -> np.ndarray:
     return np.array([cam.fx, cam.fy, cam.cx, cam.cy, cam.skew, *cam.dist])
 
 
-def _camera_from(vec: np.ndarray, image_size) -> CameraModel:
-    return CameraModel(vec[0], vec[1], vec[2], vec[3], vec[4], vec[5:10], image_size)
+def _camera_from(vec: np.ndarray, like: CameraModel) -> CameraModel:
+    return CameraModel(vec[0], vec[1], vec[2], vec[3], vec[4], vec[5:], like.image_size,
+                       like.model)
 
 
 class _Problem:
     """Corners of all views stacked, with the bookkeeping for the Jacobian's sparsity."""
 
     def __init__(self, object_points, image_points, masks, free_idx: np.ndarray,
-                 warp: BoardWarp):
+                 warp: BoardWarp, model: str):
+        self.model = model
+        self.n_cam = len(intrinsic_names(model))
         self.n_views = len(object_points)
         keep = [np.asarray(m, bool) for m in masks]
         self.keep = keep
@@ -142,16 +153,17 @@ class _Problem:
         Rs, dRs = zip(*(rotation_and_jacobian(r) for r in rvecs), strict=True)
         Rs, dRs = np.asarray(Rs), np.asarray(dRs)
         v = self.view
-        intr = glob[:10]
+        nc = self.n_cam
+        intr = glob[:nc]
         X = self.X.copy()
-        X[:, 2] += self.warp_basis @ glob[10:15]
+        X[:, 2] += self.warp_basis @ glob[nc:]
         Xc = np.einsum("mkj,mj->mk", Rs[v], X) + tvecs[v]
         Z = Xc[:, 2]
         if np.any(Z <= 1e-9):
             return None, None
         xn = Xc[:, :2] / Z[:, None]
         fx, fy, cx, cy, s = intr[:5]
-        xd, d_xn, d_dist = distort_jacobians(xn, intr[5:10])
+        xd, d_xn, d_dist = distort_jacobians(xn, intr[5:], self.model)
         proj = np.stack([fx * xd[:, 0] + s * xd[:, 1] + cx, fy * xd[:, 1] + cy], axis=1)
         res = (proj - self.uv).ravel()
         if not want_jac:
@@ -221,7 +233,8 @@ def bundle_adjust(
     image_points : sequence of ndarray, shape (N_i, 2)
         Observed pixels.
     free : sequence of str
-        Terms to estimate, from ``GLOBAL_NAMES``: intrinsics and the board's shape
+        Terms to estimate, from :func:`global_names` of the camera's lens model: intrinsics
+        and the board's shape
         (``warp_x, warp_y`` for the parabola, and ``warp_x4, warp_y4, warp_xy`` for the
         richer shape). An empty sequence fits poses only.
     masks : sequence of ndarray of bool, shape (N_i,), optional
@@ -234,16 +247,18 @@ def bundle_adjust(
     -------
     LMFit
     """
-    unknown = set(free) - set(GLOBAL_NAMES)
+    names = global_names(camera.model)
+    unknown = set(free) - set(names)
     if unknown:
-        raise ValueError(f"unknown parameter names {sorted(unknown)}")
-    free_idx = np.array([GLOBAL_NAMES.index(n) for n in GLOBAL_NAMES if n in free], int)
-    free_names = tuple(GLOBAL_NAMES[i] for i in free_idx)
+        raise ValueError(f"unknown parameter names {sorted(unknown)} for the {camera.model} "
+                         "lens model")
+    free_idx = np.array([names.index(n) for n in names if n in free], int)
+    free_names = tuple(names[i] for i in free_idx)
     if masks is None:
         masks = [np.ones(len(p), bool) for p in image_points]
     if warp is None:
         warp = BoardWarp.flat(np.concatenate([np.asarray(o, float) for o in object_points]))
-    prob = _Problem(object_points, image_points, masks, free_idx, warp)
+    prob = _Problem(object_points, image_points, masks, free_idx, warp, camera.model)
     if 2 * len(prob.X) <= prob.n_params:
         raise CalibrationError(
             f"{len(prob.X)} corners cannot determine {prob.n_params} unknowns; add views")
@@ -264,8 +279,8 @@ def bundle_adjust(
         raise CalibrationError("a board lies behind the camera in the starting solution")
     x, res, it = sol.x, sol.residuals, sol.iterations
     intr_f, rv, tv = unpack(x)
-    cam = _camera_from(intr_f, camera.image_size)
-    warp_f = warp.with_warp(intr_f[10:15])
+    cam = _camera_from(intr_f[: prob.n_cam], camera)
+    warp_f = warp.with_warp(intr_f[prob.n_cam :])
     if not (cam.fx > 0 and cam.fy > 0):
         raise CalibrationError("the refinement diverged; check the board size and the views")
     r = res.reshape(-1, 2)

@@ -13,7 +13,8 @@ import cv2
 import numpy as np
 
 from ..errors import CalibrationError
-from ..geometry.camera import CameraModel
+from ..geometry.camera import CameraModel, undistortion_map
+from ..geometry.distortion import is_fisheye
 from ..geometry.rig import Rig
 
 
@@ -38,8 +39,7 @@ class Rectification:
         """``cv2.remap`` maps (x, y) for the left and the right image."""
         out = []
         for cam, R, P in ((self.left, self.R1, self.P1), (self.right, self.R2, self.P2)):
-            out.append(cv2.initUndistortRectifyMap(cam.K, cam.dist, R, P, self.image_size,
-                                                   cv2.CV_32FC1))
+            out.append(undistortion_map(cam, R, P, self.image_size))
         return out[0], out[1]
 
     def rectify_images(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -73,8 +73,43 @@ def rectify(rig: Rig, *, alpha: float = 0.0) -> Rectification:
         raise CalibrationError(
             f"rectification needs one image size; the cameras have {a.image_size} and "
             f"{b.image_size}")
-    R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(
-        a.K, a.dist.reshape(5, 1), b.K, b.dist.reshape(5, 1), a.image_size,
-        np.asarray(rig.R_right_left, float), np.asarray(rig.t_right_left, float).reshape(3, 1),
-        flags=cv2.CALIB_ZERO_DISPARITY, alpha=alpha)
+    R1, R2, P1, P2, Q = stereo_rectification(a, b, rig.R_right_left, rig.t_right_left,
+                                             alpha=alpha)
     return Rectification(a, b, R1, R2, P1, P2, Q, a.image_size)
+
+
+def stereo_rectification(first: CameraModel, second: CameraModel, R: np.ndarray,
+                         T: np.ndarray, *, alpha: float = 0.0) -> tuple[np.ndarray, ...]:
+    """``R1, R2, P1, P2, Q`` of a pair with equal principal points (``CALIB_ZERO_DISPARITY``).
+
+    A pinhole pair is rectified by ``cv2.stereoRectify`` with each camera's whole distortion
+    vector (5, 8 or 12 terms), a fisheye pair by ``cv2.fisheye.stereoRectify`` (``alpha`` as
+    its ``balance``). A pinhole camera with a fisheye has the same rectifying rotations;
+    only ``alpha``'s crop is then computed as if the fisheye had no distortion.
+
+    Parameters
+    ----------
+    first, second : CameraModel
+        Of one image size.
+    R : ndarray, shape (3, 3)
+    T : ndarray, shape (3,) or (3, 1)
+        The second camera from the first, ``x_2 = R x_1 + T``.
+    alpha : float
+        0 keeps only valid pixels, 1 keeps every source pixel.
+    """
+    R = np.asarray(R, dtype=float).reshape(3, 3)
+    T = np.asarray(T, dtype=float).reshape(3, 1)
+    size = first.image_size
+    if is_fisheye(first.model) and is_fisheye(second.model):
+        return tuple(cv2.fisheye.stereoRectify(
+            first.K, first.dist.reshape(-1, 1), second.K, second.dist.reshape(-1, 1), size, R,
+            T, cv2.CALIB_ZERO_DISPARITY, newImageSize=size, balance=alpha, fov_scale=1.0))
+    R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(
+        first.K, _cv_dist(first), second.K, _cv_dist(second), size, R, T,
+        flags=cv2.CALIB_ZERO_DISPARITY, alpha=alpha)
+    return R1, R2, P1, P2, Q
+
+
+def _cv_dist(camera: CameraModel) -> np.ndarray:
+    d = np.zeros(5) if is_fisheye(camera.model) else camera.dist
+    return d.reshape(-1, 1).copy()

@@ -104,10 +104,14 @@ def _region(u: float, v: float, w: int, h: int) -> str:
 def split_halves(
     detections: Sequence[Detection], board: BoardSpec, image_size: tuple[int, int], *,
     method: str = "refined", images: Sequence[np.ndarray] | None = None,
-    grid: tuple[int, int] = (16, 12), progress: Progress | None = None,
+    grid: tuple[int, int] = (16, 12), fit_warp: bool | None = None,
+    lens_model: str = "auto", progress: Progress | None = None,
     cancelled: Cancelled | None = None,
 ) -> SplitHalvesReport:
     """Calibrate two halves of the views separately and compare their projections.
+
+    ``method``, ``fit_warp`` and ``lens_model`` are :func:`.pipeline.calibrate`'s. The halves
+    may choose different lens models; they are compared by their projections.
 
     Raises
     ------
@@ -124,6 +128,7 @@ def split_halves(
     for k, idx in enumerate(halves):
         res = calibrate([detections[i] for i in idx], board, image_size, method=method,
                         images=None if images is None else [images[i] for i in idx],
+                        fit_warp=fit_warp, lens_model=lens_model,
                         progress=sub_progress(progress, 0.5 * k, 0.5 * k + 0.5),
                         cancelled=cancelled)
         models.append(res.camera)

@@ -35,7 +35,7 @@ from ..geometry.rig import FlaggedPair, PosedCamera, Rig, StereoReport
 from ..geometry.rotations import rotation_from_rvec, rvec_from_rotation
 from ..progress import Cancelled, Progress, check, report, sub_progress
 from . import lm
-from .bundle_adjust import INTRINSIC_NAMES, bundle_adjust
+from .bundle_adjust import bundle_adjust, intrinsic_names
 from .pipeline import calibrate
 from .result import CalibrationResult
 
@@ -108,14 +108,17 @@ def _pose_delta(rv_a, t_a, rv_b, t_b) -> np.ndarray:
 
 def _with(camera: CameraModel, names: Sequence[str], values: np.ndarray) -> CameraModel:
     vec = np.array([camera.fx, camera.fy, camera.cx, camera.cy, camera.skew, *camera.dist])
+    order = intrinsic_names(camera.model)
     for n, v in zip(names, values, strict=True):
-        vec[INTRINSIC_NAMES.index(n)] = v
-    return CameraModel(vec[0], vec[1], vec[2], vec[3], vec[4], vec[5:10], camera.image_size)
+        vec[order.index(n)] = v
+    return CameraModel(vec[0], vec[1], vec[2], vec[3], vec[4], vec[5:], camera.image_size,
+                       camera.model)
 
 
 def _get(camera: CameraModel, names: Sequence[str]) -> np.ndarray:
     vec = np.array([camera.fx, camera.fy, camera.cx, camera.cy, camera.skew, *camera.dist])
-    return np.array([vec[INTRINSIC_NAMES.index(n)] for n in names])
+    order = intrinsic_names(camera.model)
+    return np.array([vec[order.index(n)] for n in names])
 
 
 def _solve_pairs(left, right, free_l, free_r, obj, uv_l, uv_r, m_l, m_r, use, consensus,
@@ -219,6 +222,7 @@ def stereo_calibrate(
     left_images: Sequence[np.ndarray] | None = None,
     right_images: Sequence[np.ndarray] | None = None,
     fit_warp: bool | None = None,
+    lens_model: str = "auto",
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
 ) -> StereoCalibration:
@@ -238,6 +242,8 @@ def stereo_calibrate(
     fit_warp : bool, optional
         Estimate the board's bow (see :func:`calibrate`); the pair is then solved on the
         bowed corners, one bow for both cameras.
+    lens_model : str
+        Each camera's lens model (see :func:`calibrate`).
 
     Returns
     -------
@@ -254,10 +260,12 @@ def stereo_calibrate(
             "stereo calibration needs the images in pairs shot at the same moment")
     report(progress, 0.0, "calibrating the left camera")
     cal_l = calibrate(left_detections, board, left_size, method=method, images=left_images,
-                      fit_warp=fit_warp, progress=sub_progress(progress, 0.0, 0.4),
+                      fit_warp=fit_warp, lens_model=lens_model,
+                      progress=sub_progress(progress, 0.0, 0.4),
                       cancelled=cancelled)
     cal_r = calibrate(right_detections, board, right_size, method=method, images=right_images,
-                      fit_warp=fit_warp, progress=sub_progress(progress, 0.4, 0.8),
+                      fit_warp=fit_warp, lens_model=lens_model,
+                      progress=sub_progress(progress, 0.4, 0.8),
                       cancelled=cancelled)
     check(cancelled)
     report(progress, 0.8, "solving the pair")

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..board.spec import BoardSpec
-from ..geometry.camera import CameraModel, distort
+from ..geometry.camera import CameraModel
 from ..geometry.rotations import rotation_from_rvec
 
 REGION_NAMES = (("top left", "top", "top right"),
@@ -116,7 +116,7 @@ def _project_many(camera: CameraModel, X: np.ndarray, R: np.ndarray, t: np.ndarr
     with np.errstate(divide="ignore", invalid="ignore"):
         xn = Xc[..., :2] / Z[..., None]
     flat = xn.reshape(-1, 2)
-    uv = camera.normalized_to_pixels(distort(np.nan_to_num(flat), camera.dist))
+    uv = camera.normalized_to_pixels(camera.distort(np.nan_to_num(flat)))
     return uv.reshape(xn.shape), xn, Z
 
 

@@ -38,6 +38,7 @@ a nominal one (focal length = image width, principal point at the centre).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -45,10 +46,11 @@ import cv2
 import numpy as np
 
 from ..board.spec import BoardSpec
-from ..calibration.bundle_adjust import FULL_MODEL, INTRINSIC_NAMES
+from ..calibration.bundle_adjust import intrinsic_names
 from ..calibration.result import CalibrationResult
 from ..errors import CourtsideError
 from ..geometry.camera import CameraModel
+from ..geometry.distortion import DEFAULT_MODEL, MODEL_TERMS
 from ..geometry.rotations import rotation_from_rvec
 from .candidates import REGION_NAMES, TILT_DIRECTIONS, Candidate, candidate_poses, make_candidates
 from .view_information import covariances_from_information, reduced_information, view_jacobians
@@ -134,14 +136,12 @@ def _planning_camera(camera: CameraModel) -> tuple[CameraModel, str | None]:
     edge = camera.pixels_to_normalized(np.array([[-0.5, -0.5], [w - 0.5, -0.5],
                                                  [-0.5, h - 0.5], [w - 0.5, h - 0.5]]))
     reach = float(np.max(np.linalg.norm(edge, axis=1))) * 1.05
-    k1, k2, _, _, k3 = camera.dist
     r = np.linspace(0.0, 4.0 * reach, 2000)
-    r2 = r * r
-    rd = r * (1.0 + r2 * (k1 + r2 * (k2 + r2 * k3)))
+    rd = np.linalg.norm(camera.distort(np.column_stack([r, np.zeros_like(r)])), axis=1)
     past = np.flatnonzero(rd >= reach)
     if len(past) and np.all(np.diff(rd[: past[0] + 1]) > 0):
         return camera, None
-    return camera.with_dist(np.zeros(5)), (
+    return camera.with_dist(np.zeros(5), "pinhole-opencv5"), (
         "the distortion estimated so far folds back before the image corners (the views do "
         "not reach them yet); the candidates were placed without it")
 
@@ -161,7 +161,7 @@ def _poses_from_corners(camera: CameraModel, board: BoardSpec, corners: Sequence
         ok = np.all(np.isfinite(uv), axis=1)
         if ok.sum() < _MIN_CORNERS_PER_VIEW:
             raise CourtsideError("a view has fewer than 4 corners; leave it out of the guidance")
-        found, rvec, tvec = cv2.solvePnP(obj[ok], uv[ok], camera.K, camera.dist)
+        found, rvec, tvec = cv2.solvePnP(obj[ok], *camera.opencv_points(uv[ok]))
         if not found:
             raise CourtsideError("a view's board pose could not be estimated from its corners")
         Rs.append(rotation_from_rvec(rvec.ravel()))
@@ -197,7 +197,7 @@ def suggest_next_view(
     corners: Sequence[np.ndarray] = (),
     R_cam_board: Sequence[np.ndarray] | None = None,
     t_cam_board: Sequence[np.ndarray] | None = None,
-    free: Sequence[str] = ("fx", "fy", "cx", "cy", *FULL_MODEL),
+    free: Sequence[str] | None = None,
     sigma_px: float | None = None,
     weights: tuple[float, float] = (1.0, 1.0),
     tilt_deg: float = 30.0,
@@ -219,7 +219,9 @@ def suggest_next_view(
     R_cam_board, t_cam_board : sequence of ndarray, shape (3, 3) and (3,), optional
         The current pose estimate of each view (a calibration's own).
     free : sequence of str
-        The intrinsics the calibration estimates, from ``INTRINSIC_NAMES``.
+        The intrinsics the calibration estimates, from the lens model's
+        :func:`~courtside.core.calibration.bundle_adjust.intrinsic_names` (by default fx,
+        fy, cx, cy and all the model's distortion terms).
     sigma_px : float, optional
         Standard deviation of the current reprojection residual (x and y together); 0.1 px
         when not given.
@@ -239,9 +241,13 @@ def suggest_next_view(
     CourtsideError
         Neither fx nor cx is estimated, or the board cannot be placed in the image.
     """
-    unknown = set(free) - set(INTRINSIC_NAMES)
+    model = camera.model if camera is not None else DEFAULT_MODEL
+    known = intrinsic_names(model)
+    if free is None:
+        free = ("fx", "fy", "cx", "cy", *MODEL_TERMS[model])
+    unknown = set(free) - set(known)
     if unknown:
-        raise CourtsideError(f"unknown intrinsic names {sorted(unknown)}; use {INTRINSIC_NAMES}")
+        raise CourtsideError(f"unknown intrinsic names {sorted(unknown)}; use {known}")
     if not (0.0 < fill <= 1.0 and 0.0 <= tilt_deg < 80.0):
         raise CourtsideError(f"need 0 < fill <= 1 and 0 <= tilt_deg < 80, got {fill}, {tilt_deg}")
     size = (int(image_size[0]), int(image_size[1]))
@@ -249,10 +255,9 @@ def suggest_next_view(
     if camera is None or n_views < MIN_VIEWS:
         return _bootstrap(camera, board, size, n_views, tilt_deg, fill)
     if camera.image_size != size:
-        camera = CameraModel(camera.fx, camera.fy, camera.cx, camera.cy, camera.skew,
-                             camera.dist, size)
-    free_idx = np.array([i for i, n in enumerate(INTRINSIC_NAMES) if n in free], int)
-    names = [INTRINSIC_NAMES[i] for i in free_idx]
+        camera = dataclasses.replace(camera, image_size=size)
+    free_idx = np.array([i for i, n in enumerate(known) if n in free], int)
+    names = [known[i] for i in free_idx]
     w_fx = weights[0] if "fx" in names else 0.0
     w_cx = weights[1] if "cx" in names else 0.0
     if w_fx <= 0 and w_cx <= 0:

@@ -14,7 +14,6 @@ import numpy as np
 
 from ..geometry.camera import (
     CameraModel,
-    distort_jacobians,
     intrinsics_jacobian,
     perspective_jacobian,
 )
@@ -36,7 +35,7 @@ def view_jacobians(camera: CameraModel, free_idx: np.ndarray, R: np.ndarray, t: 
     Z = Xc[:, 2]
     xn = Xc[:, :2] / Z[:, None]
     fx, fy, s = camera.fx, camera.fy, camera.skew
-    xd, d_xn, d_dist = distort_jacobians(xn, camera.dist)
+    xd, d_xn, d_dist = camera.distort_jacobians(xn)
     A = np.array([[fx, s], [0.0, fy]])
     d_xc = perspective_jacobian(Xc)
     d_uv_xc = A @ (d_xn @ d_xc)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..board.detection import detect_corners, detect_views
 from ..board.spec import BoardSpec
+from ..calibration.model_selection import LENS_CHOICES
 from ..errors import BoardNotFoundError
 from ..files.images import read_images
 from .progress_bar import ProgressBar
@@ -30,7 +31,18 @@ def add_board_args(q: argparse.ArgumentParser) -> None:
                    help="bowed: estimate the board's bow (mrcal's parabola) with the rest; "
                         "flat: hold the board flat; auto: bowed for the refined method, "
                         "flat for the default one (default: auto)")
+    q.add_argument("--lens-model", choices=LENS_CHOICES, default="auto",
+                   help="the lens model: pinhole-opencv5 (k1, k2, p1, p2, k3), "
+                        "pinhole-opencv8 (rational), pinhole-opencv12 (rational and thin "
+                        "prism), fisheye-kb4 (Kannala-Brandt, as cv2.fisheye); auto: the "
+                        "5-term model for the default method, and for the refined method the "
+                        "model that predicts held-out views best (default: auto)")
 
+
+
+def lens_model_from_args(args) -> str:
+    """``calibrate``'s ``lens_model`` from ``--lens-model``."""
+    return args.lens_model
 
 
 def board_from_args(args):

@@ -6,7 +6,13 @@ from ..calibration.pipeline import calibrate
 from ..files.images import expand_image_paths
 from ..io.camera_file import save_camera
 from ..report.text import calibration_table
-from .board_input import add_board_args, board_from_args, detect_images, fit_warp_from_args
+from .board_input import (
+    add_board_args,
+    board_from_args,
+    detect_images,
+    fit_warp_from_args,
+    lens_model_from_args,
+)
 from .progress_bar import ProgressBar
 
 
@@ -17,7 +23,8 @@ def cmd_calibrate(args) -> int:
     size = (images[0].shape[1], images[0].shape[0])
     bar = ProgressBar(f"calibrating ({args.method})")
     result = calibrate(dets, board, size, method=args.method, images=images,
-                       fit_warp=fit_warp_from_args(args), progress=bar)
+                       fit_warp=fit_warp_from_args(args),
+                       lens_model=lens_model_from_args(args), progress=bar)
     bar.close()
     print(calibration_table(result))
     save_camera(args.out, result)

@@ -36,7 +36,9 @@ def add_parser(sub) -> None:
     q.add_argument("--to", required=True, choices=EXPORT_FORMATS)
     q.add_argument("--out", required=True, metavar="PATH")
     q.add_argument("--max-refit-px", type=float, default=DEFAULT_MAX_REFIT_PX, metavar="PX",
-                   help="kalibr: the largest pixel difference allowed where a camera's k3 is "
-                        "refit into radtan (k1, k2, p1, p2); a camera beyond it is refused "
+                   help="the largest pixel difference allowed where a format lacks a "
+                        "camera's lens model and it is refit over the whole image (kalibr's "
+                        "radtan has no k3 and no rational terms; ros and colmap have no thin "
+                        "prism); a camera beyond it is refused "
                         f"(default {DEFAULT_MAX_REFIT_PX})")
     q.set_defaults(func=cmd_export)

@@ -7,7 +7,13 @@ from ..errors import CourtsideError
 from ..files.images import expand_image_paths
 from ..io.rig_file import save_rig
 from ..report.text import calibration_table, stereo_table
-from .board_input import add_board_args, board_from_args, detect_images, fit_warp_from_args
+from .board_input import (
+    add_board_args,
+    board_from_args,
+    detect_images,
+    fit_warp_from_args,
+    lens_model_from_args,
+)
 from .progress_bar import ProgressBar
 
 
@@ -23,7 +29,8 @@ def cmd_stereo(args) -> int:
     st = stereo_calibrate(ld, rd, board, (li[0].shape[1], li[0].shape[0]),
                           (ri[0].shape[1], ri[0].shape[0]), method=args.method,
                           left_images=li, right_images=ri,
-                          fit_warp=fit_warp_from_args(args), progress=bar)
+                          fit_warp=fit_warp_from_args(args),
+                       lens_model=lens_model_from_args(args), progress=bar)
     bar.close()
     print("Left camera\n" + calibration_table(st.left))
     print("Right camera\n" + calibration_table(st.right))

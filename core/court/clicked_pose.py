@@ -118,24 +118,24 @@ def pose_from_clicks(name: str, camera: CameraModel, X: np.ndarray, uv: np.ndarr
     ClickError
         No pose puts every keypoint in front of the camera.
     """
-    K, dist = camera.K, np.asarray(camera.dist, dtype=float)
+    uv_cv, K, dist = camera.opencv_points(uv)
     ground = np.abs(X[:, 2]) < 1e-9
     guesses: list[tuple[np.ndarray, np.ndarray]] = []
     if ground.sum() >= MIN_POINTS and np.linalg.svd(
             X[ground, :2] - X[ground, :2].mean(axis=0), compute_uv=False)[1] > 1e-6:
         n, rvecs, tvecs, _ = cv2.solvePnPGeneric(
-            X[ground].reshape(-1, 1, 3), uv[ground].reshape(-1, 1, 2), K, dist,
+            X[ground].reshape(-1, 1, 3), uv_cv[ground].reshape(-1, 1, 2), K, dist,
             flags=cv2.SOLVEPNP_IPPE)
         guesses += [(np.asarray(rvecs[i], float), np.asarray(tvecs[i], float))
                     for i in range(n)]
     if not guesses:
-        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv.reshape(-1, 1, 2), K, dist,
+        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv_cv.reshape(-1, 1, 2), K, dist,
                                       flags=cv2.SOLVEPNP_SQPNP)
         if ok:
             guesses.append((rvec, tvec))
     best = None
     for rvec, tvec in guesses:
-        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv.reshape(-1, 1, 2), K, dist,
+        ok, rvec, tvec = cv2.solvePnP(X.reshape(-1, 1, 3), uv_cv.reshape(-1, 1, 2), K, dist,
                                       rvec.copy(), tvec.copy(), useExtrinsicGuess=True,
                                       flags=cv2.SOLVEPNP_ITERATIVE)
         if not ok:

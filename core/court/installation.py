@@ -154,7 +154,7 @@ def register_camera(name: str, camera: CameraModel, *, image: np.ndarray | None 
     refine_distortion, refine_principal_point : bool
         Refine ``k1, k2`` / ``cx, cy`` on the lines too, with the calibration as the prior
         (:func:`~courtside.core.court.line_fit.refine_on_lines`).
-    intrinsics_sigma : ndarray, shape (9,), optional
+    intrinsics_sigma : ndarray, shape (4 + M,), optional
         Std of ``fx, fy, cx, cy, k1, k2, p1, p2, k3``, propagated into the pose covariance.
     court : {"doubles", "singles"}
         A singles court has no doubles sidelines: its keypoints on them do not exist.
@@ -309,7 +309,7 @@ def register_installation(cameras: Sequence[tuple[str, CameraModel]], *,
     previous : Rig, optional
         The installation's previous registration: a camera that moved since is reported.
     refine_distortion, refine_principal_point : bool
-    intrinsics_sigma : mapping of str to ndarray, shape (9,), optional
+    intrinsics_sigma : mapping of str to ndarray, shape (4 + M,), optional
     bump_sigmas : float
         The Mahalanobis distance beyond which a pose change is reported.
     court : {"doubles", "singles"}

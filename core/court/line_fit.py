@@ -40,7 +40,7 @@ from ..geometry.camera import CameraModel
 from ..progress import Cancelled, Progress, check, report
 from .edge_measurement import luminance, measure_steps
 from .line_edges import EdgeSamples, edge_samples, fitted_geometry
-from .line_problem import INTRINSICS, LineProblem, Observations
+from .line_problem import LineProblem, Observations, intrinsic_terms
 from .model import court_lines
 
 #: The coarse-to-fine stages: (search range along the normal, derivative smoothing), px.
@@ -138,14 +138,14 @@ class LineFit:
         Covariance of the refined intrinsics, in the order of ``refined``.
     refined : tuple of str
         The intrinsics refined (``"cx", "cy", "k1", "k2"``), none by default.
-    pose_from_intrinsics : ndarray, shape (6, 9), or None
+    pose_from_intrinsics : ndarray, shape (6, 4 + M), or None
         The pose's first-order response to one sigma of each intrinsic the fit held fixed
         (``fx, fy, cx, cy, k1, k2, p1, p2, k3``; zero columns for the refined ones), when
         their sigmas were given: its product with its transpose is the part of
         :attr:`pose_cov` they contribute. The fit moves the pose to keep the court where the
         lines are seen, so an error of the intrinsics and the pose error it causes largely
         cancel on the court; whoever propagates both must move them together.
-    intrinsics_sigma : ndarray, shape (9,), or None
+    intrinsics_sigma : ndarray, shape (4 + M,), or None
         The sigmas :attr:`pose_from_intrinsics` is per (zero for the refined terms).
     """
 
@@ -234,7 +234,7 @@ def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndar
         perspective fixes the principal point of a camera of known focal length (the
         constraints of Zhang's method, one view), and a principal point off by ``d`` px
         turns the camera by ``d / f`` rad.
-    intrinsics_sigma : ndarray, shape (9,), optional
+    intrinsics_sigma : ndarray, shape (4 + M,), optional
         Std of ``fx, fy, cx, cy, k1, k2, p1, p2, k3`` from the calibration: the priors of the
         terms refined, and propagated into :attr:`LineFit.pose_cov` for the others. Without
         it the priors are 2 px for ``cx, cy`` and 0.02 for ``k1, k2``.
@@ -264,7 +264,7 @@ def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndar
     geometry = fitted_geometry(court)
     terms = ((2, 3) if refine_principal_point else ()) + ((4, 5) if refine_distortion else ())
     sigma = np.asarray(intrinsics_sigma, float) if intrinsics_sigma is not None else \
-        np.array([0.0, 0.0, 2.0, 2.0, 0.02, 0.02, 0.0, 0.0, 0.0])
+        np.concatenate([[0.0, 0.0, 2.0, 2.0, 0.02, 0.02], np.zeros(len(camera.dist) - 2)])
     prior = np.array([width_prior(g.name) for g in geometry])
     problem = LineProblem(camera, np.asarray(R_cam_court, float), geometry, prior, terms,
                           np.maximum(sigma[list(terms)], 1e-9) if terms else None)
@@ -359,22 +359,24 @@ def _finish(problem: LineProblem, p: np.ndarray, obs: Observations,
     camera_cov = cov[6 + problem.L:, 6 + problem.L:] if problem.camera_terms else None
     return LineFit(cam, R, t, 0.5 * (pose_cov + pose_cov.T),
                    float(np.sqrt(np.mean(res[inlier] ** 2))), noise, lines, edges, camera_cov,
-                   tuple(INTRINSICS[k] for k in problem.camera_terms), response, sigma_used)
+                   tuple(intrinsic_terms(cam)[k] for k in problem.camera_terms), response,
+                   sigma_used)
 
 
 def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: np.ndarray,
                      cov: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-    """The pose's response to one sigma of each fixed intrinsic, shape (6, 9) (zero
+    """The pose's response to one sigma of each fixed intrinsic, shape (6, 4 + M) (zero
     columns for the refined and the exact ones); the covariance it adds is ``S S^T``.
 
     The solution moves by ``dp = -(J^T J)^-1 J^T J_k dk`` for a change ``dk`` of the fixed
     intrinsics; ``J_k`` is found by central differences.
     """
-    if sigma.shape != (9,):
-        raise ValueError(f"intrinsics_sigma must have 9 terms, got shape {sigma.shape}")
     cam0 = problem.camera
     base = cam0.intrinsics_vector()
-    free = [k for k in range(9) if sigma[k] > 0 and k not in problem.camera_terms]
+    if sigma.shape != base.shape:
+        raise ValueError(f"intrinsics_sigma must have {len(base)} terms (fx, fy, cx, cy and "
+                         f"the {cam0.model} model's), got shape {sigma.shape}")
+    free = [k for k in range(len(base)) if sigma[k] > 0 and k not in problem.camera_terms]
     cols = []
     for k in free:
         h = max(1e-3 * sigma[k], 1e-9)
@@ -388,7 +390,7 @@ def _intrinsics_part(problem: LineProblem, p: np.ndarray, obs: Observations, J: 
             trial.camera0 = problem.camera0
             out.append(trial.residuals(p, obs))
         cols.append((out[0] - out[1]) / (2 * h))
-    out = np.zeros((6, 9))
+    out = np.zeros((6, len(base)))
     if cols:
         S = -cov @ (J.T @ np.column_stack(cols))                # (P, K)
         out[:, free] = S[:6] * sigma[free][None, :]

@@ -21,13 +21,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry.camera import CameraModel, distort, distort_jacobians, perspective_jacobian
+from ..geometry.camera import CameraModel, perspective_jacobian
 from ..geometry.rotations import rotation_from_rvec
 from .line_edges import EdgeSamples, LineGeometry, ground_points
 
 _EPS_M = 0.01
-#: The intrinsics a fit may refine, by index.
+#: The intrinsics a fit may refine, by index, of the 5-term lens model (other lens models
+#: have their own distortion terms after ``fx, fy, cx, cy``: :func:`intrinsic_terms`).
 INTRINSICS = ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3")
+
+
+def intrinsic_terms(camera: CameraModel) -> tuple[str, ...]:
+    """The names of :meth:`CameraModel.intrinsics_vector`'s entries."""
+    return ("fx", "fy", "cx", "cy", *camera.dist_names)
 
 
 @dataclass(frozen=True)
@@ -63,7 +69,7 @@ class LineProblem:
     width_prior : ndarray, shape (L, 2)
         (mean, std) of each line's width, metres.
     camera_terms : tuple of int
-        Indices into :data:`INTRINSICS` of the intrinsics refined.
+        Indices into :func:`intrinsic_terms` of the intrinsics refined.
     camera_sigma : ndarray, shape (D,), optional
         Std of the prior on each refined term, around the camera's value.
     """
@@ -173,7 +179,7 @@ class LineProblem:
         X = ground_points(s, self.geometry, widths)
         Xc = X @ R.T + t
         xn = Xc[:, :2] / Xc[:, 2:3]
-        _, d_xn, d_dist = distort_jacobians(xn, cam.dist)
+        xd, d_xn, d_dist = cam.distort_jacobians(xn)
         A = np.array([[cam.fx, cam.skew], [0.0, cam.fy]])
         nA = obs.normal @ A                                           # (M, 2)
         g = np.einsum("mi,mij->mj", nA, d_xn)                         # n^T A dxd/dxn
@@ -187,7 +193,6 @@ class LineProblem:
         J[:M, 3:6] = dXc
         off = s.offset[:, None] * self._across_unit(s)                 # dX / dw, (M, 3)
         J[np.arange(M), 6 + s.line] = np.sum(dXc * (off @ R.T), axis=1)
-        xd = distort(xn, cam.dist)
         d_camera = {0: obs.normal[:, 0] * xd[:, 0], 1: obs.normal[:, 1] * xd[:, 1],
                     2: obs.normal[:, 0], 3: obs.normal[:, 1]}
         for j, term in enumerate(self.camera_terms):

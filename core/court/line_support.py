@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..geometry.camera import CameraModel, distort
+from ..geometry.camera import CameraModel
 from ..geometry.rotations import rotation_from_rvec, rvec_from_rotation
 from .model import court_lines
 
@@ -172,7 +172,7 @@ class LineEvidence:
         xn, yn = p[:, 0] / w, p[:, 1] / w
         ok = front & (xn * xn + yn * yn < max_radius2)
         xn, yn = np.where(ok, xn, 0.0), np.where(ok, yn, 0.0)
-        xd = distort(np.stack([xn, yn], axis=-1).reshape(-1, 2), camera.dist)
+        xd = camera.distort(np.stack([xn, yn], axis=-1).reshape(-1, 2))
         uv = camera.normalized_to_pixels(xd)
         u, v = uv[:, 0].reshape(xn.shape), uv[:, 1].reshape(xn.shape)
         width, height = camera.image_size

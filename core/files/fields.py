@@ -248,33 +248,44 @@ class Fields:
         return K
 
     def dist(self, key: str, *, sizes: Sequence[int] = (5,)) -> np.ndarray:
-        """Distortion ``[k1, k2, p1, p2, k3]``; longer vectors only with zero extra terms."""
+        """A pinhole distortion vector in OpenCV's order (:meth:`check_dist`)."""
         return self.check_dist(key, self.array(key, (-1,)), sizes=sizes)
 
     def check_dist(self, key: str, d: np.ndarray, *, sizes: Sequence[int] = (5,)) -> np.ndarray:
-        """Check a distortion vector read from field ``key``; return it as 5 terms."""
+        """Check a pinhole distortion vector read from field ``key``, in OpenCV's order
+        ``[k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4, tauX, tauY]``: 4 terms are
+        padded to 5, and of 14 the tilt terms must be 0 (courtside has no tilted sensor)."""
         d = np.asarray(d, dtype=float).reshape(-1)
         if d.size not in sizes:
-            if tuple(sizes) == (5,):
-                self.fail(key, f"must hold the 5 terms [k1, k2, p1, p2, k3], got {d.size}")
+            if len(sizes) == 1:
+                self.fail(key, f"must hold the {sizes[0]} distortion terms of the lens model "
+                          f"in OpenCV's order, got {d.size}")
             counts = ", ".join(map(str, sizes[:-1])) + f" or {sizes[-1]}"
             self.fail(key, f"must hold {counts} distortion terms in OpenCV's order "
                       f"(k1, k2, p1, p2, k3 ...), got {d.size}")
-        if d.size > 5 and np.any(d[5:] != 0):
-            self.fail(key, "has non-zero terms beyond k3 (a rational or thin-prism model); "
-                      "courtside supports [k1, k2, p1, p2, k3] only")
-        return np.concatenate([d, np.zeros(5)])[:5] if d.size < 5 else d[:5]
+        if d.size == 14:
+            if np.any(d[12:] != 0):
+                self.fail(key, "has non-zero tilted-sensor terms (tauX, tauY), which courtside "
+                          "does not model; recalibrate without them")
+            d = d[:12]
+        return np.concatenate([d, np.zeros(5)])[:5] if d.size < 5 else d
+
+    def model_dist(self, model: str, key: str = "dist_coeffs") -> np.ndarray:
+        """The distortion coefficients of the lens ``model`` (:meth:`lens_model`)."""
+        d = self.array(key, (-1,))
+        if len(d) != dict(LENS_MODELS)[model]:
+            self.fail(key, f"holds {len(d)} coefficients, but the {model!r} model has "
+                      f"{dict(LENS_MODELS)[model]}, in OpenCV's order")
+        return d
 
     def lens_model(self, key: str = "model", dist_key: str = "dist_coeffs") -> str:
         """The camera's lens model named in field ``key`` (absent: ``"pinhole-opencv5"``),
-        checked against the coefficients in ``dist_key`` and against what this version of
-        courtside can use.
+        checked against the coefficients in ``dist_key``.
 
         Raises
         ------
         FormatError
-            An unknown model name, coefficients that do not match the model, or a model
-            that this version cannot use (the message says what to do).
+            An unknown model name, or coefficients that do not match the model.
         """
         name = self.string(key, optional=True) or LENS_MODELS[0][0]
         known = dict(LENS_MODELS)
@@ -286,10 +297,6 @@ class Fields:
             if n != known[name]:
                 self.fail(dist_key, f"holds {n} coefficients, but the {name!r} model has "
                           f"{known[name]}, in OpenCV's order")
-        if name != LENS_MODELS[0][0]:
-            self.fail(key, f"is {name!r}, a lens model this version of courtside cannot use "
-                      "yet; calibrate the camera with courtside calibrate (the 5-term "
-                      "pinhole-opencv5 model)")
         return name
 
     def rotation(self, key: str, *, tol: float = 1e-6) -> np.ndarray:

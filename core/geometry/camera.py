@@ -1,8 +1,8 @@
-"""Pinhole camera with skew and Brown-Conrady distortion, vectorized.
+"""Camera with skew and a lens model (:mod:`.distortion`), vectorized.
 
 The model is OpenCV's (and the MATLAB calibration toolbox's, which the seed paper used):
-a point ``X_cam`` is divided by its depth, ``x = X / Z``, distorted with
-``[k1, k2, p1, p2, k3]`` and mapped to pixels by
+a point ``X_cam`` is divided by its depth, ``x = X / Z``, distorted by the lens model
+(``[k1, k2, p1, p2, k3]`` by default) and mapped to pixels by
 
     u = fx * xd + skew * yd + cx,        v = fy * yd + cy.
 
@@ -16,8 +16,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import FormatError
+from . import distortion
+from .distortion import DEFAULT_MODEL, MODEL_TERMS, check_model
 
-DIST_NAMES = ("k1", "k2", "p1", "p2", "k3")
+DIST_NAMES = MODEL_TERMS[DEFAULT_MODEL]
 
 
 @dataclass(frozen=True)
@@ -32,10 +34,14 @@ class CameraModel:
         Principal point in pixels.
     skew : float
         ``alpha_c * fx`` in the MATLAB toolbox's notation: the (0, 1) entry of K.
-    dist : ndarray, shape (5,)
-        ``[k1, k2, p1, p2, k3]``.
+    dist : ndarray, shape (M,)
+        The lens model's coefficients in OpenCV's order (:data:`.distortion.MODEL_TERMS`):
+        ``[k1, k2, p1, p2, k3]`` for the default model; shorter vectors of a pinhole model
+        are padded with zeros.
     image_size : tuple of int
         ``(width, height)`` in pixels.
+    model : str
+        The lens model, one of :data:`.distortion.LENS_MODELS`.
     """
 
     fx: float
@@ -45,14 +51,18 @@ class CameraModel:
     skew: float = 0.0
     dist: np.ndarray = field(default_factory=lambda: np.zeros(5))
     image_size: tuple[int, int] = (640, 480)
+    # Sessions written before the lens models store no model: it is omitted when default.
+    model: str = field(default=DEFAULT_MODEL, metadata={"omit_if_default": True})
 
     def __post_init__(self) -> None:
+        names = MODEL_TERMS[check_model(self.model)]
         dist = np.asarray(self.dist, dtype=float).reshape(-1)
-        if dist.size < 5:
-            dist = np.concatenate([dist, np.zeros(5 - dist.size)])
-        if dist.size != 5:
+        if dist.size < len(names) and not distortion.is_fisheye(self.model):
+            dist = np.concatenate([dist, np.zeros(len(names) - dist.size)])
+        if dist.size != len(names):
             raise FormatError(
-                f"distortion must have 5 terms [k1, k2, p1, p2, k3], got {dist.size}"
+                f"the {self.model} lens model has {len(names)} distortion terms "
+                f"[{', '.join(names)}], got {dist.size}"
             )
         values = [self.fx, self.fy, self.cx, self.cy, self.skew, *dist]
         if not np.all(np.isfinite(values)):
@@ -72,35 +82,75 @@ class CameraModel:
             [[self.fx, self.skew, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]]
         )
 
+    @property
+    def dist_names(self) -> tuple[str, ...]:
+        """Names of the distortion coefficients, in the order of :attr:`dist`."""
+        return MODEL_TERMS[self.model]
+
     @classmethod
     def from_matrix(
-        cls, K: np.ndarray, dist: np.ndarray | None = None, image_size: tuple[int, int] = (640, 480)
+        cls, K: np.ndarray, dist: np.ndarray | None = None,
+        image_size: tuple[int, int] = (640, 480), model: str | None = None,
     ) -> CameraModel:
-        """Build from a 3x3 camera matrix and an OpenCV distortion vector."""
+        """Build from a 3x3 camera matrix and an OpenCV distortion vector.
+
+        Without ``model``, a pinhole vector of 4, 5, 8, 12 or 14 terms (OpenCV's
+        ``distCoeffs``) takes the smallest pinhole model that holds its non-zero terms.
+        """
         K = np.asarray(K, dtype=float)
         if K.shape != (3, 3):
             raise FormatError(f"camera matrix must be 3x3, got shape {K.shape}")
         d = np.zeros(5) if dist is None else np.asarray(dist, dtype=float).reshape(-1)
-        if d.size > 5:
-            if np.any(d[5:] != 0):
-                raise FormatError(
-                    f"only the 5-term distortion model [k1, k2, p1, p2, k3] is supported, "
-                    f"got {d.size} non-zero terms"
-                )
-            d = d[:5]
-        return cls(K[0, 0], K[1, 1], K[0, 2], K[1, 2], K[0, 1], d, tuple(image_size))
+        if model is None:
+            if d.size > 12 and np.any(d[12:] != 0):
+                raise FormatError("the tilted-sensor terms (tauX, tauY) of OpenCV's 14-term "
+                                  "model are not supported; recalibrate without them")
+            used = np.flatnonzero(d)
+            last = int(used[-1]) + 1 if used.size else 0
+            model = next(m for m in ("pinhole-opencv5", "pinhole-opencv8", "pinhole-opencv12")
+                         if len(MODEL_TERMS[m]) >= last)
+            d = d[: len(MODEL_TERMS[model])]
+        return cls(K[0, 0], K[1, 1], K[0, 2], K[1, 2], K[0, 1], d, tuple(image_size), model)
 
-    def with_dist(self, dist: np.ndarray) -> CameraModel:
-        return CameraModel(self.fx, self.fy, self.cx, self.cy, self.skew, dist, self.image_size)
+    def with_dist(self, dist: np.ndarray, model: str | None = None) -> CameraModel:
+        """This camera with other distortion coefficients (of ``model``, this one's by
+        default)."""
+        return CameraModel(self.fx, self.fy, self.cx, self.cy, self.skew, dist, self.image_size,
+                           self.model if model is None else model)
 
     def intrinsics_vector(self) -> np.ndarray:
-        """``[fx, fy, cx, cy, k1, k2, p1, p2, k3]``, shape (9,)."""
+        """``[fx, fy, cx, cy, *dist]``, shape (4 + M,)."""
         return np.array([self.fx, self.fy, self.cx, self.cy, *self.dist], dtype=float)
 
     def with_intrinsics(self, v: np.ndarray) -> CameraModel:
         """This camera with the intrinsics ``v`` (:meth:`intrinsics_vector`'s order)."""
         return CameraModel(v[0], v[1], v[2], v[3], self.skew, np.asarray(v[4:], float),
-                           self.image_size)
+                           self.image_size, self.model)
+
+    # --- the lens ---------------------------------------------------------------------
+    def distort(self, xn: np.ndarray) -> np.ndarray:
+        """Undistorted normalized coordinates, shape (N, 2), to distorted ones."""
+        return distortion.distort(xn, self.dist, self.model)
+
+    def distort_jacobians(self, xn: np.ndarray):
+        """:func:`.distortion.distort_jacobians` with this camera's lens."""
+        return distortion.distort_jacobians(xn, self.dist, self.model)
+
+    def undistort(self, xd: np.ndarray) -> np.ndarray:
+        """Distorted normalized coordinates, shape (N, 2), to undistorted ones."""
+        return distortion.undistort(xd, self.dist, self.model)
+
+    def opencv_points(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Pixels, shape (N, 2), with the ``cameraMatrix`` and ``distCoeffs`` that OpenCV's
+        pinhole functions (``solvePnP``, ``projectPoints``) take for them.
+
+        OpenCV's pinhole functions hold the pinhole models themselves; for a fisheye lens the
+        pixels are undistorted to this camera's K and no distortion is passed.
+        """
+        uv = np.asarray(uv, dtype=float).reshape(-1, 2)
+        if distortion.is_fisheye(self.model):
+            return self.undistort_pixels(uv), self.K, None
+        return uv, self.K, self.dist.copy()
 
     # --- projection -------------------------------------------------------------------
     def project(
@@ -124,7 +174,7 @@ class CameraModel:
         if R_cam_world is not None:
             X = X @ np.asarray(R_cam_world, float).T + np.asarray(t_cam_world, float).reshape(3)
         xn = X[:, :2] / X[:, 2:3]
-        return self.normalized_to_pixels(distort(xn, self.dist))
+        return self.normalized_to_pixels(self.distort(xn))
 
     def normalized_to_pixels(self, xd: np.ndarray) -> np.ndarray:
         """Map distorted normalized coordinates, shape (N, 2), to pixels."""
@@ -141,7 +191,7 @@ class CameraModel:
 
     def undistort_normalized(self, uv: np.ndarray) -> np.ndarray:
         """Pixels, shape (N, 2), to undistorted normalized coordinates ``(X/Z, Y/Z)``."""
-        return undistort(self.pixels_to_normalized(uv), self.dist)
+        return self.undistort(self.pixels_to_normalized(uv))
 
     def undistort_pixels(self, uv: np.ndarray, K_new: np.ndarray | None = None) -> np.ndarray:
         """Pixels to undistorted pixels of ``K_new`` (this camera's K by default)."""
@@ -157,72 +207,6 @@ class CameraModel:
         return r / np.linalg.norm(r, axis=1, keepdims=True)
 
 
-def distort(xn: np.ndarray, dist: np.ndarray) -> np.ndarray:
-    """Apply Brown-Conrady distortion to normalized coordinates.
-
-    Parameters
-    ----------
-    xn : ndarray, shape (N, 2)
-        Undistorted normalized coordinates.
-    dist : ndarray, shape (5,)
-        ``[k1, k2, p1, p2, k3]``.
-
-    Returns
-    -------
-    ndarray, shape (N, 2)
-    """
-    k1, k2, p1, p2, k3 = np.asarray(dist, dtype=float)[:5]
-    x, y = xn[:, 0], xn[:, 1]
-    r2 = x * x + y * y
-    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-    xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
-    yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
-    return np.stack([xd, yd], axis=1)
-
-
-def distort_jacobians(
-    xn: np.ndarray, dist: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Distortion and its derivatives.
-
-    Returns
-    -------
-    xd : ndarray, shape (N, 2)
-        Distorted normalized coordinates.
-    d_xn : ndarray, shape (N, 2, 2)
-        ``d xd / d xn``.
-    d_dist : ndarray, shape (N, 2, 5)
-        ``d xd / d [k1, k2, p1, p2, k3]``.
-    """
-    k1, k2, p1, p2, k3 = np.asarray(dist, dtype=float)[:5]
-    x, y = xn[:, 0], xn[:, 1]
-    r2 = x * x + y * y
-    r4 = r2 * r2
-    radial = 1.0 + k1 * r2 + k2 * r4 + k3 * r4 * r2
-    d_radial = k1 + 2.0 * k2 * r2 + 3.0 * k3 * r4
-    xy = x * y
-    xd = x * radial + 2.0 * p1 * xy + p2 * (r2 + 2.0 * x * x)
-    yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * xy
-    n = len(x)
-    d_xn = np.empty((n, 2, 2))
-    d_xn[:, 0, 0] = radial + 2.0 * x * x * d_radial + 2.0 * p1 * y + 6.0 * p2 * x
-    d_xn[:, 0, 1] = 2.0 * xy * d_radial + 2.0 * p1 * x + 2.0 * p2 * y
-    d_xn[:, 1, 0] = d_xn[:, 0, 1]
-    d_xn[:, 1, 1] = radial + 2.0 * y * y * d_radial + 6.0 * p1 * y + 2.0 * p2 * x
-    d_dist = np.empty((n, 2, 5))
-    d_dist[:, 0, 0] = x * r2
-    d_dist[:, 0, 1] = x * r4
-    d_dist[:, 0, 2] = 2.0 * xy
-    d_dist[:, 0, 3] = r2 + 2.0 * x * x
-    d_dist[:, 0, 4] = x * r4 * r2
-    d_dist[:, 1, 0] = y * r2
-    d_dist[:, 1, 1] = y * r4
-    d_dist[:, 1, 2] = r2 + 2.0 * y * y
-    d_dist[:, 1, 3] = 2.0 * xy
-    d_dist[:, 1, 4] = y * r4 * r2
-    return np.stack([xd, yd], axis=1), d_xn, d_dist
-
-
 def perspective_jacobian(Xc: np.ndarray) -> np.ndarray:
     """``d (X/Z, Y/Z) / d (X, Y, Z)`` of camera-frame points, shape (N, 3) -> (N, 2, 3)."""
     iz = 1.0 / Xc[:, 2]
@@ -235,64 +219,62 @@ def perspective_jacobian(Xc: np.ndarray) -> np.ndarray:
 
 
 def intrinsics_jacobian(xd: np.ndarray, d_dist: np.ndarray, A: np.ndarray) -> np.ndarray:
-    """``d (u, v) / d [fx, fy, cx, cy, skew, k1, k2, p1, p2, k3]``, shape (N, 2, 10).
+    """``d (u, v) / d [fx, fy, cx, cy, skew, *dist]``, shape (N, 2, 5 + M).
 
     Parameters
     ----------
     xd : ndarray, shape (N, 2)
         Distorted normalized coordinates.
-    d_dist : ndarray, shape (N, 2, 5)
-        Their derivatives with respect to the distortion (:func:`distort_jacobians`).
+    d_dist : ndarray, shape (N, 2, M)
+        Their derivatives with respect to the distortion
+        (:func:`.distortion.distort_jacobians`).
     A : ndarray, shape (2, 2) or (N, 2, 2)
         ``[[fx, skew], [0, fy]]``.
     """
-    J = np.zeros((len(xd), 2, 10))
+    J = np.zeros((len(xd), 2, 5 + d_dist.shape[2]))
     J[:, 0, 0] = xd[:, 0]
     J[:, 1, 1] = xd[:, 1]
     J[:, 0, 2] = 1.0
     J[:, 1, 3] = 1.0
     J[:, 0, 4] = xd[:, 1]
-    J[:, :, 5:10] = A @ d_dist
+    J[:, :, 5:] = A @ d_dist
     return J
 
 
-def undistort(xd: np.ndarray, dist: np.ndarray, *, iterations: int = 20) -> np.ndarray:
-    """Invert :func:`distort` by Newton's method, vectorized over points.
+def undistortion_map(
+    camera: CameraModel, R: np.ndarray | None = None, K_new: np.ndarray | None = None,
+    size: tuple[int, int] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``cv2.remap`` maps from an undistorted (and rotated) view to the camera's pixels.
+
+    ``cv2.initUndistortRectifyMap`` for every lens model of :mod:`.distortion`: output pixel
+    ``p`` of the camera matrix ``K_new`` sees the ray ``R^T K_new^-1 p``, which this camera
+    images at the map's value.
 
     Parameters
     ----------
-    xd : ndarray, shape (N, 2)
-        Distorted normalized coordinates.
-    dist : ndarray, shape (5,)
+    camera : CameraModel
+    R : ndarray, shape (3, 3), optional
+        Rotation from the camera's frame to the output view's (identity by default).
+    K_new : ndarray, shape (3, 3) or (3, 4), optional
+        The output view's camera matrix (this camera's K by default).
+    size : tuple of int, optional
+        The output's ``(width, height)`` (the camera's by default).
 
     Returns
     -------
-    ndarray, shape (N, 2)
-        Undistorted normalized coordinates; converged to ~1e-14 wherever the distortion is
-        invertible (inside the lens's usable field).
+    map_x, map_y : ndarray, shape (H, W), float32
+        Source pixel of every output pixel; -1 where the ray is behind the camera.
     """
-    xd = np.asarray(xd, dtype=float).reshape(-1, 2)
-    dist = np.asarray(dist, dtype=float)
-    if not np.any(dist):
-        return xd.copy()
-    # A few fixed-point steps give Newton a start inside its basin even for strong lenses.
-    xn = xd.copy()
-    for _ in range(3):
-        k1, k2, p1, p2, k3 = dist
-        x, y = xn[:, 0], xn[:, 1]
-        r2 = x * x + y * y
-        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        dx = 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
-        dy = p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
-        xn = np.stack([(xd[:, 0] - dx) / radial, (xd[:, 1] - dy) / radial], axis=1)
-    for _ in range(iterations):
-        f, J, _ = distort_jacobians(xn, dist)
-        r = f - xd
-        det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
-        det = np.where(np.abs(det) < 1e-12, 1e-12, det)
-        step_x = (J[:, 1, 1] * r[:, 0] - J[:, 0, 1] * r[:, 1]) / det
-        step_y = (-J[:, 1, 0] * r[:, 0] + J[:, 0, 0] * r[:, 1]) / det
-        xn = xn - np.stack([step_x, step_y], axis=1)
-        if np.max(np.abs(r)) < 1e-15:
-            break
-    return xn
+    w, h = camera.image_size if size is None else size
+    R = np.eye(3) if R is None else np.asarray(R, float)
+    K_new = camera.K if K_new is None else np.asarray(K_new, float)[:, :3]
+    u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
+    p = np.stack([u.ravel(), v.ravel(), np.ones(u.size)], axis=1)
+    rays = p @ np.linalg.inv(K_new).T @ R  # R^T applied to each row
+    front = rays[:, 2] > 1e-12
+    xn = rays[:, :2] / np.where(front, rays[:, 2], 1.0)[:, None]
+    uv = camera.normalized_to_pixels(camera.distort(xn))
+    uv[~front] = -1.0
+    return (uv[:, 0].reshape(h, w).astype(np.float32),
+            uv[:, 1].reshape(h, w).astype(np.float32))

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera import distort_jacobians
 from .rig import PosedCamera, Rig
 
 
@@ -62,7 +61,7 @@ def _project_with_jacobian(X: np.ndarray, cam: PosedCamera) -> tuple[np.ndarray,
     Xc = X @ R.T + np.asarray(cam.t_cam_world, float).reshape(3)
     z = Xc[:, 2]
     xn = Xc[:, :2] / z[:, None]
-    xd, d_xn, _ = distort_jacobians(xn, cam.camera.dist)
+    xd, d_xn, _ = cam.camera.distort_jacobians(xn)
     c = cam.camera
     uv = c.normalized_to_pixels(xd)
     K2 = np.array([[c.fx, c.skew], [0.0, c.fy]])

@@ -22,7 +22,7 @@ from ..errors import CourtsideError
 from ..files.fields import Fields
 from ..files.json_writing import write_json
 from ..files.reading import format_tag, read_json
-from ..geometry.camera import DIST_NAMES, CameraModel
+from ..geometry.camera import CameraModel
 
 KIND = "camera"
 _HINT = "fix the file or calibrate the camera again (courtside calibrate)"
@@ -53,7 +53,7 @@ def camera_to_dict(result: CalibrationResult) -> dict:
         "format": format_tag(KIND),
         "method": result.method,
         "image_size": [int(cam.image_size[0]), int(cam.image_size[1])],
-        "model": "pinhole-opencv5",
+        "model": cam.model,
         "camera_matrix": cam.K.tolist(),
         "dist_coeffs": [float(d) for d in cam.dist],
         "uncertainty_3sigma": {
@@ -105,15 +105,14 @@ def camera_from_dict(doc: dict, source: str | os.PathLike = "<camera>", *,
     method = f.string("method")
     size = f.image_size("image_size")
     K = f.camera_matrix("camera_matrix")
-    f.lens_model()
-    dist = f.dist("dist_coeffs")
-    camera = CameraModel.from_matrix(K, dist, size)
+    model = f.lens_model()
+    camera = CameraModel.from_matrix(K, f.model_dist(model), size, model)
 
     u = f.sub("uncertainty_3sigma")
     sigma3 = Intrinsics3Sigma(
         fx=u.number("fx", minimum=0.0), fy=u.number("fy", minimum=0.0),
         cx=u.number("cx", minimum=0.0), cy=u.number("cy", minimum=0.0),
-        skew=u.number("skew", minimum=0.0), dist=u.dist("dist_coeffs"),
+        skew=u.number("skew", minimum=0.0), dist=u.model_dist(model),
     )
     if (sigma3.dist < 0).any():
         u.fail("dist_coeffs", "must hold non-negative uncertainties")
@@ -154,10 +153,10 @@ def camera_from_dict(doc: dict, source: str | os.PathLike = "<camera>", *,
                 b.fail("warp_3sigma_m", "must hold two non-negative uncertainties")
 
     estimated = f.strings("estimated_terms")
-    unknown = [t for t in estimated if t not in DIST_NAMES]
+    unknown = [t for t in estimated if t not in camera.dist_names]
     if unknown:
         f.fail("estimated_terms", f"names unknown terms {unknown}; expected some of "
-               f"{list(DIST_NAMES)}")
+               f"{list(camera.dist_names)}")
     return CalibrationResult(
         method=method, camera=camera, sigma3=sigma3, rms_px=rms,
         err_px=(float(err[0]), float(err[1])), views=tuple(views), board=board,

@@ -62,7 +62,7 @@ def rig_to_dict(rig: Rig) -> dict:
         cameras.append({
             "name": pc.name,
             "image_size": [int(cam.image_size[0]), int(cam.image_size[1])],
-            "model": "pinhole-opencv5",
+            "model": cam.model,
             "camera_matrix": cam.K.tolist(),
             "dist_coeffs": _floats(cam.dist),
             "R": np.asarray(pc.R_cam_world, dtype=float).reshape(3, 3).tolist(),
@@ -118,7 +118,9 @@ def registration_to_dict(reg: RegistrationReport) -> dict:
     return out
 
 
-def _registration_from_fields(f: Fields, names: set[str]) -> RegistrationReport:
+def _registration_from_fields(f: Fields, names: dict[str, int]) -> RegistrationReport:
+    """The ``registration``; ``names`` maps each camera of the rig to its number of
+    intrinsics (fx, fy, cx, cy and its distortion terms)."""
     method = f.string("method")
     if method not in ("lines", "points"):
         f.fail("method", f'must be "lines" or "points", got {method!r}')
@@ -158,17 +160,18 @@ def _registration_from_fields(f: Fields, names: set[str]) -> RegistrationReport:
             c.number("rotation_3sigma_deg", minimum=0.0),
             c.number("edge_rms_px", minimum=0.0, optional=True, default=None),
             tuple(lines), tuple(tuple(float(v) for v in row) for row in cov),
-            *_response(resp_f, name)))
+            *_response(resp_f, name, names[name])))
     return RegistrationReport(method, tuple(cameras))
 
 
-def _response(f: Fields | None, name: str) -> tuple:
-    """A camera's ``intrinsics_response`` as ``(pose_per_sigma (6 x 9), sigma (9))``, or
-    Nones when absent."""
+def _response(f: Fields | None, name: str, n_intrinsics: int) -> tuple:
+    """A camera's ``intrinsics_response`` as ``(pose_per_sigma (6 x K), sigma (K))``, or
+    Nones when absent; ``K`` is 4 + the camera's number of distortion terms."""
     if f is None or not f.has(name):
         return None, None
     r = f.sub(name)
-    a, sig = r.array("pose_per_sigma", (6, 9)), r.array("sigma", (9,))
+    a = r.array("pose_per_sigma", (6, n_intrinsics))
+    sig = r.array("sigma", (n_intrinsics,))
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(sig))):
         r.fail("pose_per_sigma", "and sigma must hold finite numbers")
     if (sig < 0).any():
@@ -253,13 +256,15 @@ def rig_from_dict(doc: dict, source: str | os.PathLike = "<rig>", *,
         if name in seen:
             f.fail("cameras", f"names the camera {name!r} twice; camera names must be unique")
         seen.add(name)
-        c.lens_model()
-        camera = CameraModel.from_matrix(c.camera_matrix("camera_matrix"),
-                                         c.dist("dist_coeffs"), c.image_size("image_size"))
+        model = c.lens_model()
+        camera = CameraModel.from_matrix(c.camera_matrix("camera_matrix"), c.model_dist(model),
+                                         c.image_size("image_size"), model)
         cameras.append(PosedCamera(name, camera, c.rotation("R"), c.array("t", (3,))))
     stereo = _stereo_from_fields(f.sub("stereo")) if f.has("stereo") else None
-    registration = (_registration_from_fields(f.sub("registration"), seen)
-                    if f.has("registration") else None)
+    registration = None
+    if f.has("registration"):
+        sizes = {c.name: 4 + len(c.camera.dist) for c in cameras}
+        registration = _registration_from_fields(f.sub("registration"), sizes)
     return Rig(cameras=tuple(cameras), frame=frame, stereo=stereo, registration=registration)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..calibration.result import CalibrationResult
 from ..calibration.stereo import StereoCalibration
+from ..geometry.distortion import OPENCV_NAMES, is_fisheye
 
 
 def _vec(values, fmt: str = "{:10.5f}") -> str:
@@ -21,7 +22,8 @@ def calibration_table(result: CalibrationResult) -> str:
         f"  fc      = {_vec([c.fx, c.fy])} +- {_vec([s.fx, s.fy])}",
         f"  cc      = {_vec([c.cx, c.cy])} +- {_vec([s.cx, s.cy])}",
         f"  alpha_c = {_vec([alpha])} +- {_vec([s.skew / c.fx])}",
-        f"  kc      = {_vec(c.dist)} +- {_vec(s.dist)}",
+        f"  kc      = {_vec(c.dist)} +- {_vec(s.dist)} ({c.model}: "
+        f"{', '.join(c.dist_names)})",
         f"  err     = {_vec(result.err_px)}",
     ]
     if result.warp is not None:
@@ -66,6 +68,25 @@ def bow_text(result: CalibrationResult) -> str:
     return f"{w[0]:+.3f} ± {s3[0]:.3f}, {w[1]:+.3f} ± {s3[1]:.3f}"
 
 
+def lens_rows(a: CalibrationResult, b: CalibrationResult
+              ) -> list[tuple[str, tuple[float, float] | None, tuple[float, float] | None]]:
+    """The distortion coefficients of two calibrations, row by row: ``(name, (value, 3
+    sigma) of a or None, the same of b)``. Coefficients of the same name are on one row
+    when both lenses are pinhole models (or both fisheyes); a fisheye's and a pinhole's are
+    on rows of their own, named with the model."""
+    def terms(r: CalibrationResult) -> dict[str, tuple[float, float]]:
+        c = r.camera
+        return {n: (float(c.dist[i]), float(r.sigma3.dist[i]))
+                for i, n in enumerate(c.dist_names)}
+
+    ta, tb = terms(a), terms(b)
+    if is_fisheye(a.camera.model) != is_fisheye(b.camera.model):
+        return ([(f"{n} ({a.camera.model})", v, None) for n, v in ta.items()]
+                + [(f"{n} ({b.camera.model})", None, v) for n, v in tb.items()])
+    order = [n for n in OPENCV_NAMES if n in ta or n in tb] or list(ta)
+    return [(n, ta.get(n), tb.get(n)) for n in order]
+
+
 def side_by_side(a: CalibrationResult, b: CalibrationResult) -> list[tuple[str, str, str]]:
     """Rows ``(parameter, a, b)`` of two calibrations, for reports."""
     def fmt(v, s):
@@ -77,9 +98,9 @@ def side_by_side(a: CalibrationResult, b: CalibrationResult) -> list[tuple[str, 
             ("cy", fmt(a.camera.cy, a.sigma3.cy), fmt(b.camera.cy, b.sigma3.cy)),
             ("alpha_c", fmt(a.camera.skew / a.camera.fx, a.sigma3.skew / a.camera.fx),
              fmt(b.camera.skew / b.camera.fx, b.sigma3.skew / b.camera.fx))]
-    for i, n in enumerate(("k1", "k2", "p1", "p2", "k3")):
-        rows.append((n, fmt(a.camera.dist[i], a.sigma3.dist[i]),
-                     fmt(b.camera.dist[i], b.sigma3.dist[i])))
+    rows.append(("lens model", a.camera.model, b.camera.model))
+    for n, va, vb in lens_rows(a, b):
+        rows.append((n, fmt(*va) if va else "", fmt(*vb) if vb else ""))
     rows.append(("err x, y", f"{a.err_px[0]:.5f}, {a.err_px[1]:.5f}",
                  f"{b.err_px[0]:.5f}, {b.err_px[1]:.5f}"))
     rows.append(("RMS px", f"{a.rms_px:.5f}", f"{b.rms_px:.5f}"))
@@ -89,4 +110,4 @@ def side_by_side(a: CalibrationResult, b: CalibrationResult) -> list[tuple[str, 
     return rows
 
 
-__all__ = ["bow_text", "calibration_table", "side_by_side", "stereo_table"]
+__all__ = ["bow_text", "calibration_table", "lens_rows", "side_by_side", "stereo_table"]

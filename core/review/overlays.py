@@ -221,9 +221,7 @@ def epipolar_curve(rig: Rig, view: int, uv, *, samples: int = 400,
     pu = p0[None, :] + s[:, None] * d[None, :]
     cam = other.camera
     h = np.column_stack([pu, np.ones(len(pu))]) @ np.linalg.inv(cam.K).T
-    from ..geometry.camera import distort
-
-    uvd = cam.normalized_to_pixels(distort(h[:, :2] / h[:, 2:3], cam.dist))
+    uvd = cam.normalized_to_pixels(cam.distort(h[:, :2] / h[:, 2:3]))
     w, hh = cam.image_size
     keep = ((uvd[:, 0] >= -0.5 - margin_px) & (uvd[:, 0] <= w - 0.5 + margin_px)
             & (uvd[:, 1] >= -0.5 - margin_px) & (uvd[:, 1] <= hh - 0.5 + margin_px))

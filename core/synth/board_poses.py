@@ -14,7 +14,7 @@ import numpy as np
 
 from ..board.spec import BoardSpec
 from ..errors import CourtsideError
-from ..geometry.camera import CameraModel, distort
+from ..geometry.camera import CameraModel
 from ..geometry.rotations import rotation_from_rvec
 from .checkerboard import quiet_zone_outline
 
@@ -34,7 +34,7 @@ def board_fits(camera: CameraModel, outline: np.ndarray, R: np.ndarray, t: np.nd
     if np.any(X[:, 2] <= 1e-3):
         return False
     xn = X[:, :2] / X[:, 2:3]
-    uv = camera.normalized_to_pixels(distort(xn, camera.dist))
+    uv = camera.normalized_to_pixels(camera.distort(xn))
     width, height = camera.image_size
     m = _IMAGE_MARGIN_PX
     if not (np.all(uv >= m) and np.all(uv[:, 0] <= width - 1 - m)

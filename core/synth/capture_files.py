@@ -17,6 +17,7 @@ def _capture_dict(capture: SyntheticCapture, names: Sequence[str]) -> dict:
     cam = capture.camera
     return {
         "image_size": list(cam.image_size),
+        "model": cam.model,
         "camera_matrix": cam.K.tolist(),
         "dist_coeffs": cam.dist.tolist(),
         "views": [

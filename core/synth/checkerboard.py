@@ -1,12 +1,14 @@
 """Rendered checkerboard photographs with exact ground truth, for calibration tests.
 
 Each photograph is rendered the way a camera forms it: every sub-pixel's viewing ray
-(through the lens distortion, :meth:`CameraModel.undistort_normalized`) is intersected with
-the board plane and coloured by the board's squares; the sub-pixels of a pixel are averaged
+(through the synth's own lens, :mod:`.lens`, any of its models) is intersected with the
+board plane and coloured by the board's squares; the sub-pixels of a pixel are averaged
 (the pixel's area integral, i.e. anti-aliasing), then the optics blur the image, the
-lighting is uneven and the sensor adds noise. The ground-truth corners are the camera
-model's projections of the board's inner corners, so a detector that finds them to within
-its accuracy proves itself, and a calibration that recovers the camera proves itself.
+lighting is uneven and the sensor adds noise. The ground-truth corners are the same lens's
+projections of the board's inner corners, so a detector that finds them to within its
+accuracy proves itself, and a calibration that recovers the camera proves itself. Nothing
+here calls the lens methods of :class:`CameraModel` (no "inverse crime": the truth does not
+share code with what is fitted to it).
 
 Pixel (0, 0) is the centre of the top-left pixel, as in OpenCV: pixel ``i`` covers
 ``[i - 0.5, i + 0.5)`` and its ``s`` sub-pixels sit at ``i + (k + 0.5) / s - 0.5``.
@@ -22,15 +24,16 @@ import numpy as np
 
 from ..board.spec import BoardSpec
 from ..errors import CourtsideError
-from ..geometry.camera import CameraModel, distort
+from ..geometry.camera import CameraModel
 from .board_shape import BentBoard
+from .lens import project_camera_points, project_points
+from .lens_grid import subpixel_ray_bands
 
 BLACK_LEVEL = 30.0
 WHITE_LEVEL = 220.0
 BACKGROUND_LEVEL = 120.0
 _CHUNK_SUBPIXELS = 1 << 18
-_NODE_SPACING_PX = 2.0
-_NEWTON_CHUNK = 1 << 14
+_RAY_BAND_SUBPIXELS = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -57,43 +60,7 @@ class RenderedView:
 # --- rendering ----------------------------------------------------------------------------
 def _intrinsics_key(camera: CameraModel) -> tuple:
     return (camera.fx, camera.fy, camera.cx, camera.cy, camera.skew,
-            tuple(float(d) for d in camera.dist), camera.image_size)
-
-
-def _interpolation_matrix(positions: np.ndarray, start: float, step: float, n: int) -> np.ndarray:
-    """Linear-interpolation weights, shape (len(positions), n), on the nodes start + k*step."""
-    f = np.clip((positions - start) / step, 0.0, n - 1.000001)
-    i0 = np.floor(f).astype(int)
-    w = f - i0
-    A = np.zeros((len(positions), n))
-    rows = np.arange(len(positions))
-    A[rows, i0] = 1.0 - w
-    A[rows, i0 + 1] = w
-    return A
-
-
-def _polish_undistortion(x, y, xd, yd, dist) -> tuple[np.ndarray, np.ndarray]:
-    """Two Newton steps on ``distort(x, y) = (xd, yd)``; NaN where they do not converge."""
-    k1, k2, p1, p2, k3 = dist
-    for polish in (True, True, False):
-        xx, yy, xy = x * x, y * y, x * y
-        r2 = xx + yy
-        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        ex = x * radial + (2.0 * p1) * xy + p2 * (r2 + 2.0 * xx) - xd
-        ey = y * radial + p1 * (r2 + 2.0 * yy) + (2.0 * p2) * xy - yd
-        if not polish:
-            break
-        d_radial2 = 2.0 * k1 + r2 * (4.0 * k2 + (6.0 * k3) * r2)  # 2 d(radial)/d(r2)
-        j00 = radial + xx * d_radial2 + (2.0 * p1) * y + (6.0 * p2) * x
-        j01 = xy * d_radial2 + (2.0 * p1) * x + (2.0 * p2) * y
-        j11 = radial + yy * d_radial2 + (6.0 * p1) * y + (2.0 * p2) * x
-        det = j00 * j11 - j01 * j01
-        x = x - (j11 * ex - j01 * ey) / det
-        y = y - (j00 * ey - j01 * ex) / det
-    bad = ~(np.maximum(np.abs(ex), np.abs(ey)) < 1e-8)
-    x[bad] = np.nan
-    y[bad] = np.nan
-    return x, y
+            tuple(float(d) for d in camera.dist), camera.image_size, camera.model)
 
 
 @functools.lru_cache(maxsize=4)
@@ -104,54 +71,31 @@ def _undistorted_subpixel_grid(key: tuple, supersample: int) -> tuple[np.ndarray
     sits at pixel offset ``(i + (j + 0.5) / s) / s - 0.5`` across and
     ``(j + (i + 0.5) / s) / s - 0.5`` down: the regular grid ``(k + 0.5) / s - 0.5`` sheared
     by less than a sub-pixel so that the ``s * s`` samples have ``s * s`` distinct columns
-    and rows (an "n-rooks" pattern). An edge near a pixel axis then moves the pixel's value
-    in ``s * s`` steps, not ``s``, which quarters the aliasing error of the corners at
-    ``s = 4``; the pattern is centred on the pixel centre and symmetric under a half turn,
-    so it biases nothing.
+    and rows (an "n-rooks" pattern, :func:`.lens_grid.subpixel_offsets`). An edge near a
+    pixel axis then moves the pixel's value in ``s * s`` steps, not ``s``, which quarters
+    the aliasing error of the corners at ``s = 4``; the pattern is centred on the pixel
+    centre and symmetric under a half turn, so it biases nothing.
 
-    Expensive and independent of the board's pose, hence cached. The exact inverse
-    (:meth:`CameraModel.undistort_normalized`) is taken on nodes every few pixels,
-    interpolated, and polished by Newton steps on the distortion to ~1e-12. Samples where
-    the distortion cannot be inverted are NaN (they see the background).
+    Expensive and independent of the board's pose, hence cached. The rays are the synth
+    lens's (:func:`.lens_grid.subpixel_ray_bands`, exact to 1e-10 in normalized units);
+    samples where the distortion cannot be inverted (outside the lens's field) are NaN, and
+    see the background.
 
     Returns
     -------
     xn, yn : ndarray, shape (H * s, W * s), float32, read-only
+        The ray of each sample is ``(xn, yn, 1)``.
     """
-    fx, fy, cx, cy, skew, dist, (width, height) = key
-    camera = CameraModel(fx, fy, cx, cy, skew, np.array(dist), (width, height))
+    fx, fy, cx, cy, skew, dist, (width, height), model = key
+    camera = CameraModel(fx, fy, cx, cy, skew, np.array(dist), (width, height), model)
     s = supersample
-    offsets = (np.arange(s) + 0.5) / s - 0.5
-    u = (np.arange(width)[:, None] + offsets[None, :]).ravel()
-    v = (np.arange(height)[:, None] + offsets[None, :]).ravel()
-    step = _NODE_SPACING_PX
-    nu = int(np.ceil((width + 1) / step)) + 1
-    nv = int(np.ceil((height + 1) / step)) + 1
-    node_u, node_v = np.meshgrid(-1.0 + step * np.arange(nu), -1.0 + step * np.arange(nv))
-    nodes = camera.undistort_normalized(np.column_stack([node_u.ravel(), node_v.ravel()]))
-    nodes = np.nan_to_num(nodes)
-    Au = _interpolation_matrix(u, -1.0, step, nu)
-    Av = _interpolation_matrix(v, -1.0, step, nv)
-    # The Newton targets: distorted normalized coordinates of the sheared samples. The
-    # interpolation above starts from the regular grid, within a tenth of a pixel.
-    shear = ((np.arange(s) + 0.5) / s - 0.5) / s
-    u_sample = u[None, :] + np.tile(shear, height)[:, None]
-    v_sample = v[:, None] + np.tile(shear, width)[None, :]
-    yd = (v_sample - cy) / fy
-    xd = (u_sample - cx - skew * yd) / fx
-    out = [np.empty((len(v), len(u)), np.float32) for _ in range(2)]
-    rows = max(1, _CHUNK_SUBPIXELS // len(u))
-    for r0 in range(0, len(v), rows):
-        sl = slice(r0, r0 + rows)
-        x = (Av[sl] @ nodes[:, 0].reshape(nv, nu) @ Au.T).ravel()
-        y = (Av[sl] @ nodes[:, 1].reshape(nv, nu) @ Au.T).ravel()
-        xd_chunk, yd_chunk = xd[sl].ravel(), yd[sl].ravel()
-        for i in range(0, len(x), _NEWTON_CHUNK):  # small slices stay in the CPU cache
-            part = slice(i, i + _NEWTON_CHUNK)
-            x[part], y[part] = _polish_undistortion(x[part], y[part], xd_chunk[part],
-                                                    yd_chunk[part], dist)
-        out[0][sl] = x.reshape(-1, len(u))
-        out[1][sl] = y.reshape(-1, len(u))
+    out = [np.empty((height * s, width * s), np.float32) for _ in range(2)]
+    rows = max(1, _RAY_BAND_SUBPIXELS // (width * s * s))
+    for r0, r1, x, y, _ in subpixel_ray_bands(camera, s, rows):
+        # Phase-major (j * s + i, row, col) to the interleaved (row * s + j, col * s + i).
+        for grid, a in zip(out, (x, y), strict=True):
+            band = a.reshape(s, s, r1 - r0, width).transpose(2, 0, 3, 1)
+            grid[r0 * s : r1 * s] = band.reshape((r1 - r0) * s, width * s)
     for a in out:
         a.setflags(write=False)
     return out[0], out[1]
@@ -189,16 +133,14 @@ def _board_pixel_box(
     bounding box of its projected outline, or the whole image when the outline does not
     project cleanly (part of the board behind the camera or beyond the lens's field)."""
     width, height = camera.image_size
-    X = quiet_zone_outline(board, margin_squares, n=32) @ R.T + t
-    if np.all(X[:, 2] > 1e-6):
-        xn = X[:, :2] / X[:, 2:3]
-        uv = camera.normalized_to_pixels(distort(xn, camera.dist))
-        if np.abs(camera.undistort_normalized(uv) - xn).max() < 1e-6:
-            lo = np.floor(uv.min(axis=0) - 2.0).astype(int)
-            hi = np.ceil(uv.max(axis=0) + 3.0).astype(int)
-            c0, r0 = max(lo[0], 0), max(lo[1], 0)
-            c1, r1 = min(hi[0], width), min(hi[1], height)
-            return (c0, max(c1, c0 + 1), r0, max(r1, r0 + 1))
+    uv, valid = project_camera_points(camera, quiet_zone_outline(board, margin_squares, n=32)
+                                      @ R.T + t)
+    if valid.all():
+        lo = np.floor(uv.min(axis=0) - 2.0).astype(int)
+        hi = np.ceil(uv.max(axis=0) + 3.0).astype(int)
+        c0, r0 = max(lo[0], 0), max(lo[1], 0)
+        c1, r1 = min(hi[0], width), min(hi[1], height)
+        return (c0, max(c1, c0 + 1), r0, max(r1, r0 + 1))
     return 0, width, 0, height
 
 
@@ -221,7 +163,7 @@ def render_checkerboard(
     Parameters
     ----------
     camera : CameraModel
-        The true camera; the image has its ``image_size``.
+        The true camera, any lens model; the image has its ``image_size``.
     board : BoardSpec
         Its ``(cols + 1) x (rows + 1)`` squares span ``x`` in ``[-s, cols * s]`` and ``y`` in
         ``[-s, rows * s]``, coloured by :meth:`BoardSpec.is_black` (black about 30, white
@@ -308,7 +250,8 @@ def render_checkerboard(
     if noise_std > 0:
         image += rng.normal(0.0, noise_std, image.shape).astype(np.float32)
     image_u8 = np.clip(np.rint(image), 0, 255).astype(np.uint8)
-    corners = camera.project(board.object_points() if shape is None else shape.points(), R, t)
+    corners, _ = project_points(camera, R, t,
+                                board.object_points() if shape is None else shape.points())
     return RenderedView(image_u8, corners, R.copy(), t.copy())
 
 

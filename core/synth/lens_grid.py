@@ -1,9 +1,11 @@
 """The viewing ray of every sub-pixel of an image, through the synth's own lens.
 
 The renderer needs millions of rays per image, each exact to 1e-10 in normalized units: the
-inverse of the distortion (:func:`.lens.undistort`) is taken on a grid of nodes, interpolated
-to every sub-pixel and polished by a Newton step done in place on preallocated buffers (the
-allocations of ordinary numpy expressions would cost more than the arithmetic), then checked.
+inverse of the distortion (:func:`.lens.undistort`) is taken on a grid of nodes and
+interpolated to every sub-pixel. For the 5-term model the interpolation is polished by a
+Newton step done in place on preallocated buffers (the allocations of ordinary numpy
+expressions would cost more than the arithmetic), then checked; the other models' samples
+are polished by :func:`.lens.undistort` itself, started from the interpolation.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry.camera import CameraModel
-from .lens import DEFAULT_TOL, pixels_to_normalized, undistort
+from .lens import DEFAULT_TOL, lens_family, pixels_to_normalized, undistort
 
 _NODE_SPACING_PX = 4.0
 
@@ -125,15 +127,16 @@ def subpixel_ray_bands(
     """The viewing ray of every sub-pixel of an image, a band of pixel rows at a time.
 
     The exact inverse (:func:`undistort`) is taken on nodes every 4 pixels; each sub-pixel
-    starts from the bilinear interpolation of the nodes (within ~1e-6) and is polished by a
-    Newton step on the distortion (quadratic convergence: to ~1e-12), then checked: any
-    sample whose residual is still above ``tol`` is solved again on its own by
-    :func:`undistort`.
+    starts from the bilinear interpolation of the nodes (within ~1e-6). A 5-term lens's
+    samples are polished by a Newton step on the distortion (quadratic convergence: to
+    ~1e-12), then checked: any sample whose residual is still above ``tol`` is solved again
+    on its own by :func:`undistort`. Other lenses' samples are solved by :func:`undistort`
+    from the interpolation (and once more from its default start where that fails).
 
     Parameters
     ----------
     camera : CameraModel
-        Read for its intrinsics and image size only.
+        Read for its intrinsics, lens model and image size only.
     supersample : int
         Sub-pixels per pixel side, in the pattern of :func:`subpixel_offsets`.
     rows_per_band : int
@@ -148,20 +151,21 @@ def subpixel_ray_bands(
     x, y : ndarray, shape (s * s, r1 - r0, W), float64
         Undistorted normalized coordinates, phase-major: sample ``(j, i)`` of pixel
         ``(row, col)`` is at ``[j * s + i, row - r0, col]`` (so a pixel's area average is the
-        mean over axis 0). NaN where the inverse did not converge. Fresh for each band.
+        mean over axis 0); the ray is ``(x, y, 1)``. NaN where the inverse did not converge
+        (outside the lens's field). Fresh for each band.
     n_failed : int
         How many samples of the band did not converge.
     """
     s = int(supersample)
     width, height = camera.image_size
-    dist = tuple(float(d) for d in camera.dist)
+    family, dist = lens_family(camera.dist, camera.model)
     across, down = (a.ravel() for a in subpixel_offsets(s))
     h = _NODE_SPACING_PX
     nu = int(np.ceil((width + 1.0) / h)) + 2
     nv = int(np.ceil((height + 1.0) / h)) + 2
     node_u, node_v = np.meshgrid(-1.0 + h * np.arange(nu), -1.0 + h * np.arange(nv))
     nxd, nyd = pixels_to_normalized(camera, node_u, node_v)
-    node_x, node_y, _ = undistort(nxd, nyd, dist)
+    node_x, node_y, _ = undistort(nxd, nyd, camera.dist, camera.model)
     node_x, node_y = np.nan_to_num(node_x), np.nan_to_num(node_y)
     cols = np.arange(width, dtype=float)
     n_phases = s * s
@@ -175,7 +179,8 @@ def subpixel_ray_bands(
     u = cols[None, None, :] + across[:, None, None]                  # (P, 1, W)
     phase = np.arange(n_phases)[:, None]
     n_rows = max(1, int(rows_per_band))
-    work = [np.empty((n_phases, n_rows, width)) for _ in range(12)]
+    work = ([np.empty((n_phases, n_rows, width)) for _ in range(12)] if family == "brown5"
+            else None)
     for r0 in range(0, height, n_rows):
         r1 = min(height, r0 + n_rows)
         v = np.arange(r0, r1, dtype=float)[None, :] + down[:, None]  # (P, rows)
@@ -186,6 +191,10 @@ def subpixel_ray_bands(
         y = gy[phase, iv] * (1.0 - wv) + gy[phase, iv + 1] * wv
         yd = np.broadcast_to(((v - camera.cy) / camera.fy)[:, :, None], x.shape)
         xd = (u - camera.cx - camera.skew * yd) / camera.fx
+        if family != "brown5":
+            x, y, n_failed = _solve_general(x, y, xd, yd, camera, tol)
+            yield r0, r1, x, y, n_failed
+            continue
         w = work if r1 - r0 == n_rows else [b[:, : r1 - r0] for b in work]
         with np.errstate(all="ignore"):
             _newton_step_inplace(x, y, xd, yd, dist, w)
@@ -196,3 +205,15 @@ def subpixel_ray_bands(
             x[bad], y[bad], ok = undistort(xd[bad], yd_full[bad], dist, tol=tol)
             n_failed = int(np.count_nonzero(~ok))
         yield r0, r1, x, y, n_failed
+
+
+def _solve_general(x0, y0, xd, yd, camera: CameraModel, tol: float):
+    """Rays of a band of samples of a lens other than the 5-term one, by :func:`undistort`
+    from the interpolated ``(x0, y0)``; where that fails, again from its own start."""
+    x, y, ok = undistort(xd, yd, camera.dist, camera.model, x0=x0, y0=y0, tol=tol)
+    if not ok.all():
+        bad = ~ok
+        yd_full = np.ascontiguousarray(np.broadcast_to(yd, xd.shape))
+        x[bad], y[bad], ok[bad] = undistort(xd[bad], yd_full[bad], camera.dist, camera.model,
+                                            tol=tol)
+    return x, y, int(np.count_nonzero(~ok))

@@ -10,15 +10,32 @@ opencv    FileStorage YAML (``cv2.FileStorage``)     one camera: ``image_width``
                                                      ``R1 R2 P1 P2 Q`` and ``image_width_1``,
                                                      ``image_height_1``, ``image_width_2``,
                                                      ``image_height_2``
-ros       ``camera_info`` YAML, one file a camera    ``plumb_bob``; for a pair, the
-                                                     rectification and projection matrices of
+ros       ``camera_info`` YAML, one file a camera    for a pair, the rectification and
+                                                     projection matrices of
                                                      ``cv2.stereoRectify``
-kalibr    camchain YAML                              ``cam0``, ``cam1`` ...: ``pinhole`` /
-                                                     ``radtan`` (k3 refit away); ``T_cn_cnm1``
-                                                     for cam1 on
-colmap    ``cameras.txt``                            one ``OPENCV`` line a camera, or
-                                                     ``FULL_OPENCV`` with k3 (no poses)
+kalibr    camchain YAML                              ``cam0``, ``cam1`` ...: ``pinhole`` with
+                                                     its distortion; ``T_cn_cnm1`` for cam1 on
+colmap    ``cameras.txt``                            one line a camera (no poses)
 ========  =========================================  ==========================================
+
+Each lens model becomes:
+
+================  ============  =====================  ===============  ================
+lens model        opencv        ros                    kalibr           colmap
+================  ============  =====================  ===============  ================
+pinhole-opencv5   5 terms       plumb_bob              radtan (k3       OPENCV, or
+                                                       refit)           FULL_OPENCV (k3)
+pinhole-opencv8   8 terms       rational_polynomial    radtan (refit)   FULL_OPENCV
+pinhole-opencv12  12 terms      rational_polynomial    radtan (refit)   FULL_OPENCV
+                                (refit)                                 (refit)
+fisheye-kb4       4 terms,      equidistant            equidistant      OPENCV_FISHEYE
+                  ``fisheye``
+================  ============  =====================  ===============  ================
+
+"Refit" is done only where the camera has a non-zero term the format's model lacks
+(:mod:`.lens_refit`): the model is fitted again over the camera's whole image, the largest
+pixel difference it introduces reported in :attr:`ExportResult.refits` and as a comment in
+the file, and the export refused when that exceeds ``max_refit_px`` (0.05 px by default).
 
 One module a format (:mod:`.opencv`, :mod:`.ros`, :mod:`.kalibr`, :mod:`.colmap`), each with
 its writer and its reader; :mod:`.formats` holds the entry points :func:`export_rig` and
@@ -33,27 +50,30 @@ Where files go (:mod:`.destination`): ``out_path`` with an extension is the file
 
 Stereo extrinsics are the pose of the second camera from the first (``R``, ``T`` with
 ``x_2 = R x_1 + T``), whatever the rig's world frame; importing a stereo file gives a rig in
-the frame of its first camera. Kalibr's ``radtan`` has no ``k3``: a camera with k3 is refit
-into it over its whole image (:mod:`.radtan_refit`) and refused when that moves a pixel by
-more than ``max_refit_px`` (0.05 px by default). Neither Kalibr nor COLMAP has skew: cameras
-with skew are refused rather than exported wrong. COLMAP puts the centre of the top-left
-pixel at (0.5, 0.5) where OpenCV and courtside put it at (0, 0): its principal point is
-shifted by half a pixel on the way out and back on the way in.
+the frame of its first camera. Neither Kalibr nor COLMAP has skew, nor ROS for a fisheye
+(``cv2.fisheye`` reads none from K): such cameras are refused rather than exported wrong.
+COLMAP puts the centre of the top-left pixel at (0.5, 0.5) where OpenCV and courtside put it
+at (0, 0): its principal point is shifted by half a pixel on the way out and back on the
+way in.
 """
 
 from .colmap import import_colmap_cameras
 from .formats import EXPORT_FORMATS, export_camera, export_rig
-from .kalibr import import_kalibr_yaml
+from .kalibr import import_kalibr_yaml, refit_radtan
+from .lens_refit import DEFAULT_MAX_REFIT_PX, FormatLens, LensRefit, refit_lens
 from .opencv import import_opencv_yaml
-from .radtan_refit import DEFAULT_MAX_REFIT_PX, RadtanRefit, refit_radtan
 from .request import ExportRequest, ExportResult
 from .ros import import_ros_yaml
+
+RadtanRefit = LensRefit  # the name courtside.core.io has exported since the k3 refit
 
 __all__ = [
     "DEFAULT_MAX_REFIT_PX",
     "EXPORT_FORMATS",
     "ExportRequest",
     "ExportResult",
+    "FormatLens",
+    "LensRefit",
     "RadtanRefit",
     "export_camera",
     "export_rig",
@@ -61,5 +81,6 @@ __all__ = [
     "import_kalibr_yaml",
     "import_opencv_yaml",
     "import_ros_yaml",
+    "refit_lens",
     "refit_radtan",
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
@@ -29,7 +30,8 @@ class Posed(NamedTuple):
     t_cam_world: np.ndarray
 
 
-def refuse_skew(cam: CameraModel, name: str, path: Path, fmt: str) -> None:
+def refuse_skew(cam: CameraModel, name: str, path: Path, fmt: str, *,
+                kept_by: str = "opencv or ros, which keep it") -> None:
     """Refuse a camera with skew for a format that has no skew term.
 
     Parameters
@@ -41,6 +43,8 @@ def refuse_skew(cam: CameraModel, name: str, path: Path, fmt: str) -> None:
         The file that would have been written, for the message.
     fmt : str
         The format's model, for the message (``"COLMAP's OPENCV model"``).
+    kept_by : str
+        The formats that keep the skew, for the message.
 
     Raises
     ------
@@ -50,11 +54,43 @@ def refuse_skew(cam: CameraModel, name: str, path: Path, fmt: str) -> None:
     if cam.skew != 0:
         raise FormatError(
             f"{path}: {fmt} has no skew term, but camera '{name}' has skew = {cam.skew:.6g}; "
-            f"calibrate it with zero skew, or export to opencv or ros, which keep it")
+            f"calibrate it with zero skew, or export to {kept_by}")
+
+
+def distortion_vector(f: Fields, key: str, d: np.ndarray, sizes: Sequence[int]) -> np.ndarray:
+    """Check the length of a distortion vector read from field ``key``.
+
+    Parameters
+    ----------
+    f : Fields
+        The fields of the file being read.
+    key : str
+        The field the vector came from.
+    d : ndarray
+        The values, any shape.
+    sizes : sequence of int
+        The lengths the field may have.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+
+    Raises
+    ------
+    FormatError
+        The vector has another length (naming the file and ``key``).
+    """
+    d = np.asarray(d, dtype=float).reshape(-1)
+    if d.size not in sizes:
+        counts = ", ".join(map(str, sizes[:-1])) + f" or {sizes[-1]}" if len(sizes) > 1 else (
+            str(sizes[0]))
+        f.fail(key, f"must hold {counts} distortion terms in OpenCV's order (k1, k2, p1, p2, "
+               f"k3 ...), got {d.size}")
+    return d
 
 
 def checked_camera(f: Fields, key: str, K: np.ndarray, dist: np.ndarray,
-                   size: tuple[int, int]) -> CameraModel:
+                   size: tuple[int, int], model: str | None = None) -> CameraModel:
     """A camera read from a file, its faults reported against the field ``key``.
 
     Parameters
@@ -65,9 +101,13 @@ def checked_camera(f: Fields, key: str, K: np.ndarray, dist: np.ndarray,
         The field the camera matrix came from.
     K : ndarray, shape (3, 3)
     dist : ndarray, shape (N,)
-        OpenCV's order; terms beyond k3 must be zero.
+        OpenCV's order (``cv2.fisheye``'s for a fisheye).
     size : tuple of int
         ``(width, height)``.
+    model : str, optional
+        The lens model the file names; without it a pinhole vector takes the smallest
+        pinhole model that holds its non-zero terms
+        (:meth:`~courtside.core.geometry.camera.CameraModel.from_matrix`).
 
     Returns
     -------
@@ -79,6 +119,6 @@ def checked_camera(f: Fields, key: str, K: np.ndarray, dist: np.ndarray,
         The values do not make a camera (naming the file and ``key``).
     """
     try:
-        return CameraModel.from_matrix(K, dist, size)
+        return CameraModel.from_matrix(K, dist, size, model)
     except FormatError as exc:
         f.fail(key, str(exc))

@@ -1,8 +1,18 @@
 """COLMAP ``cameras.txt``: one line a camera, no poses (COLMAP keeps those in ``images.txt``).
 
-A camera is written with COLMAP's ``OPENCV`` model (fx, fy, cx, cy, k1, k2, p1, p2), or,
-when it has k3, ``FULL_OPENCV`` (fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6; k4 to k6
-zero). Neither model has skew: a camera with skew is refused. COLMAP puts the centre of the
+==================  =================================================================
+lens model          COLMAP model (parameters after fx, fy, cx, cy)
+==================  =================================================================
+pinhole-opencv5     ``OPENCV`` (k1, k2, p1, p2) when k3 = 0, else ``FULL_OPENCV``
+pinhole-opencv8     ``FULL_OPENCV`` (k1, k2, p1, p2, k3, k4, k5, k6); ``OPENCV`` when
+                    k3 to k6 are zero
+pinhole-opencv12    ``FULL_OPENCV``, refit over the image when s1-s4 are not zero
+                    (:mod:`.lens_refit`; the figure is a comment above the camera's
+                    line and in :attr:`ExportResult.refits`)
+fisheye-kb4         ``OPENCV_FISHEYE`` (k1, k2, k3, k4, as ``cv2.fisheye``)
+==================  =================================================================
+
+No COLMAP model has skew: a camera with skew is refused. COLMAP puts the centre of the
 top-left pixel at (0.5, 0.5) where OpenCV and courtside put it at (0, 0): the principal point
 is shifted by half a pixel on the way out and back on the way in. The file is
 ``cameras.txt`` in a folder.
@@ -19,42 +29,67 @@ from ...errors import FormatError
 from ...files.atomic import write_text_atomic
 from ...files.reading import read_text
 from ...geometry.camera import CameraModel
+from ...geometry.distortion import MODEL_TERMS, is_fisheye
 from .cameras import refuse_skew
 from .destination import target_file
+from .lens_refit import FormatLens, written_camera
 from .request import ExportRequest, ExportResult
 
 HEADER = ("# Camera list with one line of data per camera:\n"
           "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n")
-# COLMAP pinhole models and where their parameters go in
-# [fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6].
+# COLMAP models and where their parameters go in [fx, fy, cx, cy, *dist].
 MODELS = {
     "SIMPLE_PINHOLE": (0, 2, 3), "PINHOLE": (0, 1, 2, 3),
     "SIMPLE_RADIAL": (0, 2, 3, 4), "RADIAL": (0, 2, 3, 4, 5),
     "OPENCV": (0, 1, 2, 3, 4, 5, 6, 7), "FULL_OPENCV": (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11),
+    "OPENCV_FISHEYE": (0, 1, 2, 3, 4, 5, 6, 7),
 }
+OPENCV = FormatLens("COLMAP", "OPENCV", "pinhole-opencv5", ("k1", "k2", "p1", "p2"))
+FULL_OPENCV = FormatLens("COLMAP", "FULL_OPENCV", "pinhole-opencv8",
+                         MODEL_TERMS["pinhole-opencv8"])
+OPENCV_FISHEYE = FormatLens("COLMAP", "OPENCV_FISHEYE", "fisheye-kb4",
+                            MODEL_TERMS["fisheye-kb4"])
 
 
-def colmap_line(camera_id: int, cam: CameraModel) -> str:
-    """One ``cameras.txt`` line: ``OPENCV``, or ``FULL_OPENCV`` for a camera with k3.
+def colmap_lens(cam: CameraModel) -> FormatLens:
+    """The COLMAP model a camera is written with: the smallest that holds it, or
+    ``FULL_OPENCV`` (refit) for a 12-term camera with thin-prism terms.
+
+    Parameters
+    ----------
+    cam : CameraModel
+
+    Returns
+    -------
+    FormatLens
+        ``OPENCV_FISHEYE`` for a fisheye; ``OPENCV`` for a pinhole camera without k3 to k6;
+        ``FULL_OPENCV`` otherwise.
+    """
+    if is_fisheye(cam.model):
+        return OPENCV_FISHEYE
+    return OPENCV if OPENCV.holds(cam) else FULL_OPENCV
+
+
+def colmap_line(camera_id: int, cam: CameraModel, lens: FormatLens) -> str:
+    """One ``cameras.txt`` line.
 
     Parameters
     ----------
     camera_id : int
     cam : CameraModel
-        Without skew.
+        Without skew, in ``lens.model`` with only ``lens.terms`` non-zero.
+    lens : FormatLens
+        The COLMAP model (:func:`colmap_lens`).
 
     Returns
     -------
     str
         The line, newline included; each value written in full (``repr``).
     """
-    params = [cam.fx, cam.fy, cam.cx + 0.5, cam.cy + 0.5, *cam.dist[:4]]
-    model = "OPENCV"
-    if cam.dist[4] != 0:
-        model = "FULL_OPENCV"
-        params += [cam.dist[4], 0.0, 0.0, 0.0]
+    coeffs = dict(zip(cam.dist_names, cam.dist, strict=True))
+    params = [cam.fx, cam.fy, cam.cx + 0.5, cam.cy + 0.5, *(coeffs[t] for t in lens.terms)]
     w, h = cam.image_size
-    return f"{camera_id} {model} {w} {h} " + " ".join(repr(float(v)) for v in params) + "\n"
+    return f"{camera_id} {lens.name} {w} {h} " + " ".join(repr(float(v)) for v in params) + "\n"
 
 
 def export_colmap(request: ExportRequest) -> ExportResult:
@@ -68,24 +103,32 @@ def export_colmap(request: ExportRequest) -> ExportResult:
     Returns
     -------
     ExportResult
-        The one file written.
+        The one file written, and a refit for each 12-term camera with thin-prism terms.
 
     Raises
     ------
     FormatError
-        A camera has skew (no file is written then).
+        A camera has skew, or its refit differs by more than ``request.max_refit_px`` (no
+        file is written then).
     """
     path = target_file(request.out_path, "cameras.txt")
-    lines = [HEADER, f"# Number of cameras: {len(request.cameras)}\n"]
+    lines, refits = [], []
     for i, posed in enumerate(request.cameras, start=1):
-        refuse_skew(posed.camera, posed.name, path, "COLMAP's OPENCV and FULL_OPENCV models")
-        lines.append(colmap_line(i, posed.camera))
-    return ExportResult((write_text_atomic(path, "".join(lines)),))
+        lens = colmap_lens(posed.camera)
+        refuse_skew(posed.camera, posed.name, path, f"COLMAP's {lens.name} model")
+        cam, refit = written_camera(posed.camera, lens, name=posed.name, path=path,
+                                    max_refit_px=request.max_refit_px)
+        if refit is not None:
+            refits.append(refit)
+            lines.append(f"# camera {i}, {refit.summary()}\n")
+        lines.append(colmap_line(i, cam, lens))
+    header = [HEADER, f"# Number of cameras: {len(request.cameras)}\n"]
+    return ExportResult((write_text_atomic(path, "".join(header + lines)),), tuple(refits))
 
 
 def import_colmap_cameras(path: str | os.PathLike) -> dict[int, CameraModel]:
-    """Read a COLMAP ``cameras.txt`` (pinhole models: ``SIMPLE_PINHOLE``, ``PINHOLE``,
-    ``SIMPLE_RADIAL``, ``RADIAL``, ``OPENCV``, ``FULL_OPENCV`` with zero k4-k6).
+    """Read a COLMAP ``cameras.txt`` (``SIMPLE_PINHOLE``, ``PINHOLE``, ``SIMPLE_RADIAL``,
+    ``RADIAL``, ``OPENCV``, ``FULL_OPENCV`` and ``OPENCV_FISHEYE``).
 
     Parameters
     ----------
@@ -94,8 +137,10 @@ def import_colmap_cameras(path: str | os.PathLike) -> dict[int, CameraModel]:
     Returns
     -------
     dict of int to CameraModel
-        By ``CAMERA_ID``, in file order. ``cameras.txt`` holds no poses (COLMAP keeps them
-        in ``images.txt``), so a rig cannot be rebuilt from it.
+        By ``CAMERA_ID``, in file order: ``OPENCV_FISHEYE`` gives a ``fisheye-kb4`` camera,
+        the others the smallest pinhole model that holds their non-zero terms
+        (``FULL_OPENCV`` with k4, k5 or k6 the 8-term one). ``cameras.txt`` holds no
+        poses (COLMAP keeps them in ``images.txt``), so a rig cannot be rebuilt from it.
 
     Raises
     ------
@@ -120,8 +165,7 @@ def import_colmap_cameras(path: str | os.PathLike) -> dict[int, CameraModel]:
             raise bad("expected CAMERA_ID MODEL WIDTH HEIGHT PARAMS...")
         model = tokens[1]
         if model not in MODELS:
-            raise bad(f"camera model {model} is not one courtside reads (pinhole with "
-                      f"Brown-Conrady distortion: {', '.join(MODELS)})")
+            raise bad(f"camera model {model} is not one courtside reads ({', '.join(MODELS)})")
         slots = MODELS[model]
         if len(tokens) != 4 + len(slots):
             raise bad(f"the {model} model takes {len(slots)} parameters, got {len(tokens) - 4}")
@@ -144,7 +188,9 @@ def import_colmap_cameras(path: str | os.PathLike) -> dict[int, CameraModel]:
             raise bad(f"focal lengths must be positive, got {v[0]:g}, {v[1]:g}")
         K = np.array([[v[0], 0.0, v[2] - 0.5], [0.0, v[1], v[3] - 0.5], [0.0, 0.0, 1.0]])
         try:
-            cameras[cam_id] = CameraModel.from_matrix(K, v[4:], (w, h))
+            cameras[cam_id] = (
+                CameraModel.from_matrix(K, v[4:8], (w, h), OPENCV_FISHEYE.model)
+                if model == "OPENCV_FISHEYE" else CameraModel.from_matrix(K, v[4:], (w, h)))
         except FormatError as exc:
             raise bad(str(exc)) from exc
     if not cameras:

@@ -16,8 +16,8 @@ from ...geometry.rig import PosedCamera, Rig
 from .cameras import Posed
 from .colmap import export_colmap
 from .kalibr import export_kalibr
+from .lens_refit import DEFAULT_MAX_REFIT_PX
 from .opencv import export_opencv
-from .radtan_refit import DEFAULT_MAX_REFIT_PX
 from .request import ExportRequest, ExportResult
 from .ros import export_ros
 
@@ -55,8 +55,10 @@ def export_rig(rig: Rig, fmt: str, out_path: str | os.PathLike, *,
     out_path : str or path-like
         A file, or a folder (see the package notes for the names used).
     max_refit_px : float
-        ``kalibr``: the largest pixel difference the refit of a camera's k3 into ``radtan``
-        may introduce (0.05 px by default); ``math.inf`` accepts any.
+        The largest pixel difference a refit into the format's lens model may introduce
+        (0.05 px by default; ``math.inf`` accepts any): ``kalibr``'s ``radtan`` for a
+        pinhole camera with k3 or higher terms, ``ros``'s ``rational_polynomial`` and
+        ``colmap``'s ``FULL_OPENCV`` for a 12-term camera with thin-prism terms.
 
     Returns
     -------
@@ -67,10 +69,11 @@ def export_rig(rig: Rig, fmt: str, out_path: str | os.PathLike, *,
     Raises
     ------
     CourtsideError
-        Unknown format, the wrong number of cameras for it, or a negative tolerance.
+        Unknown format, the wrong number of cameras for it, a negative tolerance, or an
+        ``opencv`` or ``ros`` pair of a pinhole and a fisheye camera.
     FormatError
-        A camera has terms the format cannot hold (skew for kalibr and colmap), or its
-        refit for kalibr exceeds ``max_refit_px``.
+        A camera has terms the format cannot hold (skew for kalibr and colmap, and for a
+        fisheye in ros), or its refit exceeds ``max_refit_px``.
     """
     exporter, tolerance = _exporter(fmt), _tolerance(max_refit_px)
     cameras = tuple(Posed(c.name, c.camera, np.asarray(c.R_cam_world, float),
@@ -106,8 +109,8 @@ def export_camera(result_or_camera: CalibrationResult | CameraModel | PosedCamer
     CourtsideError
         Unknown format, or a negative tolerance.
     FormatError
-        The camera has terms the format cannot hold (skew for kalibr and colmap), or its
-        refit for kalibr exceeds ``max_refit_px``.
+        The camera has terms the format cannot hold (skew for kalibr and colmap, and for a
+        fisheye in ros), or its refit exceeds ``max_refit_px``.
     """
     exporter, tolerance = _exporter(fmt), _tolerance(max_refit_px)
     result = result_or_camera if isinstance(result_or_camera, CalibrationResult) else None

@@ -1,46 +1,75 @@
-"""Kalibr camchain YAML: ``cam0``, ``cam1`` ..., each ``pinhole`` / ``radtan``, with
-``T_cn_cnm1`` (the camera from the one before it) for ``cam1`` on. The file is
-``camchain.yaml`` in a folder.
+"""Kalibr camchain YAML: ``cam0``, ``cam1`` ..., each ``camera_model: pinhole`` with its
+``distortion_model``, and ``T_cn_cnm1`` (the camera from the one before it) for ``cam1`` on.
+The file is ``camchain.yaml`` in a folder.
 
-``radtan`` has no k3: a camera with k3 is written with k1, k2, p1, p2 refit over its image
-(:mod:`.radtan_refit`), and refused when the refit moves a pixel by more than the request's
-``max_refit_px``. The refit's figures are written as comments at the top of the file and
-returned in :attr:`ExportResult.refits`. ``pinhole`` has no skew: a camera with skew is
-refused.
+==================  ==============================================================
+lens model          ``distortion_model`` (``distortion_coeffs``)
+==================  ==============================================================
+pinhole-opencv5     ``radtan`` (k1, k2, p1, p2), refit when k3 is not zero
+pinhole-opencv8     ``radtan``, refit when k3 to k6 are not all zero
+pinhole-opencv12    ``radtan``, refit when k3 to s4 are not all zero
+fisheye-kb4         ``equidistant`` (k1, k2, k3, k4: Kalibr's ``pinhole-equi``)
+==================  ==============================================================
+
+A refit (:mod:`.lens_refit`) fits k1, k2, p1, p2 again over the camera's whole image and is
+refused when it moves a pixel by more than the request's ``max_refit_px``; its figures are
+written as comments at the top of the file and returned in :attr:`ExportResult.refits`.
+``pinhole`` has no skew: a camera with skew is refused.
 """
 
 from __future__ import annotations
 
-import math
 import os
 import re
 
 import numpy as np
 
-from ...errors import FormatError
 from ...files.fields import Fields
 from ...geometry.camera import CameraModel
+from ...geometry.distortion import MODEL_TERMS, is_fisheye
 from ...geometry.rig import PosedCamera, Rig
 from .cameras import checked_camera, refuse_skew
 from .destination import safe_file_name, target_file
-from .radtan_refit import RadtanRefit, refit_radtan
+from .lens_refit import FormatLens, LensRefit, refit_lens, written_camera
 from .request import ExportRequest, ExportResult
 from .stereo import relative_pose
 from .yaml_text import dump_yaml, float_list, load_yaml
 
+RADTAN = FormatLens("Kalibr", "radtan", "pinhole-opencv5", ("k1", "k2", "p1", "p2"))
+EQUIDISTANT = FormatLens("Kalibr", "equidistant", "fisheye-kb4", MODEL_TERMS["fisheye-kb4"])
 
-def _refuse_refit(refit: RadtanRefit, path: os.PathLike, max_refit_px: float) -> None:
-    w, h = refit.camera.image_size
-    how = (f"its distortion does not invert over the whole {w}x{h} image, so no radtan "
-           "refit reproduces it" if math.isinf(refit.max_px) else
-           f"its refit into radtan (k1, k2, p1, p2) moves pixels by up to "
-           f"{refit.max_px:.4f} px over the {w}x{h} image, more than the "
-           f"{max_refit_px:g} px allowed")
-    raise FormatError(
-        f"{path}: Kalibr's radtan model has no k3, and camera '{refit.name}' has "
-        f"k3 = {refit.k3:.6g}; {how}; calibrate it with k3 fixed at zero, export to opencv "
-        f"or ros (which keep k3), or allow a larger difference (courtside export "
-        f"--max-refit-px)")
+
+def kalibr_lens(cam: CameraModel) -> FormatLens:
+    """Kalibr's distortion model for a camera: ``equidistant`` for a fisheye, ``radtan``
+    (refit when the camera has k3 or higher terms) for a pinhole camera.
+
+    Parameters
+    ----------
+    cam : CameraModel
+
+    Returns
+    -------
+    FormatLens
+    """
+    return EQUIDISTANT if is_fisheye(cam.model) else RADTAN
+
+
+def refit_radtan(camera: CameraModel, name: str = "camera") -> LensRefit:
+    """:func:`.lens_refit.refit_lens` into Kalibr's ``radtan`` (k1, k2, p1, p2).
+
+    Parameters
+    ----------
+    camera : CameraModel
+        A pinhole camera; with only k1, k2, p1, p2 non-zero the refit gives back its own
+        coefficients.
+    name : str
+        The camera's name, kept in the result for messages.
+
+    Returns
+    -------
+    LensRefit
+    """
+    return refit_lens(camera, RADTAN, name)
 
 
 def export_kalibr(request: ExportRequest) -> ExportResult:
@@ -49,12 +78,13 @@ def export_kalibr(request: ExportRequest) -> ExportResult:
     Parameters
     ----------
     request : ExportRequest
-        Any number of cameras; those with k3 are refit (see the module notes).
+        Any number of cameras; pinhole cameras with k3 or higher terms are refit (see the
+        module notes).
 
     Returns
     -------
     ExportResult
-        The one file written, and a refit for each camera that had k3.
+        The one file written, and a refit for each camera refit.
 
     Raises
     ------
@@ -65,19 +95,17 @@ def export_kalibr(request: ExportRequest) -> ExportResult:
     path = target_file(request.out_path, "camchain.yaml")
     cameras = request.cameras
     doc: dict = {}
-    refits: list[RadtanRefit] = []
+    refits: list[LensRefit] = []
     comments: list[str] = []
     for i, posed in enumerate(cameras):
-        cam = posed.camera
-        refuse_skew(cam, posed.name, path, "Kalibr's pinhole model")
-        radtan = cam.dist[:4]
-        if cam.dist[4] != 0:
-            refit = refit_radtan(cam, posed.name)
-            if not refit.max_px <= request.max_refit_px:
-                _refuse_refit(refit, path, request.max_refit_px)
+        lens = kalibr_lens(posed.camera)
+        refuse_skew(posed.camera, posed.name, path, "Kalibr's pinhole model")
+        cam, refit = written_camera(posed.camera, lens, name=posed.name, path=path,
+                                    max_refit_px=request.max_refit_px)
+        if refit is not None:
             refits.append(refit)
             comments.append(f"cam{i}, {refit.summary()}")
-            radtan = refit.camera.dist[:4]
+        coeffs = dict(zip(cam.dist_names, cam.dist, strict=True))
         entry: dict = {}
         if i > 0:
             R_rel, t_rel = relative_pose(cameras[i - 1], posed)
@@ -88,8 +116,8 @@ def export_kalibr(request: ExportRequest) -> ExportResult:
             "cam_overlaps": [j for j in range(len(cameras)) if j != i],
             "camera_model": "pinhole",
             "intrinsics": [float(cam.fx), float(cam.fy), float(cam.cx), float(cam.cy)],
-            "distortion_model": "radtan",
-            "distortion_coeffs": float_list(radtan),
+            "distortion_model": lens.name,
+            "distortion_coeffs": float_list([coeffs[t] for t in lens.terms]),
             "resolution": [int(cam.image_size[0]), int(cam.image_size[1])],
             "rostopic": f"/{safe_file_name(posed.name)}/image_raw",
         })
@@ -98,7 +126,8 @@ def export_kalibr(request: ExportRequest) -> ExportResult:
 
 
 def import_kalibr_yaml(path: str | os.PathLike) -> CameraModel | Rig:
-    """Read a Kalibr camchain YAML file (``pinhole`` cameras, ``radtan`` or ``none``).
+    """Read a Kalibr camchain YAML file (``pinhole`` cameras: ``radtan``, ``equidistant`` or
+    ``none``).
 
     Parameters
     ----------
@@ -109,7 +138,8 @@ def import_kalibr_yaml(path: str | os.PathLike) -> CameraModel | Rig:
     CameraModel or Rig
         A camera for a one-camera chain; otherwise a rig in the frame of ``cam0``, each
         camera named after its ``rostopic`` (``/left/image_raw`` gives ``"left"``) or
-        ``cam<i>``.
+        ``cam<i>``. ``radtan`` and ``none`` give the 5-term pinhole model (k3 = 0),
+        ``equidistant`` the Kannala-Brandt fisheye (``fisheye-kb4``).
 
     Raises
     ------
@@ -131,15 +161,17 @@ def import_kalibr_yaml(path: str | os.PathLike) -> CameraModel | Rig:
             c.fail("camera_model", f"is {c.raw('camera_model')!r}; courtside reads pinhole")
         fx, fy, cx, cy = c.array("intrinsics", (4,))
         model = c.string("distortion_model")
-        if model == "radtan":
-            d = np.concatenate([c.array("distortion_coeffs", (4,)), [0.0]])
+        if model in (RADTAN.name, EQUIDISTANT.name):
+            lens = RADTAN if model == RADTAN.name else EQUIDISTANT
+            d = c.array("distortion_coeffs", (len(lens.terms),))
         elif model == "none":
-            d = np.zeros(5)
+            lens, d = RADTAN, np.zeros(4)
         else:
-            c.fail("distortion_model", f"is {model!r}; courtside reads radtan (or none)")
+            c.fail("distortion_model", f"is {model!r}; courtside reads radtan, equidistant "
+                   "(or none)")
         K = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
         cams.append(checked_camera(c, "intrinsics", c.check_camera_matrix("intrinsics", K), d,
-                                   c.image_size("resolution")))
+                                   c.image_size("resolution"), lens.model))
         topic = c.string("rostopic", optional=True) or ""
         names.append(topic.strip("/").split("/")[0] or f"cam{i}")
         if i > 0:

@@ -5,6 +5,13 @@ One camera: ``image_width``, ``image_height``, ``camera_matrix``, ``distortion_c
 ``avg_reprojection_error``). A pair: ``M1 D1 M2 D2 R T E F``, the rectification
 ``R1 R2 P1 P2 Q`` and ``image_width_1``, ``image_height_1``, ``image_width_2``,
 ``image_height_2``. Files go to ``camera.yaml`` / ``stereo.yaml`` in a folder.
+
+Every lens model is written as it is: a pinhole camera's ``distortionCoeffs`` as
+``cv2.projectPoints`` takes them (5, 8 or 12 rows for ``pinhole-opencv5``, ``-opencv8``,
+``-opencv12``); a fisheye camera's 4 coefficients as ``cv2.fisheye`` takes them, with
+``distortion_model: fisheye`` (a pair of fisheye cameras: one such field). ``cv2.fisheye``
+reads no skew from the camera matrix: it takes it as ``alpha = K[0, 1] / K[0, 0]``. A pair
+of a pinhole and a fisheye camera is refused (OpenCV rectifies no such pair).
 """
 
 from __future__ import annotations
@@ -22,12 +29,17 @@ from ...files.atomic import atomic_output
 from ...files.fields import Fields
 from ...files.reading import read_text, require_file
 from ...geometry.camera import CameraModel
+from ...geometry.distortion import is_fisheye
 from ...geometry.rig import PosedCamera, Rig
 from ...geometry.rotations import skew_matrix
-from .cameras import checked_camera
+from .cameras import checked_camera, distortion_vector
 from .destination import target_file
 from .request import ExportRequest, ExportResult
 from .stereo import rectify_pair, relative_pose, stereo_pair
+
+FISHEYE = "fisheye"  # the distortion_model of cv2.fisheye's cameras
+FISHEYE_MODEL = "fisheye-kb4"
+PINHOLE_NAMES = ("pinhole", "plumb_bob", "rational_polynomial")  # read, never written
 
 
 def _write_filestorage(path: Path, entries: list[tuple[str, Any]]) -> Path:
@@ -49,6 +61,15 @@ def _size_entries(cam: CameraModel, n: str = "") -> list[tuple[str, Any]]:
     return [(f"image_width{n}", int(w)), (f"image_height{n}", int(h))]
 
 
+def _dist_column(cam: CameraModel) -> np.ndarray:
+    return cam.dist.reshape(-1, 1).copy()
+
+
+def _model_entries(*cams: CameraModel) -> list[tuple[str, Any]]:
+    """``distortion_model: fisheye`` for fisheye cameras; nothing for pinhole ones."""
+    return [("distortion_model", FISHEYE)] if any(is_fisheye(c.model) for c in cams) else []
+
+
 def export_opencv(request: ExportRequest) -> ExportResult:
     """Write one camera, or a pair with its rectification, as OpenCV FileStorage YAML.
 
@@ -65,14 +86,15 @@ def export_opencv(request: ExportRequest) -> ExportResult:
     Raises
     ------
     CourtsideError
-        More than two cameras, or OpenCV cannot write the path.
+        More than two cameras, a pair of a pinhole and a fisheye camera, or OpenCV cannot
+        write the path.
     """
     cameras, result = request.cameras, request.result
     if len(cameras) == 1:
         cam = cameras[0].camera
         path = target_file(request.out_path, "camera.yaml")
-        entries = [*_size_entries(cam), ("camera_matrix", cam.K),
-                   ("distortion_coefficients", cam.dist.reshape(5, 1).copy())]
+        entries = [*_size_entries(cam), *_model_entries(cam), ("camera_matrix", cam.K),
+                   ("distortion_coefficients", _dist_column(cam))]
         if result is not None:
             entries += [("board_width", result.board.cols), ("board_height", result.board.rows),
                         ("square_size", float(result.board.square_m)),
@@ -80,8 +102,8 @@ def export_opencv(request: ExportRequest) -> ExportResult:
         return ExportResult((_write_filestorage(path, entries),))
     a, b = stereo_pair(cameras, "opencv")
     path = target_file(request.out_path, "stereo.yaml")
-    K1, D1 = a.camera.K, a.camera.dist.reshape(5, 1).copy()
-    K2, D2 = b.camera.K, b.camera.dist.reshape(5, 1).copy()
+    K1, D1 = a.camera.K, _dist_column(a.camera)
+    K2, D2 = b.camera.K, _dist_column(b.camera)
     R, T = relative_pose(a, b)
     E = skew_matrix(T) @ R
     F = np.linalg.inv(K2).T @ E @ np.linalg.inv(K1)
@@ -89,8 +111,9 @@ def export_opencv(request: ExportRequest) -> ExportResult:
         F = F / F[2, 2]  # as cv2.stereoCalibrate normalizes it
     R1, R2, P1, P2, Q = rectify_pair(a.camera, b.camera, R, T)
     entries = [*_size_entries(a.camera, "_1"), *_size_entries(b.camera, "_2"),
-               ("M1", K1), ("D1", D1), ("M2", K2), ("D2", D2), ("R", R), ("T", T.reshape(3, 1)),
-               ("E", E), ("F", F), ("R1", R1), ("R2", R2), ("P1", P1), ("P2", P2), ("Q", Q)]
+               *_model_entries(a.camera, b.camera), ("M1", K1), ("D1", D1), ("M2", K2),
+               ("D2", D2), ("R", R), ("T", T.reshape(3, 1)), ("E", E), ("F", F), ("R1", R1),
+               ("R2", R2), ("P1", P1), ("P2", P2), ("Q", Q)]
     return ExportResult((_write_filestorage(path, entries),))
 
 
@@ -161,14 +184,18 @@ def import_opencv_yaml(path: str | os.PathLike) -> CameraModel | Rig:
     Returns
     -------
     CameraModel or Rig
-        A rig (cameras ``"left"`` and ``"right"``, frame ``"left"``) for a stereo file.
+        A rig (cameras ``"left"`` and ``"right"``, frame ``"left"``) for a stereo file. A
+        pinhole vector of 4, 5, 8, 12 or 14 terms gives the smallest pinhole model that holds
+        its non-zero terms (the tilted-sensor terms of 14 must be zero); a fisheye file
+        (``distortion_model: fisheye`` or ``fisheye_model: 1``) 4 terms, ``fisheye-kb4``.
 
     Raises
     ------
     InputFileError
         The file is missing.
     FormatError
-        OpenCV cannot parse it, or a node is missing or of the wrong shape.
+        OpenCV cannot parse it, a node is missing or of the wrong shape, or the distortion
+        model is unknown.
     """
     p = require_file(path, "an OpenCV FileStorage calibration file")
     hint = "check that it is an OpenCV calibration file (cv2.FileStorage)"
@@ -201,14 +228,34 @@ def import_opencv_yaml(path: str | os.PathLike) -> CameraModel | Rig:
             "image_width", "image_height")
         return (f.integer(w, minimum=1), f.integer(h, minimum=1))
 
+    model = _lens_model(f)
+
+    def camera(m: str, d: str, n: str) -> CameraModel:
+        sizes = (4,) if model else (4, 5, 8, 12, 14)
+        dist = distortion_vector(f, d, f.array(d, (-1,)), sizes)
+        return checked_camera(f, m, f.camera_matrix(m), dist, size(n), model)
+
     if f.has("M1"):
-        cams = [checked_camera(f, m, f.camera_matrix(m), f.dist(d, sizes=(4, 5, 8, 12, 14)),
-                               size(n))
-                for m, d, n in (("M1", "D1", "_1"), ("M2", "D2", "_2"))]
+        cams = [camera(m, d, n) for m, d, n in (("M1", "D1", "_1"), ("M2", "D2", "_2"))]
         R, T = f.rotation("R"), f.array("T", (3,))
         return Rig((PosedCamera("left", cams[0], np.eye(3), np.zeros(3)),
                     PosedCamera("right", cams[1], R, T)), frame="left")
     if not f.has("camera_matrix"):
         f.fail("camera_matrix", "is missing (and so is M1 of a stereo file)")
-    return checked_camera(f, "camera_matrix", f.camera_matrix("camera_matrix"),
-                          f.dist("distortion_coefficients", sizes=(4, 5, 8, 12, 14)), size(""))
+    return camera("camera_matrix", "distortion_coefficients", "")
+
+
+def _lens_model(f: Fields) -> str | None:
+    """``"fisheye-kb4"`` when the file says its cameras are ``cv2.fisheye``'s
+    (``distortion_model: fisheye``, or ``fisheye_model: 1`` as OpenCV's calibration sample
+    writes it), None for pinhole cameras."""
+    name = f.string("distortion_model", optional=True)
+    if name is not None and name not in (FISHEYE, *PINHOLE_NAMES):
+        f.fail("distortion_model", f"is {name!r}; courtside reads {FISHEYE} (cv2.fisheye) or "
+               f"{', '.join(PINHOLE_NAMES)} (OpenCV's pinhole model)")
+    sample = f.integer("fisheye_model", optional=True, default=0)
+    if sample not in (0, 1):
+        f.fail("fisheye_model", f"must be 0 or 1, got {sample}")
+    if sample and name in PINHOLE_NAMES:
+        f.fail("fisheye_model", f"is 1, but 'distortion_model' is {name!r}")
+    return FISHEYE_MODEL if name == FISHEYE or sample else None

@@ -9,7 +9,7 @@ from typing import overload
 
 from ...calibration.result import CalibrationResult
 from .cameras import Posed
-from .radtan_refit import DEFAULT_MAX_REFIT_PX, RadtanRefit
+from .lens_refit import DEFAULT_MAX_REFIT_PX, LensRefit
 
 
 @dataclass(frozen=True)
@@ -26,8 +26,8 @@ class ExportRequest:
         The calibration of a single camera, for the formats that keep its figures (OpenCV's
         ``avg_reprojection_error`` and board size).
     max_refit_px : float
-        The largest pixel difference a refit into a smaller model may introduce
-        (:mod:`.radtan_refit`).
+        The largest pixel difference a refit into a format's smaller model may introduce
+        (:mod:`.lens_refit`).
     """
 
     cameras: tuple[Posed, ...]
@@ -47,13 +47,14 @@ class ExportResult(Sequence[Path]):
     ----------
     files : tuple of Path
         Each written atomically, in order (two for a ROS pair, one otherwise).
-    refits : tuple of RadtanRefit
-        One for each camera whose k3 was refit into Kalibr's ``radtan`` model; empty for the
-        other formats and for cameras without k3.
+    refits : tuple of LensRefit
+        One for each camera whose lens the format could not hold and was refit into the
+        format's model (Kalibr's ``radtan``; ROS's ``rational_polynomial`` and COLMAP's
+        ``FULL_OPENCV`` for a 12-term camera); empty when every camera was written exactly.
     """
 
     files: tuple[Path, ...]
-    refits: tuple[RadtanRefit, ...] = ()
+    refits: tuple[LensRefit, ...] = ()
 
     @overload
     def __getitem__(self, index: int) -> Path: ...
