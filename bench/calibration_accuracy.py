@@ -24,7 +24,18 @@ Targets there: refined <= 0.5x the better of OpenCV's and mrcal's best, the bow 
 0.2 mm on every set, and the model-is-wrong warning on at least 95% of the warped sets
 fitted flat and at most 5% of the flat sets (the paper and wide families, refined). On the
 flat families the refined method is also run holding the board flat (what it was before
-the bow): estimating the bow must cost at most 5% of GT RMS there.
+the bow): estimating the bow must cost at most 5% of GT RMS there; and with the 5-term
+model only (what it was before the lens families): choosing among the families must cost at
+most 1%.
+
+The wide-lens family renders flat boards through wide lenses, fx 500-800 at 1280x720: OpenCV's
+rational and thin-prism model (12 coefficients) on half the sets, Kannala-Brandt's fisheye on
+the other half, 20 views of a 10x7 x 35 mm board. Its figures are those of the warped family
+(the bow's error is its size, the board being flat), for courtside refined (lens model chosen
+by cross-validation) and default (the 5-term model), OpenCV at its best (classic 5x5, 11x11
+and SB detections, each with the 5, 8 and 12-coefficient models and ``cv2.fisheye``) and
+mrcal (OPENCV8 and OPENCV12 with its warp fit, on our corners and OpenCV SB's). Targets:
+refined <= 0.5x the better of OpenCV's and mrcal's best, and the bow under 0.2 mm.
 
     .venv/bin/python bench/calibration_accuracy.py [--sets 50] [--views 15] [--jobs 2]
         [--warped-sets 20] [--families paper,wide,warped]
@@ -44,6 +55,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from support import mrcal_runner
 from support.calibration import (
     opencv_calibrate,
+    opencv_calibrate_fisheye,
     opencv_calibrate_model,
     opencv_detect,
     rms,
@@ -99,6 +111,13 @@ def run_set(args: tuple[str, int, int]) -> dict:
     errs = [res.camera.project(obj, res.R_cam_board[k], res.t_cam_board[k])
             - truth_in_detected_order(dets[i].corners, truth[i], obj) for k, i in enumerate(used)]
     out["flat_board_gt_rms"] = rms(np.concatenate(errs))
+    # Today's refined method before the lens families (the 5-term model's sets only).
+    res = calibrate(dets, board, cam.image_size, method="refined", images=imgs,
+                    lens_model="pinhole-opencv5")
+    used = [i for i, v in enumerate(res.views) if v.used]
+    errs = [res.camera.project(obj, res.R_cam_board[k], res.t_cam_board[k])
+            - truth_in_detected_order(dets[i].corners, truth[i], obj) for k, i in enumerate(used)]
+    out["five_term_gt_rms"] = rms(np.concatenate(errs))
     for how, name in (("classic5", "opencv classic 5x5"), ("classic11", "opencv classic 11x11"),
                       ("sb", "opencv SB")):
         # Every view OpenCV's detector finds goes into its calibration, as every view ours
@@ -127,6 +146,51 @@ def _intrinsics_error(fx, fy, cx, cy, cam: CameraModel) -> float:
     return float(np.mean(np.abs([fx - cam.fx, fy - cam.fy, cx - cam.cx, cy - cam.cy])))
 
 
+def _references(cam: CameraModel, board: BoardSpec, imgs, dets, opencv_models: tuple,
+                mrcal_lenses: tuple[str, ...], focal_px: float, bow: np.ndarray) -> dict:
+    """OpenCV at its best (every detector with every model of ``opencv_models``: 5, 8, 12
+    coefficients or ``"fisheye"``) and mrcal (each of ``mrcal_lenses`` with its warp fit, on
+    our detector's corners and OpenCV SB's), as ``(intrinsics error, bow error, None)``."""
+    obj = board.object_points()
+    best, best_name = np.inf, ""
+    sb = None
+    for how in ("classic5", "classic11", "sb"):
+        corners = [c for c in (opencv_detect(g, board.pattern_size, how) for g in imgs)
+                   if c is not None]
+        if how == "sb":
+            sb = corners
+        if len(corners) < 3:
+            continue
+        for model in opencv_models:
+            got = (opencv_calibrate_fisheye(obj, corners, cam.image_size) if model == "fisheye"
+                   else opencv_calibrate_model(obj, corners, cam.image_size, model))
+            if got is None:
+                continue
+            K = got[0]
+            e = _intrinsics_error(K[0, 0], K[1, 1], K[0, 2], K[1, 2], cam)
+            if e < best:
+                best, best_name = e, f"{how} {model}"
+    out: dict = {"opencv best": (best, float("nan"), None), "opencv best is": best_name}
+    if mrcal_runner.available():
+        mbest, mwarp = np.inf, float("nan")
+        ours = [d.corners for d in dets if d.found]
+        for corners in (ours, sb or []):
+            if len(corners) < 3:
+                continue
+            for lens in mrcal_lenses:
+                m = mrcal_runner.calibrate(corners, board.cols, board.rows, board.square_m,
+                                           cam.image_size, focal_px, lens)
+                if m is None:
+                    continue
+                e = _intrinsics_error(m["fx"], m["fy"], m["cx"], m["cy"], cam)
+                if e < mbest:
+                    mbest = e
+                    mwarp = (float(np.max(np.abs(np.asarray(m["warp_m"]) - bow)))
+                             if m["warp_m"] else float("nan"))
+        out["mrcal best"] = (mbest, mwarp, None)
+    return out
+
+
 def run_warped_set(args: tuple[int, int]) -> dict:
     seed, n_views = args
     rng = np.random.default_rng(50_000 + seed)
@@ -150,46 +214,70 @@ def run_warped_set(args: tuple[int, int]) -> dict:
                 else float("nan"))
         out[name] = (_intrinsics_error(c.fx, c.fy, c.cx, c.cy, cam), werr,
                      res.model_check.likely)
-    obj = board.object_points()
-    best = np.inf
-    sb = None
-    for how in ("classic5", "classic11", "sb"):
-        corners = [c for c in (opencv_detect(g, board.pattern_size, how) for g in imgs)
-                   if c is not None]
-        if how == "sb":
-            sb = corners
-        if len(corners) < 3:
-            continue
-        for model in OPENCV_MODELS:
-            K, _ = opencv_calibrate_model(obj, corners, cam.image_size, model)
-            best = min(best, _intrinsics_error(K[0, 0], K[1, 1], K[0, 2], K[1, 2], cam))
-    out["opencv best"] = (best, float("nan"), None)
-    if mrcal_runner.available():
-        mbest, mwarp = np.inf, float("nan")
-        ours = [d.corners for d in dets if d.found]
-        for corners in (ours, sb or []):
-            if len(corners) < 3:
-                continue
-            for lens in ("LENSMODEL_OPENCV5", "LENSMODEL_OPENCV8"):
-                m = mrcal_runner.calibrate(corners, board.cols, board.rows, board.square_m,
-                                           cam.image_size, 1000.0, lens)
-                if m is None:
-                    continue
-                e = _intrinsics_error(m["fx"], m["fy"], m["cx"], m["cy"], cam)
-                if e < mbest:
-                    mbest = e
-                    mwarp = (float(np.max(np.abs(np.asarray(m["warp_m"]) - bow)))
-                             if m["warp_m"] else float("nan"))
-        out["mrcal best"] = (mbest, mwarp, None)
+    out.update(_references(cam, board, imgs, dets, OPENCV_MODELS,
+                           ("LENSMODEL_OPENCV5", "LENSMODEL_OPENCV8"), 1000.0, bow))
     return out
 
 
-def summarize_warped(rows: list[dict]) -> dict:
-    print(f"\nwarped boards ({len(rows)} sets: 10x7 x 35 mm, bow 0.5-3 mm, 1280x720)")
-    print(f"{'method':<32} {'mean |d fx,fy,cx,cy| px':>24} {'bow error max mm':>17}"
-          f" {'warned':>7}")
-    names = [*WARPED_METHODS, "opencv best"] + (["mrcal best"] if "mrcal best" in rows[0]
-                                                else [])
+WIDE_METHODS = ("courtside refined", "courtside default")
+
+
+def _wide_lens(seed: int, rng: np.random.Generator) -> CameraModel:
+    """A wide lens, fx 500-800 at 1280x720: OpenCV's rational and thin-prism model on even
+    seeds, Kannala-Brandt's on odd ones; redrawn until it is invertible over the image."""
+    size = (1280, 720)
+    while True:
+        fx = rng.uniform(500, 800)
+        fy = fx * rng.uniform(0.998, 1.002)
+        cx, cy = 640 + rng.uniform(-12, 12), 360 + rng.uniform(-8, 8)
+        if seed % 2 == 0:
+            d = np.array([rng.uniform(-0.35, -0.15), rng.uniform(0.02, 0.1),
+                          *rng.uniform(-5e-4, 5e-4, 2), rng.uniform(-0.01, 0.0),
+                          rng.uniform(-0.1, 0.1), rng.uniform(-0.02, 0.02),
+                          rng.uniform(-0.005, 0.005), *rng.uniform(-1e-3, 1e-3, 4)])
+            cam = CameraModel(fx, fy, cx, cy, 0.0, d, size, "pinhole-opencv12")
+        else:
+            d = np.array([rng.uniform(-0.05, 0.05), rng.uniform(-0.02, 0.01),
+                          rng.uniform(-0.005, 0.005), rng.uniform(-0.001, 0.001)])
+            cam = CameraModel(fx, fy, cx, cy, 0.0, d, size, "fisheye-kb4")
+        # Monotonic along the image's diagonal, as far as the image reaches.
+        reach = np.hypot(640 + 12, 360 + 8) / min(fx, fy) * 1.05
+        r = np.linspace(0.0, 3.0, 3000)
+        rd = np.linalg.norm(cam.distort(np.column_stack([r, r * 0.5625])), axis=1) / np.hypot(
+            1.0, 0.5625)
+        past = np.flatnonzero(rd >= reach)
+        if len(past) and np.all(np.diff(rd[: past[0] + 1]) > 0):
+            return cam
+
+
+def run_wide_set(args: tuple[int, int]) -> dict:
+    seed, n_views = args
+    rng = np.random.default_rng(70_000 + seed)
+    cam = _wide_lens(seed, rng)
+    board = BoardSpec(10, 7, 0.035)
+    poses = random_board_poses(cam, board, n_views, rng)
+    imgs = [render_checkerboard(cam, board, R, t, rng=rng).image for R, t in poses]
+    dets = detect_views(imgs, board)
+    out: dict = {"seed": seed, "truth_model": cam.model}
+    for name, method in (("courtside refined", "refined"), ("courtside default", "default")):
+        res = calibrate(dets, board, cam.image_size, method=method, images=imgs)
+        c = res.camera
+        werr = (float(np.max(np.abs(res.warp.warp_m))) if res.warp is not None
+                else float("nan"))
+        out[name] = (_intrinsics_error(c.fx, c.fy, c.cx, c.cy, cam), werr,
+                     res.model_check.likely)
+        if method == "refined":
+            out["chosen"] = f"{c.model} {'+'.join(res.estimated)}"
+    out.update(_references(cam, board, imgs, dets, (*OPENCV_MODELS, "fisheye"),
+                           ("LENSMODEL_OPENCV8", "LENSMODEL_OPENCV12"), float(cam.fx),
+                           np.zeros(2)))
+    return out
+
+
+def _summarize_family(rows: list[dict], methods: tuple[str, ...], bow_label: str) -> dict:
+    """Each method's mean intrinsics error, largest bow error and warnings, printed."""
+    print(f"{'method':<32} {'mean |d fx,fy,cx,cy| px':>24} {bow_label:>17} {'warned':>7}")
+    names = [*methods, "opencv best"] + (["mrcal best"] if "mrcal best" in rows[0] else [])
     out: dict = {}
     for m in names:
         e = np.array([r[m][0] for r in rows], float)
@@ -202,6 +290,29 @@ def summarize_warped(rows: list[dict]) -> dict:
     if "mrcal best" not in out:
         print("mrcal: not installed (apt-get install mrcal python3-mrcal); not compared")
     return out
+
+
+def summarize_wide(rows: list[dict]) -> dict:
+    print(f"\nwide lenses ({len(rows)} sets: rational + thin prism and Kannala-Brandt, fx "
+          "500-800 at 1280x720, flat 10x7 x 35 mm board)")
+    out = _summarize_family(rows, WIDE_METHODS, "|bow| max mm")
+    for truth in ("pinhole-opencv12", "fisheye-kb4"):
+        sub = [r for r in rows if r["truth_model"] == truth]
+        if sub:
+            chosen: dict[str, int] = {}
+            for r in sub:
+                chosen[r["chosen"]] = chosen.get(r["chosen"], 0) + 1
+            ref = np.mean([r["courtside refined"][0] for r in sub])
+            ocv = np.mean([r["opencv best"][0] for r in sub])
+            print(f"  {truth} lenses ({len(sub)}): refined {ref:.4f} px, OpenCV's best "
+                  f"{ocv:.4f} px; refined chose {chosen}")
+    out["opencv_best_variants"] = sorted({r["opencv best is"] for r in rows})
+    return out
+
+
+def summarize_warped(rows: list[dict]) -> dict:
+    print(f"\nwarped boards ({len(rows)} sets: 10x7 x 35 mm, bow 0.5-3 mm, 1280x720)")
+    return _summarize_family(rows, WARPED_METHODS, "bow error max mm")
 
 
 def summarize(rows: list[dict], title: str) -> dict:
@@ -232,12 +343,13 @@ def main() -> int:
     ap.add_argument("--views", type=int, default=15)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--warped-sets", type=int, default=20)
-    ap.add_argument("--families", default="paper,wide,warped",
-                    help="comma-separated, of paper, wide, warped")
+    ap.add_argument("--wide-lens-sets", type=int, default=20)
+    ap.add_argument("--families", default="paper,wide,warped,widelens",
+                    help="comma-separated, of paper, wide, warped, widelens")
     a = ap.parse_args()
     families = set(a.families.split(","))
-    if not families or families - {"paper", "wide", "warped"}:
-        ap.error("--families takes some of paper, wide, warped")
+    if not families or families - {"paper", "wide", "warped", "widelens"}:
+        ap.error("--families takes some of paper, wide, warped, widelens")
     if a.sets < 2:
         ap.error("--sets must be at least 2 (half of them per lens)")
     bench = Bench(__file__, a)
@@ -248,6 +360,8 @@ def main() -> int:
         rows = list(ex.map(run_set, jobs))
         warped = (list(ex.map(run_warped_set, [(s, 20) for s in range(a.warped_sets)]))
                   if "warped" in families else [])
+        wide = (list(ex.map(run_wide_set, [(s, 20) for s in range(a.wide_lens_sets)]))
+                if "widelens" in families else [])
     for lens, title in (("paper", "paper setup (f 485 px, Table 2 lens)"),
                         ("wide", "wide-angle lens (k1 -0.30)")):
         if lens in families:
@@ -265,6 +379,13 @@ def main() -> int:
         bench.target("bow_cost_flat", "flat boards: GT RMS of courtside refined with the bow "
                      "over the same method holding the board flat", bowed / flat, "<=", 1.05,
                      "x")
+        five = float(np.mean([r["five_term_gt_rms"] for r in rows]))
+        print(f"courtside refined with the 5-term model only (the method before the lens "
+              f"families): GT RMS {five:.4f} px; choosing among them {bowed:.4f} px")
+        bench.figure("five_term_refined_gt_rms_px", five)
+        bench.target("lens_families_cost_flat", "flat boards: GT RMS of courtside refined "
+                     "choosing among the lens families over the 5-term model only", bowed / five,
+                     "<=", 1.01, "x")
         false_alarms = sum(r["warning"] is not None for r in rows) / len(rows)
         bench.target("warning_flat", "share of flat sets warned of a wrong model (refined)",
                      100 * false_alarms, "<=", 5.0, "%")
@@ -279,7 +400,15 @@ def main() -> int:
         bench.target("warning_warped", "share of warped sets fitted flat that are warned",
                      100 * w["courtside refined, flat board"]["warned"] / len(warped), ">=",
                      95.0, "%")
-    print(f"\n{len(rows) + len(warped)} sets in {time.perf_counter() - t0:.0f} s")
+    if wide:
+        w = bench.figure("wide_lens", summarize_wide(wide))
+        refs = [w[m]["intrinsics_error_px"] for m in ("opencv best", "mrcal best") if m in w]
+        bench.target("wide_lens_ratio", "wide lenses: courtside refined's intrinsics error over "
+                     "the best of OpenCV and mrcal", w["courtside refined"]["intrinsics_error_px"]
+                     / min(refs), "<=", 0.5, "x")
+        bench.target("wide_lens_bow", "wide lenses (flat boards): largest estimated bow",
+                     1e3 * w["courtside refined"]["bow_error_max_m"], "<=", 0.2, "mm")
+    print(f"\n{len(rows) + len(warped) + len(wide)} sets in {time.perf_counter() - t0:.0f} s")
     return bench.finish()
 
 

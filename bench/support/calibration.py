@@ -118,6 +118,21 @@ def opencv_calibrate_model(object_points: np.ndarray, corners: list[np.ndarray],
     return K, D.reshape(-1)[:coefficients]
 
 
+def opencv_calibrate_fisheye(object_points: np.ndarray, corners: list[np.ndarray], size):
+    """``cv2.fisheye.calibrate`` (Kannala-Brandt, 4 coefficients, skew held at 0) with
+    :data:`OPENCV_CRITERIA`. Returns ``K``, shape (3, 3), and the coefficients, shape (4,),
+    or None when OpenCV fails (it refuses ill-conditioned views)."""
+    obj = [object_points.reshape(-1, 1, 3).astype(np.float64)] * len(corners)
+    img = [c.reshape(-1, 1, 2).astype(np.float64) for c in corners]
+    flags = cv2.fisheye.CALIB_RECOMPUTE_EXTRINSIC | cv2.fisheye.CALIB_FIX_SKEW
+    try:
+        _rms, K, D, _rv, _tv = cv2.fisheye.calibrate(obj, img, size, None, None, flags=flags,
+                                                     criteria=OPENCV_CRITERIA)
+    except cv2.error:
+        return None
+    return K, D.reshape(-1)[:4]
+
+
 def rms(e: np.ndarray) -> float:
     """Root mean square of 2D residuals, shape (..., 2): over the points of their norms."""
     e = np.asarray(e).reshape(-1, 2)
