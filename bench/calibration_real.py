@@ -66,7 +66,7 @@ def _predict(camera: CameraModel, board: BoardSpec, corners: np.ndarray,
     """Residuals of held-out corners with the intrinsics (and the board's bow, when the
     method estimated one) frozen: pose from PnP, then LM."""
     obj = board.object_points()
-    _ok, rv, tv = cv2.solvePnP(obj, corners.astype(np.float64), camera.K, camera.dist)
+    _ok, rv, tv = cv2.solvePnP(obj, *camera.opencv_points(corners))
     fit = bundle_adjust(camera, [cv2.Rodrigues(rv)[0]], [tv.reshape(3)], [obj], [corners],
                         free=(), warp=warp)
     return fit.all_residuals
@@ -109,7 +109,7 @@ def run_camera(job: tuple[str, str]) -> dict:
             m, warp = trained.camera, trained.warp
             corners = dets[i].corners
             if method == "refined":  # re-locate the held-out corners with the trained model
-                _ok, rv, tv = cv2.solvePnP(board.object_points(), corners, m.K, m.dist)
+                _ok, rv, tv = cv2.solvePnP(board.object_points(), *m.opencv_points(corners))
                 c2 = symmetric_corners(images[i], m, cv2.Rodrigues(rv)[0], tv.reshape(3), board,
                                        warp=warp)
                 corners = np.where(np.isfinite(c2), c2, corners)
@@ -118,7 +118,8 @@ def run_camera(job: tuple[str, str]) -> dict:
                 com.append(_predict(m, board, common[i], warp))
         out[method] = dict(rms=res.rms_px, loo_own=rms(np.concatenate(own)),
                            loo_common=rms(np.concatenate(com)), fx=res.camera.fx,
-                           fx3=res.sigma3.fx, time=dt, model="+".join(res.estimated),
+                           fx3=res.sigma3.fx, time=dt,
+                           model=f"{res.camera.model} {'+'.join(res.estimated)}",
                            warp_mm=None if res.warp is None else (1e3 * res.warp.warp_m).tolist(),
                            warp_3sigma_mm=None if res.warp_sigma3_m is None else
                            (1e3 * res.warp_sigma3_m).tolist(),
@@ -145,7 +146,7 @@ def _pair_residuals(cam_l: CameraModel, cam_r: CameraModel, R: np.ndarray, t: np
                 obj: np.ndarray, uv_l: np.ndarray, uv_r: np.ndarray) -> np.ndarray:
     """The residuals of one pair, shape (2N, 2), with the board pose that fits both views
     best for the given rig (``x_r = R x_l + t``): PnP in the left view, then LM over both."""
-    _ok, rv, tv = cv2.solvePnP(obj, uv_l, cam_l.K, cam_l.dist)
+    _ok, rv, tv = cv2.solvePnP(obj, *cam_l.opencv_points(uv_l))
 
     def res(x):
         Rb = rotation_from_rvec(x[:3])

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from courtside.core.board.detection import Detection
+from courtside.core.board.detection import Detection, detect_views
 from courtside.core.board.spec import BoardSpec
 from courtside.core.calibration.bundle_adjust import bundle_adjust
 from courtside.core.calibration.pipeline import calibrate
@@ -19,7 +19,7 @@ from courtside.core.geometry.distortion import MODEL_TERMS
 from courtside.core.geometry.rig import PosedCamera, Rig
 from courtside.core.io.camera_file import load_camera, save_camera
 from courtside.core.io.rig_file import load_rig, save_rig
-from courtside.core.synth import random_board_poses
+from courtside.core.synth import random_board_poses, render_checkerboard
 
 BOARD = BoardSpec(10, 7, 0.035)
 SIZE = (1280, 720)
@@ -63,6 +63,28 @@ def test_refined_chooses_a_rational_model_for_a_wide_lens(wide_lens):
     assert auto.estimated == MODEL_TERMS[auto.camera.model]
     assert len(auto.sigma3.dist) == len(auto.camera.dist)
     assert "lens model chosen by 5-fold cross-validation" in auto.notes[0]
+    assert any(n.startswith(f"working lens model changed to {auto.camera.model}; outlier "
+                            "corners judged again") for n in auto.notes)
+    assert _intrinsics_error(auto.camera, cam) < 0.5 * _intrinsics_error(five.camera, cam)
+
+
+def test_the_control_points_are_refined_through_the_lens_model_chosen():
+    """Rendered views of a wide rational lens: the corners first refined through the 5-term
+    model are refined again through the family chosen, which beats the 5-term model."""
+    cam = CameraModel(720.0, 720.5, 642.0, 358.0, 0.0, WIDE12, SIZE, "pinhole-opencv12")
+    board = BOARD
+    size = SIZE
+    rng = np.random.default_rng(8)
+    poses = random_board_poses(cam, board, 14, rng)
+    imgs = [render_checkerboard(cam, board, R, t, rng=rng, supersample=2).image
+            for R, t in poses]
+    dets = detect_views(imgs, board)
+    five = calibrate(dets, board, size, method="refined", images=imgs,
+                     lens_model="pinhole-opencv5")
+    auto = calibrate(dets, board, size, method="refined", images=imgs)
+    assert auto.camera.model != "pinhole-opencv5"
+    assert any(n.startswith(f"working lens model changed to {auto.camera.model}; control "
+                            "points refined") for n in auto.notes)
     assert _intrinsics_error(auto.camera, cam) < 0.5 * _intrinsics_error(five.camera, cam)
 
 
@@ -112,8 +134,10 @@ def test_bundle_adjust_names_the_terms_of_the_model():
 
 @pytest.mark.parametrize("model", sorted(MODEL_TERMS))
 def test_camera_and_rig_files_keep_the_lens_model(tmp_path, wide_lens, model):
-    _cam, dets = wide_lens
+    dets = wide_lens[1] if model != "fisheye-kb4" else _opencv_views(
+        CameraModel(520.0, 520.5, 641.0, 359.0, 0.0, FISHEYE, SIZE, "fisheye-kb4"), 16, seed=2)
     res = calibrate(dets, BOARD, SIZE, method="default", fit_warp=False, lens_model=model)
+    assert res.camera.model == model
     path = save_camera(tmp_path / "cam.json", res)
     back = load_camera(path)
     assert back.camera.model == res.camera.model

@@ -135,3 +135,35 @@ def test_rendered_board_corners_are_where_opencv_projects_them(model, rvec, tvec
     refined = cv2.cornerSubPix(view.image, sb.astype(np.float32).reshape(-1, 1, 2), (5, 5),
                                (-1, -1), criteria).reshape(-1, 2)
     assert np.linalg.norm(refined - view.corners, axis=1).max() < 0.3
+
+
+@pytest.mark.parametrize("model", ["pinhole-opencv12", "fisheye-kb4"])
+def test_the_renderers_subpixel_rays_land_where_opencv_projects_them(model):
+    """The rays the renderer traces, through OpenCV's own projection, back on their samples."""
+    from courtside.core.synth.lens_grid import subpixel_offsets, subpixel_ray_bands
+
+    if model == "fisheye-kb4":
+        d = np.array([0.02, -0.005, 0.001, -0.0002])
+        cam = CameraModel(90.0, 90.5, 81.0, 59.0, 0.0, d, (160, 120), model)
+    else:
+        d = np.array([-0.28, 0.09, 0.0005, -0.0004, -0.012, 0.02, -0.01, 0.003, 0.0012,
+                      -0.0003, -0.0009, 0.0002])
+        cam = CameraModel(110.0, 110.5, 81.0, 59.0, 0.0, d, (160, 120), model)
+    s = 2
+    across, down = subpixel_offsets(s)
+    worst = 0.0
+    for r0, r1, x, y, _failed in subpixel_ray_bands(cam, s, rows_per_band=30):
+        rows, cols = np.meshgrid(np.arange(r0, r1), np.arange(160), indexing="ij")
+        for j in range(s):
+            for i in range(s):
+                k = j * s + i
+                ok = np.isfinite(x[k])
+                X = np.column_stack([x[k][ok], y[k][ok], np.ones(int(ok.sum()))])
+                if model == "fisheye-kb4":
+                    uv, _ = cv2.fisheye.projectPoints(X.reshape(-1, 1, 3), np.zeros(3),
+                                                      np.zeros(3), cam.K, d)
+                else:
+                    uv, _ = cv2.projectPoints(X, np.zeros(3), np.zeros(3), cam.K, d)
+                want = np.column_stack([cols[ok] + across[j, i], rows[ok] + down[j, i]])
+                worst = max(worst, float(np.abs(uv.reshape(-1, 2) - want).max()))
+    assert worst < 1e-6

@@ -213,7 +213,7 @@ def bundle_adjust(
     object_points: Sequence[np.ndarray],
     image_points: Sequence[np.ndarray],
     *,
-    free: Sequence[str] = ("fx", "fy", "cx", "cy", *FULL_MODEL),
+    free: Sequence[str] | None = None,
     masks: Sequence[np.ndarray] | None = None,
     warp: BoardWarp | None = None,
     max_iterations: int = 100,
@@ -236,7 +236,8 @@ def bundle_adjust(
         Terms to estimate, from :func:`global_names` of the camera's lens model: intrinsics
         and the board's shape
         (``warp_x, warp_y`` for the parabola, and ``warp_x4, warp_y4, warp_xy`` for the
-        richer shape). An empty sequence fits poses only.
+        richer shape). An empty sequence fits poses only; by default fx, fy, cx, cy and
+        every distortion term of the camera's model.
     masks : sequence of ndarray of bool, shape (N_i,), optional
         Corners to use (others are left out, e.g. outliers).
     warp : BoardWarp, optional
@@ -248,6 +249,8 @@ def bundle_adjust(
     LMFit
     """
     names = global_names(camera.model)
+    if free is None:
+        free = ("fx", "fy", "cx", "cy", *MODEL_TERMS[camera.model])
     unknown = set(free) - set(names)
     if unknown:
         raise ValueError(f"unknown parameter names {sorted(unknown)} for the {camera.model} "

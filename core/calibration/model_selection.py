@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import CalibrationError
+from ..errors import CalibrationError, FormatError
 from ..geometry.camera import CameraModel
 from ..geometry.distortion import (
     DEFAULT_MODEL,
@@ -111,7 +111,9 @@ class ModelSelection:
 
     def describe(self) -> str:
         parts = [f"{s.candidate.label()} {s.cv_rms_px:.4f}" if np.isfinite(s.cv_rms_px)
-                 else f"{s.candidate.label()} fits no better" for s in self.scores]
+                 else f"{s.candidate.label()} "
+                      f"{'fits no better' if np.isfinite(s.fit_rms_px) else 'diverged'}"
+                 for s in self.scores]
         what = ("distortion terms" if all(s.candidate.model == DEFAULT_MODEL
                                           for s in self.scores) else "lens model")
         return (f"{what} chosen by {self.folds}-fold cross-validation over views: "
@@ -144,6 +146,13 @@ def start_camera(camera: CameraModel, candidate: Candidate) -> CameraModel:
     return camera.with_dist(d, model)
 
 
+def _inverted(camera: CameraModel, xd: np.ndarray, xn: np.ndarray) -> np.ndarray:
+    """Where ``xn`` is a true inverse of ``xd`` (finite, and mapped back to it)."""
+    ok = np.all(np.isfinite(xn), axis=1)
+    back = camera.distort(np.where(ok[:, None], xn, 0.0))
+    return ok & (np.max(np.abs(back - xd), axis=1) < 1e-9)
+
+
 def _five_terms_from_curve(camera: CameraModel) -> np.ndarray:
     """The 5-term model closest to a camera's distortion over its image (linear in the
     coefficients: ``xd = x + J(x) d``)."""
@@ -152,7 +161,9 @@ def _five_terms_from_curve(camera: CameraModel) -> np.ndarray:
     uv = np.column_stack([u.ravel(), v.ravel()])
     xd = camera.pixels_to_normalized(uv)
     xn = camera.undistort(xd)
-    ok = np.all(np.isfinite(xn), axis=1)
+    ok = _inverted(camera, xd, xn)
+    if ok.sum() < 10:
+        return np.zeros(5)
     _, _, basis = distort_jacobians(xn[ok], np.zeros(5), DEFAULT_MODEL)
     coeffs, *_ = np.linalg.lstsq(basis.reshape(-1, 5), (xd[ok] - xn[ok]).ravel(), rcond=None)
     return coeffs
@@ -163,9 +174,14 @@ def _fisheye_from_curve(camera: CameraModel) -> np.ndarray:
     w, h = camera.image_size
     corners = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5]])
     reach = float(np.max(np.linalg.norm(camera.pixels_to_normalized(corners), axis=1)))
-    rd = np.linspace(reach / 50, reach, 50)
-    r = np.linalg.norm(camera.undistort(np.column_stack([rd, np.zeros_like(rd)])), axis=1)
-    theta = np.arctan(r)
+    xd = np.column_stack([np.linspace(reach / 50, reach, 50), np.zeros(50)])
+    xn = camera.undistort(xd)
+    ok = _inverted(camera, xd, xn)
+    # Only the increasing part of the curve from the centre: past a fold, roots are others.
+    ok &= np.cumprod(np.concatenate([[True], np.diff(xn[:, 0]) > 0])).astype(bool)
+    if ok.sum() < 6:
+        return np.zeros(4)
+    rd, theta = xd[ok, 0], np.arctan(xn[ok, 0])
     # theta_d = theta (1 + k1 theta^2 + ... + k4 theta^8) = rd
     A = np.stack([theta ** (2 * i + 3) for i in range(4)], axis=1)
     coeffs, *_ = np.linalg.lstsq(A, rd - theta, rcond=None)
@@ -248,16 +264,24 @@ def select_model(
         check(cancelled)
         terms = cand.terms
         start = start_camera(camera, cand)
-        full = bundle_adjust(start, R_cam_board, t_cam_board, object_points, image_points,
-                      free=(*base_free, *terms), masks=masks, warp=warp, cancelled=cancelled)
-        fits[cand] = full
+        try:
+            full = bundle_adjust(start, R_cam_board, t_cam_board, object_points, image_points,
+                                 free=(*base_free, *terms), masks=masks, warp=warp,
+                                 cancelled=cancelled)
+        except (CalibrationError, FormatError):
+            if cand.model == DEFAULT_MODEL or not five_rms:
+                raise
+            full = None  # another family that diverges is simply not a candidate
         step += 1
-        if cand.model != DEFAULT_MODEL and five_rms and \
-                full.rms_px > min(five_rms) * (1.0 - WIDE_GAIN):
+        if full is not None:
+            fits[cand] = full
+        if full is None or (cand.model != DEFAULT_MODEL and five_rms
+                            and full.rms_px > min(five_rms) * (1.0 - WIDE_GAIN)):
             # Another family that fits all views no better than the 5-term model cannot
             # predict held-out views better: it is not cross-validated.
             step += k
-            scores.append(ModelScore(cand, float("nan"), full.rms_px))
+            scores.append(ModelScore(cand, float("nan"),
+                                     float("nan") if full is None else full.rms_px))
             per_view.append(np.full(n, np.nan))
             continue
         if cand.model == DEFAULT_MODEL:

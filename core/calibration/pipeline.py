@@ -214,15 +214,22 @@ def _refined(fit, uv, masks, board, used, images, base, candidates, progress, ca
     # (a) the lens model, by cross-validation over the views still in use.
     keep = [k for k in range(len(uv)) if k not in rejected]
     sel, fits = _select(fit, uv, masks, keep, obj, base, candidates, selecting, cancelled)
-    if imgs is not None and sel.chosen.model != fit.camera.model:
-        # The corners were refined through another family than the one chosen: once more
-        # through the chosen one, and choose again.
+    if sel.chosen.model != fit.camera.model:
+        # The corners were refined, and the outliers judged, through another family than
+        # the one chosen: once more through the chosen one, and choose again. (A view that
+        # was rejected stays out: its pose was never estimated with the others.)
         working = Candidate(sel.chosen.model, MODEL_TERMS[sel.chosen.model])
         full = (*base, *working.terms)
         fit = fits[sel.chosen]
-        fit, uv, masks, rejected, note = _control_points(
-            fit, uv, masks, rejected, imgs, board, full, sub_progress(progress, 0.75, 0.8),
-            cancelled)
+        if imgs is not None:
+            fit, uv, masks, rejected, note = _control_points(
+                fit, uv, masks, rejected, imgs, board, full, sub_progress(progress, 0.75, 0.8),
+                cancelled)
+        else:
+            masks = [np.ones(len(u), bool) for u in uv]
+            fit = _restrict(fit, uv, masks, keep, obj, full)
+            fit, masks, rejected = _reject(fit, uv, masks, rejected, obj, full, views=False)
+            note = "outlier corners judged again"
         notes.append(f"working lens model changed to {working.model}; {note}")
         keep = [k for k in range(len(uv)) if k not in rejected]
         sel, fits = _select(fit, uv, masks, keep, obj, base, candidates,

@@ -99,7 +99,7 @@ class CalibrationResult:
             object.__setattr__(self, "warp_sigma3_m", np.zeros(2))
 
     def intrinsics_sigma(self) -> np.ndarray:
-        """One standard deviation of ``fx, fy, cx, cy, k1, k2, p1, p2, k3``, shape (9,):
+        """One standard deviation of ``fx, fy, cx, cy`` and the distortion terms, shape (4 + M,):
         what court registration propagates into a camera's pose covariance."""
         s = self.sigma3
         return np.array([s.fx, s.fy, s.cx, s.cy, *np.asarray(s.dist, float)]) / 3.0

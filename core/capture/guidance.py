@@ -141,7 +141,7 @@ def _planning_camera(camera: CameraModel) -> tuple[CameraModel, str | None]:
     past = np.flatnonzero(rd >= reach)
     if len(past) and np.all(np.diff(rd[: past[0] + 1]) > 0):
         return camera, None
-    return camera.with_dist(np.zeros(5), "pinhole-opencv5"), (
+    return camera.with_dist(np.zeros_like(camera.dist)), (
         "the distortion estimated so far folds back before the image corners (the views do "
         "not reach them yet); the candidates were placed without it")
 

@@ -155,7 +155,7 @@ def register_camera(name: str, camera: CameraModel, *, image: np.ndarray | None 
         Refine ``k1, k2`` / ``cx, cy`` on the lines too, with the calibration as the prior
         (:func:`~courtside.core.court.line_fit.refine_on_lines`).
     intrinsics_sigma : ndarray, shape (4 + M,), optional
-        Std of ``fx, fy, cx, cy, k1, k2, p1, p2, k3``, propagated into the pose covariance.
+        Std of ``fx, fy, cx, cy`` and the distortion terms, propagated into the pose covariance.
     court : {"doubles", "singles"}
         A singles court has no doubles sidelines: its keypoints on them do not exist.
     progress, cancelled : callables, optional

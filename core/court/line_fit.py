@@ -140,7 +140,7 @@ class LineFit:
         The intrinsics refined (``"cx", "cy", "k1", "k2"``), none by default.
     pose_from_intrinsics : ndarray, shape (6, 4 + M), or None
         The pose's first-order response to one sigma of each intrinsic the fit held fixed
-        (``fx, fy, cx, cy, k1, k2, p1, p2, k3``; zero columns for the refined ones), when
+        (``fx, fy, cx, cy`` and the distortion terms; zero columns for the refined ones), when
         their sigmas were given: its product with its transpose is the part of
         :attr:`pose_cov` they contribute. The fit moves the pose to keep the court where the
         lines are seen, so an error of the intrinsics and the pose error it causes largely
@@ -235,7 +235,7 @@ def refine_on_lines(camera: CameraModel, image: np.ndarray, R_cam_court: np.ndar
         constraints of Zhang's method, one view), and a principal point off by ``d`` px
         turns the camera by ``d / f`` rad.
     intrinsics_sigma : ndarray, shape (4 + M,), optional
-        Std of ``fx, fy, cx, cy, k1, k2, p1, p2, k3`` from the calibration: the priors of the
+        Std of ``fx, fy, cx, cy`` and the distortion terms from the calibration: the priors of the
         terms refined, and propagated into :attr:`LineFit.pose_cov` for the others. Without
         it the priors are 2 px for ``cx, cy`` and 0.02 for ``k1, k2``.
     court : {"doubles", "singles"}

@@ -93,7 +93,7 @@ def run_calibration(scene: DemoScene, folder: Path, cached: bool, cap: DemoCaptu
 def _true_camera(truth: dict, side: str) -> CameraModel:
     c = truth[side]
     return CameraModel.from_matrix(np.array(c["camera_matrix"]), np.array(c["dist_coeffs"]),
-                                   tuple(c["image_size"]))
+                                   tuple(c["image_size"]), c.get("model"))
 
 
 def _intrinsics(cam: CameraModel) -> dict:
@@ -105,10 +105,12 @@ def _camera_summary(res: CalibrationResult, true: CameraModel) -> dict:
     est, s = _intrinsics(res.camera), res.sigma3
     sigma = {**s.to_dict(), "alpha_c": s.skew / res.camera.fx}
     gt = _intrinsics(true)
-    errors = {k: (np.subtract(est[k], gt[k]).tolist()) for k in est}
+    # Coefficients of different lens models are not comparable term by term.
+    keys = [k for k in est if k != "dist_coeffs" or res.camera.model == true.model]
+    errors = {k: (np.subtract(est[k], gt[k]).tolist()) for k in keys}
     within = {k: bool(np.all(np.abs(np.subtract(est[k], gt[k])) <= np.asarray(sigma[k]) + 1e-12))
-              for k in est}
-    return {**est, "uncertainty_3sigma": sigma, "rms_px": res.rms_px,
+              for k in keys}
+    return {**est, "model": res.camera.model, "uncertainty_3sigma": sigma, "rms_px": res.rms_px,
             "err_px": list(res.err_px), "views_used": sum(v.used for v in res.views),
             "views": len(res.views), "estimated_terms": list(res.estimated),
             "rejected_views": [{"image": v.image, "reason": v.rejected_because}

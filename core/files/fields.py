@@ -247,29 +247,6 @@ class Fields:
                       f"fy={K[1, 1]:g}")
         return K
 
-    def dist(self, key: str, *, sizes: Sequence[int] = (5,)) -> np.ndarray:
-        """A pinhole distortion vector in OpenCV's order (:meth:`check_dist`)."""
-        return self.check_dist(key, self.array(key, (-1,)), sizes=sizes)
-
-    def check_dist(self, key: str, d: np.ndarray, *, sizes: Sequence[int] = (5,)) -> np.ndarray:
-        """Check a pinhole distortion vector read from field ``key``, in OpenCV's order
-        ``[k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4, tauX, tauY]``: 4 terms are
-        padded to 5, and of 14 the tilt terms must be 0 (courtside has no tilted sensor)."""
-        d = np.asarray(d, dtype=float).reshape(-1)
-        if d.size not in sizes:
-            if len(sizes) == 1:
-                self.fail(key, f"must hold the {sizes[0]} distortion terms of the lens model "
-                          f"in OpenCV's order, got {d.size}")
-            counts = ", ".join(map(str, sizes[:-1])) + f" or {sizes[-1]}"
-            self.fail(key, f"must hold {counts} distortion terms in OpenCV's order "
-                      f"(k1, k2, p1, p2, k3 ...), got {d.size}")
-        if d.size == 14:
-            if np.any(d[12:] != 0):
-                self.fail(key, "has non-zero tilted-sensor terms (tauX, tauY), which courtside "
-                          "does not model; recalibrate without them")
-            d = d[:12]
-        return np.concatenate([d, np.zeros(5)])[:5] if d.size < 5 else d
-
     def model_dist(self, model: str, key: str = "dist_coeffs") -> np.ndarray:
         """The distortion coefficients of the lens ``model`` (:meth:`lens_model`)."""
         d = self.array(key, (-1,))

@@ -143,14 +143,14 @@ class CameraRegistration:
         Covariance of the pose over ``[r (3), t_cam_court (3)]``: a small rotation ``r``
         (radians) applied on the left, ``R_cam_court = exp([r]x) @ R``, then the
         translation (metres).
-    pose_from_intrinsics : tuple of 6 tuples of 9 float, or None
+    pose_from_intrinsics : tuple of 6 tuples of 4 + M float, or None
         The pose's first-order response (over the same ``[r, t]``) to one sigma of each of
-        the camera's intrinsics ``fx, fy, cx, cy, k1, k2, p1, p2, k3`` (its calibration's),
+        the camera's intrinsics ``fx, fy, cx, cy`` and its M distortion terms (its calibration's),
         whose product with its transpose :attr:`pose_cov` includes: the line fit moves the
         pose to keep the court where the lines are seen, so an intrinsics error and the pose
         error it causes cancel on the court. None when not known (posed on clicks, fused
         with a stereo calibration, a camera file without sigmas, or an older rig file).
-    intrinsics_sigma : tuple of 9 float, or None
+    intrinsics_sigma : tuple of 4 + M float, or None
         The sigmas of the intrinsics :attr:`pose_from_intrinsics` is per (zero for terms
         the line fit refined, whose uncertainty it does not carry).
     """
@@ -170,7 +170,7 @@ class CameraRegistration:
         return np.array(self.pose_cov, dtype=float)
 
     def intrinsics_response(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """:attr:`pose_from_intrinsics` (6, 9) and :attr:`intrinsics_sigma` (9,) as arrays,
+        """:attr:`pose_from_intrinsics` (6, 4 + M) and :attr:`intrinsics_sigma` (4 + M,) as arrays,
         or None."""
         if self.pose_from_intrinsics is None or self.intrinsics_sigma is None:
             return None

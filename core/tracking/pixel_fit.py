@@ -582,7 +582,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
         applied on the left and ``t_cam_court``, :class:`~..geometry.rig.CameraRegistration`),
         propagated into the covariance (:func:`rig_covariance`): one error of the rig
         shifts every observation of the rally alike.
-    intrinsics : pair of (ndarray (6, 9), ndarray (9,)) or None
+    intrinsics : pair of (ndarray (6, 4 + M), ndarray (4 + M,)) or None
         Each camera's pose response to one sigma of its intrinsics and those sigmas
         (:meth:`~..geometry.rig.CameraRegistration.intrinsics_response`): the intrinsics'
         errors are then propagated with the pose errors they cause.
@@ -740,7 +740,7 @@ def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np
     whitened residuals' derivative in each camera's 6 pose parameters) is by central
     differences of the projections of the fitted flights, which do not move.
 
-    Where the registration gives the pose's response ``S`` (6, 9) to one sigma of each
+    Where the registration gives the pose's response ``S`` (6, 4 + M) to one sigma of each
     intrinsic (``intrinsics``: ``(S, sigma)`` per camera), each intrinsic's error is
     propagated together with the pose error it causes (the line fit turns the camera to
     keep the court where its lines are seen, so the two largely cancel on the court), and

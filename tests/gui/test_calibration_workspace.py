@@ -144,6 +144,29 @@ def test_wizard_on_opencvs_sample_photographs(qtbot, window):
     shoot(window, "real-results")
 
 
+def test_the_lens_model_and_board_shape_chosen_reach_every_solve(qtbot, window):
+    cal = window.cal
+    assert cal.capture_page.add_folder_path(str(real_set("opencv-left"))) == 13
+    wait_idle(qtbot, window)
+    cal.go(3)
+    page = cal.calibrate_page
+    page.lens.setCurrentText("pinhole-opencv8")
+    page.shape.setCurrentText("flat")
+    shoot(window, "calibrate-options")
+    page.start()
+    wait_idle(qtbot, window)
+    assert window.errors == []
+    for method in ("default", "refined"):
+        res = cal.model.outcome.results["left"][method]
+        assert res.camera.model == "pinhole-opencv8" and len(res.camera.dist) == 8
+        assert res.warp is None
+    cal.go(4)
+    table = cal.results_page.table
+    names = [table.item(r, 0).text() for r in range(table.rowCount())]
+    assert "lens model" in names and "k6" in names
+    shoot(window, "results-opencv8")
+
+
 def test_cancel_keeps_the_earlier_results(qtbot, window, pair_folder):
     cal = window.cal
     cal.capture_page.add_folder_path(str(pair_folder), camera="left")

@@ -160,6 +160,12 @@ class LensRefit:
                 f"into {self.lens.name} ({self.fitted_text()}); it moves pixels by up to "
                 f"{self.max_px:.4f} px (RMS {self.rms_px:.4f} px) over the {w}x{h} image")
 
+    @property
+    def k3(self) -> float:
+        """The source's k3 that the format has no room for (0 when it has), as the k3 refit
+        reported it before the other lens models."""
+        return float(dict(self.dropped).get("k3", 0.0))
+
     def fitted_text(self) -> str:
         """``"k1, k2, p1, p2"``, or ``"k1, k2, p1, p2, k3 fitted, k4, k5, k6 kept"``."""
         kept = [t for t in self.lens.terms if t not in self.fitted]
