@@ -63,3 +63,20 @@ def test_uncertainty_follows_the_matlab_toolbox(capture):
     # 3 sigma of fx for this set, as Bouguet's toolbox reports it, is about 1.7 px.
     assert 0.8 < res.sigma3.fx < 3.0
     assert res.err_px[0] > 0 and res.err_px[1] > 0
+
+
+def test_a_thin_prism_that_moves_the_principal_point_off_the_lens_is_not_chosen():
+    """A narrow capture (f ~1100 px at 640x480, 14 views): OpenCV's 12 terms predict the
+    held-out views best only by trading the thin prism against a principal point 280 px
+    below the centre; the refined method does not choose it, and says why."""
+    from tests.conftest import real_set
+
+    paths = sorted(real_set("stereo-wide").glob("left*.jpg"))
+    images = read_images(paths)
+    board = BoardSpec(9, 6, 0.024)
+    dets = detect_views(images, board)
+    w, h = images[0].shape[1], images[0].shape[0]
+    res = calibrate(dets, board, (w, h), method="refined", images=images)
+    assert abs(res.camera.cx - (w - 1) / 2) < 0.25 * w
+    assert abs(res.camera.cy - (h - 1) / 2) < 0.25 * h
+    assert "pinhole-opencv12" in res.notes[0] and "(principal point implausible)" in res.notes[0]

@@ -42,6 +42,10 @@ SIGNIFICANCE_T = 2.6
 #: Another family is cross-validated only where it fits all views this much better (in RMS)
 #: than the best-fitting 5-term set.
 WIDE_GAIN = 0.005
+#: A principal point farther from the image's centre than this share of its size, along
+#: either axis, is not a lens's: the model's extra terms trade against it (a thin prism
+#: shifts the image as a displaced principal point does). Such a candidate is not chosen.
+PRINCIPAL_POINT_REACH = 0.25
 
 
 @dataclass(frozen=True)
@@ -97,6 +101,7 @@ class ModelScore:
     fit_rms_px: float
     worse_t: float = 0.0  # paired t statistic against the best candidate (:func:`worse_by`)
     intrinsics_3sigma_px: float = 0.0  # mean 3 sigma of fx, fy, cx, cy on all views
+    plausible: bool = True  # its principal point within PRINCIPAL_POINT_REACH of the centre
 
     @property
     def terms(self) -> tuple[str, ...]:
@@ -110,7 +115,9 @@ class ModelSelection:
     folds: int
 
     def describe(self) -> str:
-        parts = [f"{s.candidate.label()} {s.cv_rms_px:.4f}" if np.isfinite(s.cv_rms_px)
+        parts = [f"{s.candidate.label()} {s.cv_rms_px:.4f}"
+                 + ("" if s.plausible else " (principal point implausible)")
+                 if np.isfinite(s.cv_rms_px)
                  else f"{s.candidate.label()} "
                       f"{'fits no better' if np.isfinite(s.fit_rms_px) else 'diverged'}"
                  for s in self.scores]
@@ -197,6 +204,14 @@ def heldout_errors(fit_train: LMFit, R0, t0, object_points, image_points, masks
     return np.array([float(np.nansum(r * r)) for r in test.residuals])
 
 
+def _plausible(camera: CameraModel) -> bool:
+    """Whether the principal point is within :data:`PRINCIPAL_POINT_REACH` of the image's
+    centre, as a share of its width and height."""
+    w, h = camera.image_size
+    return bool(abs(camera.cx - (w - 1) / 2.0) <= PRINCIPAL_POINT_REACH * w
+                and abs(camera.cy - (h - 1) / 2.0) <= PRINCIPAL_POINT_REACH * h)
+
+
 def worse_by(sse: np.ndarray, sse_best: np.ndarray) -> float:
     """How significantly a candidate predicts the held-out views worse than the best one:
     the paired t statistic of their per-view squared errors (0 where they are equal)."""
@@ -239,7 +254,10 @@ def select_model(
     describe as well is calibrated with the fisheye's 4. A candidate of another family than
     the 5-term model's whose fit on all views is not :data:`WIDE_GAIN` better than the best
     5-term set's is not cross-validated (nor chosen): held-out views are predicted no
-    better than the training views are fitted.
+    better than the training views are fitted. A candidate whose principal point is farther
+    from the image's centre than :data:`PRINCIPAL_POINT_REACH` of its size is not chosen
+    either: its extra terms have traded against the principal point (on a narrow capture a
+    thin prism predicts held-out views 10% better with the principal point 280 px off).
 
     Returns
     -------
@@ -303,13 +321,19 @@ def select_model(
         per_view.append(sse)
         scores.append(ModelScore(cand, float(np.sqrt(sse.sum() / n_corners)), full.rms_px,
                                  intrinsics_3sigma_px=float(np.mean(
-                                     [full.sigma3(t) for t in ("fx", "fy", "cx", "cy")]))))
-    i_best = int(np.nanargmin([s.cv_rms_px for s in scores]))
+                                     [full.sigma3(t) for t in ("fx", "fy", "cx", "cy")])),
+                                 plausible=_plausible(full.camera)))
+    # An implausible candidate is left out of the choice (all are kept if none is plausible).
+    usable = [s.plausible and np.isfinite(s.cv_rms_px) for s in scores]
+    if not any(usable):
+        usable = [bool(np.isfinite(s.cv_rms_px)) for s in scores]
+    i_best = int(np.nanargmin([s.cv_rms_px if u else np.nan
+                               for s, u in zip(scores, usable, strict=True)]))
     best = scores[i_best].cv_rms_px
     scores = [dataclasses.replace(s, worse_t=worse_by(e, per_view[i_best]))
               for s, e in zip(scores, per_view, strict=True)]
-    good = [s for s in scores if np.isfinite(s.cv_rms_px)
-            and s.cv_rms_px <= best * (1.0 + tolerance)
+    scores_used = [s for s, u in zip(scores, usable, strict=True) if u]
+    good = [s for s in scores_used if s.cv_rms_px <= best * (1.0 + tolerance)
             and s.worse_t <= significance]
     # The 5-term model's smallest good set stands for its family; of it and the other
     # families' good models, the one that determines the intrinsics best is chosen.
