@@ -40,11 +40,6 @@ def add_board_args(q: argparse.ArgumentParser) -> None:
 
 
 
-def lens_model_from_args(args) -> str:
-    """``calibrate``'s ``lens_model`` from ``--lens-model``."""
-    return args.lens_model
-
-
 def board_from_args(args):
     return BoardSpec.parse(args.board, args.square)
 

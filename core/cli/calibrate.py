@@ -11,7 +11,6 @@ from .board_input import (
     board_from_args,
     detect_images,
     fit_warp_from_args,
-    lens_model_from_args,
 )
 from .progress_bar import ProgressBar
 
@@ -24,7 +23,7 @@ def cmd_calibrate(args) -> int:
     bar = ProgressBar(f"calibrating ({args.method})")
     result = calibrate(dets, board, size, method=args.method, images=images,
                        fit_warp=fit_warp_from_args(args),
-                       lens_model=lens_model_from_args(args), progress=bar)
+                       lens_model=args.lens_model, progress=bar)
     bar.close()
     print(calibration_table(result))
     save_camera(args.out, result)

@@ -12,7 +12,6 @@ from .board_input import (
     board_from_args,
     detect_images,
     fit_warp_from_args,
-    lens_model_from_args,
 )
 from .progress_bar import ProgressBar
 
@@ -30,7 +29,7 @@ def cmd_stereo(args) -> int:
                           (ri[0].shape[1], ri[0].shape[0]), method=args.method,
                           left_images=li, right_images=ri,
                           fit_warp=fit_warp_from_args(args),
-                       lens_model=lens_model_from_args(args), progress=bar)
+                       lens_model=args.lens_model, progress=bar)
     bar.close()
     print("Left camera\n" + calibration_table(st.left))
     print("Right camera\n" + calibration_table(st.right))

@@ -249,8 +249,3 @@ def _fisheye_undistort(xd: np.ndarray, d: np.ndarray, iterations: int) -> np.nda
     small = theta_d < 1e-12
     scale = np.where(small, 1.0, np.tan(theta) / np.where(small, 1.0, theta_d))
     return xd * scale[:, None]
-
-
-def field_of_view_deg(xn_max_radius: float) -> float:
-    """Full field of view, degrees, of a cone whose edge is at normalized radius ``r``."""
-    return float(2.0 * np.degrees(np.arctan(xn_max_radius)))
