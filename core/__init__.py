@@ -12,6 +12,7 @@ The packages, from the bottom up (a package imports only those above it in this 
 - ``capture``: live capture sources, coverage, guidance and auto-capture.
 - ``court``: the ITF court model and registering cameras to it.
 - ``tracking``: ball detection, stereo association, flight fits, bounces and line calls.
+- ``live``: live line calling, two cameras' frames as they arrive, a process per camera.
 - ``beacons``: sensor networks and the DV-Hop family of range-free localization.
 - ``synth``: renderers with known ground truth (checkerboards, rallies), separate from the
   models that are fitted to what they render.

@@ -15,9 +15,9 @@ from importlib.metadata import entry_points
 
 from .. import __version__
 from ..errors import CourtsideError
-from . import beacons, calibrate, demo, export, register_court, stereo_calibrate, track
+from . import beacons, calibrate, demo, export, live, register_court, stereo_calibrate, track
 
-COMMANDS = (calibrate, stereo_calibrate, export, register_court, demo, track, beacons)
+COMMANDS = (calibrate, stereo_calibrate, export, register_court, demo, track, live, beacons)
 ENTRY_POINT_GROUP = "courtside.commands"
 
 DESCRIPTION = """\

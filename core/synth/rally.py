@@ -265,6 +265,25 @@ class RallyRenderer:
                 occ[pc.name] = covered
             yield out, RallyFrameTruth(i, t, Xmid, uvs, vis, occ)
 
+    def idle_frames(self, first: int, count: int) -> Iterator[dict[str, np.ndarray]]:
+        """Frames ``first`` to ``first + count - 1`` of the same scene without the ball in
+        view (the court between two rallies, before ``first`` = 0 or after the last frame
+        of :meth:`frames`): the players and the spare ball as in the rally, the noise and
+        the exposures as at those frames. Yields ``{camera: BGR uint8 frame}``."""
+        far = np.array([0.0, 0.0, -1e6])     # a ball no camera sees
+        for i in range(first, first + count):
+            out = {}
+            for pc in self.rig.cameras:
+                _, gain = self._exposure(pc.name, max(i, 0))
+                img = self.background[pc.name].copy()
+                if self.distractors:
+                    self._distract(img, pc, i, far)
+                if self.noise_std > 0 and img.shape == self._noise[0].shape:
+                    noise = self._noise[(i + len(out)) % len(self._noise)]
+                    img += noise if gain == 1.0 else gain * noise
+                out[pc.name] = np.clip(img, 0, 255).astype(np.uint8)
+            yield out
+
     def _occlude(self, img: np.ndarray, pc: PosedCamera, X: np.ndarray,
                  drawn: tuple[tuple[slice, slice], np.ndarray] | None, centre: np.ndarray,
                  front: np.ndarray | None) -> bool:

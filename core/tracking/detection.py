@@ -171,11 +171,18 @@ class BallDetector:
     config : DetectorConfig
     image_size : (width, height)
         Size of every frame, full resolution.
+    frames_kept : bool
+        The caller never writes into a frame once it has passed it (each frame is an array
+        of its own, as ``cv2.VideoCapture.read`` returns them): the last frames are then
+        kept by reference, not copied. A copy is a third of a frame's memory traffic, which
+        is what limits two cameras at 340 fps on one machine. Off by default, for callers
+        that reuse one buffer.
     """
 
     def __init__(self, config: DetectorConfig | None = None, *,
-                 image_size: tuple[int, int]) -> None:
+                 image_size: tuple[int, int], frames_kept: bool = False) -> None:
         self.config = config if config is not None else DetectorConfig()
+        self.frames_kept = bool(frames_kept)
         w, h = (int(x) for x in image_size)
         if w < 16 or h < 16:
             raise CourtsideError(f"image_size {image_size} is too small (width, height)")
@@ -211,12 +218,19 @@ class BallDetector:
         self._background = None
         self._last_index = None
         while self._history:
-            self._spare.append(self._history.popleft()[1])
+            old = self._history.popleft()[1]
+            if not self.frames_kept:
+                self._spare.append(old)
 
     def _remember(self, frame: np.ndarray, frame_index: int,
                   found: list[Candidate] | None) -> None:
         if len(self._history) >= _HISTORY:
-            self._spare.append(self._history.popleft()[1])
+            old = self._history.popleft()[1]
+            if not self.frames_kept:
+                self._spare.append(old)
+        if self.frames_kept:
+            self._history.append((frame_index, frame, found))
+            return
         buf = self._spare.pop() if self._spare else np.empty_like(frame)
         np.copyto(buf, frame)
         self._history.append((frame_index, buf, found))

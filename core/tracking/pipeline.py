@@ -278,7 +278,7 @@ def track_detections(rig: Rig, detected: Iterable[tuple[int, Any, Any]], fps: fl
     if method == "points":
         bounces = analyse(points, line_set=line_set, serve_box=serve_box)
     else:
-        bounces, fitted, sync_warn = _analyse_in_pixels(
+        bounces, fitted, sync_warn = analyse_in_pixels(
             rig, points, singles, fps, offset_frames, line_set, serve_box,
             tuple(sync.full_colour) if sync is not None else (None, None))
         warnings += sync_warn
@@ -296,12 +296,24 @@ def track_detections(rig: Rig, detected: Iterable[tuple[int, Any, Any]], fps: fl
                  tuple(warnings), sync_est)
 
 
-def _analyse_in_pixels(rig: Rig, points: list[TrackPoint], singles: list[SingleView],
-                       fps: float, offset_frames: float | None, line_set: str,
-                       serve_box: str | None,
-                       full_colour: tuple[bool | None, bool | None] = (None, None)):
+def analyse_in_pixels(rig: Rig, points: list[TrackPoint], singles: list[SingleView],
+                      fps: float, offset_frames: float | None, line_set: str,
+                      serve_box: str | None,
+                      full_colour: tuple[bool | None, bool | None] = (None, None)
+                      ) -> tuple[list[BounceCall], Any, list[str]]:
     """Bounce calls from the pixel fit; falls back to the point fit when the flights
-    cannot be fitted in the pixels (too few points), with a warning."""
+    cannot be fitted in the pixels (too few points), with a warning.
+
+    What :func:`track_detections` does once the points are in, and ``courtside live`` for
+    its final calls, so that both call a rally alike.
+
+    Returns
+    -------
+    bounces : list of BounceCall
+    analysis : PixelAnalysis or None
+        None when the point fit was used.
+    warnings : list of str
+    """
     frames = np.array([p.frame for p in points], float)
     xyz = np.array([p.xyz for p in points])
     uv = np.array([p.uv for p in points])

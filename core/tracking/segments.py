@@ -1,4 +1,5 @@
-"""Splitting a 3D ball track into flight segments between bounces and hits.
+"""Splitting a 3D ball track into flight segments between bounces and hits (and breaks,
+where the ball was out of play).
 
 A bounce is where the height reaches a minimum near the ground while the vertical velocity
 turns from down to up, or, where the track has a gap (a player hid the bounce from one
@@ -22,22 +23,26 @@ MIN_SEGMENT_POINTS = 6
 GAP_STEPS = 3.0
 """A time step this many times the track's usual one is a gap (the ball hidden in a view, by
 a player or the net, or frames dropped)."""
+BREAK_S = 0.5
+"""No point for this long: the rally broke off (the ball went out of play, a video holding
+several rallies), and the flights on either side are not one (a ``"break"`` event, which
+joins nothing, like a hit)."""
 
 
 @dataclass(frozen=True)
 class Event:
-    kind: str      # "bounce" or "hit"
-    index: int     # index of the point nearest the event
+    kind: str      # "bounce", "hit" or "break"
+    index: int     # index of the point nearest the event (the first after a break)
 
 
 def _velocity(t: np.ndarray, x: np.ndarray, half: int = 2) -> np.ndarray:
     """Central differences over +-half samples, shape like x."""
     n = len(t)
     v = np.zeros_like(x)
-    for i in range(n):
-        a, b = max(0, i - half), min(n - 1, i + half)
-        if b > a:
-            v[i] = (x[b] - x[a]) / (t[b] - t[a])
+    i = np.arange(n)
+    a, b = np.maximum(i - half, 0), np.minimum(i + half, n - 1)
+    ok = b > a
+    v[ok] = (x[b[ok]] - x[a[ok]]) / (t[b[ok]] - t[a[ok]])[:, None]
     return v
 
 
@@ -58,7 +63,10 @@ def find_events(t: np.ndarray, xyz: np.ndarray) -> list[Event]:
     v = _velocity(t, xyz)
     events: list[Event] = []
     z = xyz[:, 2]
+    breaks = np.flatnonzero(np.diff(t) > BREAK_S) + 1
     for i in range(2, len(t) - 2):
+        if np.any((breaks > i - 4) & (breaks <= i + 4)):
+            continue    # the velocities there straddle a break in play
         if z[i] <= z[i - 1] and z[i] <= z[i + 1] and z[i] < BOUNCE_HEIGHT_M \
                 and v[i - 2, 2] < 0 < v[i + 2, 2]:
             if not events or i - events[-1].index >= MIN_SEGMENT_POINTS:
@@ -72,19 +80,23 @@ def find_events(t: np.ndarray, xyz: np.ndarray) -> list[Event]:
                 abs(vx[i + 3]) > 2 and np.sign(vx[i]) != np.sign(vx[i - 1]):
             if all(abs(i - e.index) >= MIN_SEGMENT_POINTS for e in events):
                 events.append(Event("hit", i))
+    for i in breaks:
+        if all(e.index != i for e in events):
+            events.append(Event("break", int(i)))
     return sorted(events, key=lambda e: e.index)
 
 
 def _gap_bounces(t: np.ndarray, xyz: np.ndarray) -> list[int]:
     """Indices of the first point after each gap the ball bounced in: it was going down at
     the last points before and up at the first after, and a ballistic extrapolation of each
-    side reaches the ground within the gap (give or take two usual steps)."""
+    side reaches the ground within the gap (give or take two usual steps). A gap longer
+    than :data:`BREAK_S` is a break in play, not a hidden bounce."""
     dt = np.diff(t)
     if dt.size == 0:
         return []
     usual = float(np.median(dt))
     out = []
-    for i in np.flatnonzero(dt > GAP_STEPS * usual):
+    for i in np.flatnonzero((dt > GAP_STEPS * usual) & (dt <= BREAK_S)):
         # enough points each side for a flight once split's guard has left two out
         a, b = i + 1 - MIN_SEGMENT_POINTS - 2, i + 1 + MIN_SEGMENT_POINTS + 2
         if a < 0 or b > len(t):

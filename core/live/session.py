@@ -1,0 +1,537 @@
+"""A live session: one detector process per camera and a caller process, alive for the
+whole match.
+
+Each detector process opens its camera's source, reads it on a thread
+(:class:`~.sources.PacedFeed`), searches every frame for the ball
+(:class:`~courtside.core.tracking.detection.BallDetector`) and sends the caller batches of
+candidates (a few numbers a frame, never frames). The caller process pairs, associates and
+calls (:class:`~.caller.LiveCaller`, its final analyses in a process of their own, paused
+while the ball is in play: :class:`FinalWorker`) and sends
+each call, and the session's health twice a second, to the process that started the
+session, which reads them from :meth:`LiveSession.events`. The caller runs at a lower
+priority than the detectors: when the machine is short of time, a final call waits rather
+than a frame being dropped.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing as mp
+import os
+import queue
+import signal
+import threading
+import time
+from collections.abc import Iterator
+from concurrent.futures import Executor, Future
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import CourtsideError
+from ..geometry.rig import Rig
+from ..tracking.detection import BallDetector, DetectorConfig
+from ..tracking.pipeline import check_inputs, check_offset
+from .caller import LiveCall, LiveCaller, analyse_rally
+from .sources import PACES, LiveSource, PacedFeed, SourceInfo
+
+BATCH = 4
+"""Frames per batch of candidates (12 ms at 340 fps)."""
+HEALTH_S = 0.5
+"""How often the caller reports the session's health, s."""
+FPS_TOLERANCE = 0.01
+"""A source's stated frame rate may differ from ``--fps`` by this fraction."""
+CALLER_NICE = 0
+"""How much lower the caller's priority is than the detectors'."""
+FINAL_NICE = 14
+"""How much lower again the final analyses' process runs (the lowest priority there is): a
+final call may wait for idle time, a provisional one and the detectors should not."""
+START_DELAY_S = 0.3
+"""Between the last process being ready and slot 0 being due."""
+
+
+@dataclass(frozen=True)
+class Health:
+    """What the health strip shows.
+
+    Attributes
+    ----------
+    fps : (float, float)
+        Frames each camera's detector handled per second, over the last report.
+    dropped : (int, int)
+        Frames each camera dropped so far.
+    paired : int
+        Frame pairs handled so far.
+    latency_s : float or None
+        The last call's latency.
+    offset_frames : float or None
+        The cameras' offset in use (None while it is being estimated).
+    stopped : (bool, bool)
+        Cameras that stopped delivering frames.
+    lag_s : (float, float)
+        The longest a frame of each camera took, over the last report, from its arrival to
+        its candidates reaching the caller (detection, and the wait for it).
+    """
+
+    fps: tuple[float, float]
+    dropped: tuple[int, int]
+    paired: int
+    latency_s: float | None
+    offset_frames: float | None
+    stopped: tuple[bool, bool]
+    lag_s: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Summary:
+    """How a session ended."""
+
+    calls: tuple[LiveCall, ...]
+    dropped: tuple[int, int]
+    paired: int
+    delivered: tuple[int, int]
+    offset_frames: float | None
+    offset_3sigma_frames: float | None
+    warnings: tuple[str, ...]
+
+
+def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorConfig | None,
+                     image_size, to_caller, status, start_at, stop) -> None:
+    """One camera's process: open the source, report ``("ready", camera, SourceInfo)`` (or
+    ``("error", camera, text)``) on ``status``, wait for ``start_at``, then send the caller
+    ``(camera, "frames", [(slot, arrival, candidates), ...])``, ``(camera, "dropped",
+    slots)``, ``(camera, "colour", full)`` and at the end ``(camera, "end", reason or
+    None)``."""
+    _one_core()
+    try:
+        source = LiveSource(spec)
+    except CourtsideError as exc:
+        status.put(("error", camera, str(exc)))
+        return
+    except Exception as exc:
+        status.put(("error", camera, f"the source could not be opened: {exc!r}"))
+        return
+    status.put(("ready", camera, source.info))
+    while start_at.value <= 0.0:
+        if stop.is_set():
+            source.close()
+            to_caller.put((camera, "end", None))
+            return
+        time.sleep(0.005)
+    # every source hands over each frame in an array of its own (LiveSource)
+    det = BallDetector(config or DetectorConfig(), image_size=image_size, frames_kept=True)
+    feed = PacedFeed(source, fps, pace=pace, start_at=start_at.value)
+    colour = None
+    try:
+        while not stop.is_set():
+            got = feed.take(BATCH)
+            dropped = feed.take_dropped()
+            if dropped:
+                to_caller.put((camera, "dropped", dropped))
+            if got:
+                to_caller.put((camera, "frames",
+                               [(s, a, det.detect(img, s)) for s, a, img in got]))
+                if det.full_colour != colour:
+                    colour = det.full_colour
+                    to_caller.put((camera, "colour", colour))
+            elif feed.ended:
+                break
+        if feed.error:
+            status.put(("warning", camera, feed.error))
+        if source.truncation:
+            status.put(("warning", camera, source.truncation))
+        to_caller.put((camera, "end", feed.stopped_reason or feed.error))
+    except Exception as exc:  # a bug: report it rather than hang the caller
+        to_caller.put((camera, "end", f"internal error in the detector process: {exc!r}"))
+    finally:
+        feed.stop()
+        source.close()
+
+
+def _one_core(nice: int = 0) -> None:
+    """Set a live process up: Ctrl+C is the session's to handle, one thread for OpenCV and
+    for BLAS (the processes share two cores; BLAS's threads would spin against the
+    detectors), and a priority ``nice`` lower."""
+    import cv2
+    from threadpoolctl import threadpool_limits
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    cv2.setNumThreads(1)
+    threadpool_limits(limits=1)
+    if nice:
+        with contextlib.suppress(OSError):
+            os.nice(nice)
+
+
+def _final_worker_init() -> None:
+    """The final analyses' process: it yields to the others, and ends with the caller (a
+    pool's worker outlives a parent that was killed)."""
+    _one_core(FINAL_NICE)
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="live-final-watch", daemon=True).start()
+
+
+def _final_worker(jobs, results) -> None:
+    """The final analyses' process: run each ``(key, args)`` job of ``jobs`` and put
+    ``(key, result or None, error or None)`` on ``results``, until a None job."""
+    _final_worker_init()
+    while True:
+        job = jobs.get()
+        if job is None:
+            return
+        key, args = job
+        try:
+            results.put((key, analyse_rally(*args), None))
+        except Exception as exc:  # a bug: report it rather than hang the caller
+            results.put((key, None, f"internal error in a final analysis: {exc!r}"))
+
+
+class FinalWorker(Executor):
+    """One process for the final analyses, that the caller pauses while the ball is in play
+    (:meth:`pause`, :meth:`resume`): on a machine whose cores the detectors fill, an
+    analysis running beside them slows them by a fifth or more, whatever its priority
+    (the cores share their caches and memory), and the frames and the provisional calls
+    would wait for it. It runs in the idle time between rallies instead."""
+
+    def __init__(self) -> None:
+        ctx = mp.get_context("spawn")
+        self._jobs, self._results = ctx.Queue(), ctx.Queue()
+        self._proc = ctx.Process(target=_final_worker, args=(self._jobs, self._results),
+                                 daemon=True)
+        self._proc.start()
+        self._futures: dict[int, Future] = {}
+        self._next = 0
+        self._lock = threading.Lock()
+        self._paused = False
+        self._reader = threading.Thread(target=self._read, name="live-final-results",
+                                        daemon=True)
+        self._reader.start()
+
+    def submit(self, fn, /, *args, **kwargs) -> Future:
+        if fn is not analyse_rally or kwargs:
+            raise ValueError("the final worker runs final analyses only")
+        fut: Future = Future()
+        with self._lock:
+            key, self._next = self._next, self._next + 1
+            self._futures[key] = fut
+        self._jobs.put((key, args))
+        return fut
+
+    def _read(self) -> None:
+        while True:
+            try:
+                key, result, error = self._results.get()
+            except (EOFError, OSError):
+                return
+            with self._lock:
+                fut = self._futures.pop(key, None)
+            if fut is None:
+                continue
+            if error is None:
+                fut.set_result(result)
+            else:
+                fut.set_exception(RuntimeError(error))
+
+    def pause(self) -> None:
+        """Stop the analysis under way until :meth:`resume` (POSIX; elsewhere a no-op)."""
+        if not self._paused and hasattr(signal, "SIGSTOP") and self._proc.is_alive():
+            os.kill(self._proc.pid, signal.SIGSTOP)
+            self._paused = True
+
+    def resume(self) -> None:
+        if self._paused and self._proc.is_alive():
+            os.kill(self._proc.pid, signal.SIGCONT)
+        self._paused = False
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self.resume()
+        with contextlib.suppress(Exception):
+            self._jobs.put(None)
+        self._proc.join(timeout=5.0 if wait else 0.5)
+        if self._proc.is_alive():
+            self._proc.terminate()
+        with self._lock:
+            for fut in self._futures.values():
+                fut.cancel()
+            self._futures.clear()
+
+
+def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
+                   inputs, out, status) -> None:
+    """The caller's process: report ``("ready", -1, None)`` on ``status``, then feed both
+    cameras' candidates to a :class:`LiveCaller`, send ``("call", LiveCall)`` as each is
+    made, ``("health", Health)`` every :data:`HEALTH_S`, ``("warning", text)``, and at the
+    end ``("done", Summary)``."""
+    _one_core(CALLER_NICE)
+    parent = os.getppid()
+    pool = FinalWorker()
+
+    def on_term(signum, frame) -> None:     # never leave the analyses' process stopped
+        pool.shutdown(wait=False)
+        raise SystemExit(1)
+
+    signal.signal(signal.SIGTERM, on_term)
+    try:
+        caller = LiveCaller(rig, fps, offset=offset, line_set=line_set, executor=pool)
+        status.put(("ready", -1, None))
+        ended = [False, False]
+        counts = [0, 0]
+        last_counts = [0, 0]
+        last_health = time.monotonic()
+        last_latency: float | None = None
+        lag = [0.0, 0.0]
+        said: set[str] = set()
+        while not all(ended):
+            got = False
+            for _ in range(16):
+                try:
+                    c, kind, payload = inputs.get(timeout=0.0 if got else
+                                                  0.005 if caller.busy else 0.05)
+                except queue.Empty:
+                    break
+                got = True
+                if kind == "frames":
+                    caller.add_frames(c, payload)
+                    counts[c] += len(payload)
+                    lag[c] = max(lag[c], time.monotonic() - payload[0][1])
+                elif kind == "dropped":
+                    caller.add_dropped(c, payload)
+                elif kind == "colour":
+                    caller.full_colour[c] = payload
+                elif kind == "end":
+                    ended[c] = True
+                    caller.camera_stopped(c)
+                    if payload:
+                        out.put(("warning", f"the {('left', 'right')[c]} camera: {payload}; "
+                                 "no calls are made without both cameras"))
+            calls = caller.step()
+            if caller.in_play:
+                pool.pause()
+            else:
+                pool.resume()
+            for call in calls:
+                out.put(("call", call))
+                last_latency = call.latency_s
+            for w in caller.warnings:
+                if w not in said:
+                    said.add(w)
+                    out.put(("warning", w))
+            now = time.monotonic()
+            if now - last_health >= HEALTH_S and os.getppid() != parent:
+                return          # the session's process is gone: nobody reads the calls
+            if now - last_health >= HEALTH_S:
+                dt = now - last_health
+                rates = tuple((counts[c] - last_counts[c]) / dt for c in (0, 1))
+                last_counts, last_health = list(counts), now
+                off = None if caller.shift is None else caller.shift + caller.fraction
+                out.put(("health", Health(rates, caller.dropped, caller.paired, last_latency,
+                                          off, (ended[0], ended[1]), (lag[0], lag[1]))))
+                lag = [0.0, 0.0]
+        pool.resume()
+        for call in caller.finish():
+            out.put(("call", call))
+        for w in caller.warnings:
+            if w not in said:
+                out.put(("warning", w))
+        off = None if caller.shift is None else caller.shift + caller.fraction
+        sigma = None if caller.offset_sigma is None else 3.0 * caller.offset_sigma
+        out.put(("done", Summary(tuple(caller.calls), caller.dropped, caller.paired,
+                                 tuple(cam.delivered for cam in caller.cameras), off, sigma,
+                                 tuple(caller.warnings))))
+    except CourtsideError as exc:
+        out.put(("error", str(exc)))
+    except Exception as exc:  # a bug: report it rather than hang the session
+        out.put(("error", f"internal error in the caller process: {exc!r}"))
+    finally:
+        pool.shutdown(wait=False)
+        if os.getppid() != parent:      # nobody reads: do not wait to flush at exit
+            out.cancel_join_thread()
+
+
+class LiveSession:
+    """Two cameras called live (see the module).
+
+    Parameters
+    ----------
+    rig : Rig
+        Registered to the court; its first two cameras are the left and the right.
+    left, right : str or callable
+        Each camera's SOURCE (:class:`~.sources.LiveSource`).
+    fps : float
+    offset : float or None
+        As ``courtside track --offset``; None estimates it from the ball.
+    pace : {"realtime", "asap"}
+    line_set : {"singles", "doubles"}
+    config : DetectorConfig, optional
+    """
+
+    def __init__(self, rig: Rig, left, right, fps: float, *, offset: float | None = None,
+                 pace: str = "realtime", line_set: str = "singles",
+                 config: DetectorConfig | None = None) -> None:
+        check_inputs(rig, fps, line_set)
+        check_offset(offset)
+        if pace not in PACES:
+            raise CourtsideError(f"--pace is 'realtime' or 'asap', got {pace!r}")
+        self.rig, self.fps, self.offset, self.pace = rig, float(fps), offset, pace
+        self.line_set, self.config = line_set, config
+        self.sources = (left, right)
+        self.infos: list[SourceInfo | None] = [None, None]
+        self._ctx = mp.get_context("spawn")
+        self._stop = self._ctx.Event()
+        self._procs: list[Any] = []
+        self._out = self._ctx.Queue()
+        self._dead: set[int] = set()
+        self.summary: Summary | None = None
+
+    def start(self, timeout: float = 30.0) -> list[SourceInfo]:
+        """Start the processes, check the sources against the rig, and start the clock.
+
+        Raises
+        ------
+        CourtsideError
+            A source that cannot be opened, of another size than the rig's camera, or
+            whose frame rate contradicts ``fps``.
+        """
+        ctx = self._ctx
+        status = ctx.Queue()
+        start_at = ctx.Value("d", 0.0)
+        to_caller = ctx.Queue(maxsize=8192)
+        self._queues = (status, start_at, to_caller)   # alive while the children unpickle
+        for c in (0, 1):
+            size = self.rig.cameras[c].camera.image_size
+            p = ctx.Process(target=detector_process, daemon=True,
+                            args=(self.sources[c], c, self.fps, self.pace, self.config, size,
+                                  to_caller, status, start_at, self._stop))
+            p.start()
+            self._procs.append(p)
+        try:
+            problems = []
+            deadline = time.monotonic() + timeout
+            while any(i is None for i in self.infos) and len(problems) < 2:
+                try:
+                    kind, c, payload = status.get(timeout=max(deadline - time.monotonic(),
+                                                              0.01))
+                except queue.Empty:
+                    raise CourtsideError("the sources did not open within "
+                                         f"{timeout:g} s") from None
+                side = ("left", "right")[c]
+                if kind == "error":
+                    problems.append(f"the {side} source: {payload}")
+                    self.infos[c] = None
+                    if len(problems) + sum(i is not None for i in self.infos) == 2:
+                        break
+                elif kind == "ready":
+                    self.infos[c] = payload
+                    problems += self._check_source(c, payload)
+            if problems:
+                raise CourtsideError("; ".join(problems))
+        except BaseException:
+            self.close()
+            raise
+        # not a daemon: it keeps a process of its own for the final analyses; it ends when
+        # both detectors have, or when this process is gone
+        caller = ctx.Process(target=caller_process, daemon=False,
+                             args=(self.rig, self.fps, self.offset, self.line_set,
+                                   to_caller, self._out, status))
+        caller.start()
+        self._procs.append(caller)
+        self._status = status
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                kind, c, payload = status.get(timeout=0.1)
+            except queue.Empty:
+                if not caller.is_alive() or time.monotonic() > deadline:
+                    self.close()
+                    raise CourtsideError("the caller process did not start") from None
+                continue
+            if kind == "ready" and c == -1:
+                break
+        start_at.value = time.monotonic() + START_DELAY_S
+        return [i for i in self.infos if i is not None]
+
+    def _check_source(self, c: int, info: SourceInfo) -> list[str]:
+        side = ("left", "right")[c]
+        pc = self.rig.cameras[c]
+        out = []
+        if tuple(info.size) != tuple(pc.camera.image_size):
+            w, h = pc.camera.image_size
+            out.append(f"the {side} source ({info.name}) is {info.size[0]}x{info.size[1]}, "
+                       f"but the rig's camera {pc.name!r} is {w}x{h}; use this camera's rig "
+                       "or set the camera to its calibrated resolution")
+        if info.fps and abs(info.fps - self.fps) > FPS_TOLERANCE * self.fps:
+            out.append(f"the {side} source ({info.name}) runs at {info.fps:g} fps, not at "
+                       f"--fps {self.fps:g}; give the cameras' real frame rate")
+        return out
+
+    def events(self, timeout: float = 0.1) -> Iterator[tuple[str, Any]]:
+        """What the session reports, until it is done: ``("call", LiveCall)``,
+        ``("health", Health)``, ``("warning", text)``, finally ``("done", Summary)``.
+        Yields ``("idle", None)`` when nothing came within ``timeout``.
+
+        Raises
+        ------
+        CourtsideError
+            The caller failed.
+        """
+        while True:
+            for kind, cam, payload in self._status_messages():
+                if kind in ("warning", "error"):
+                    yield "warning", f"the {('left', 'right')[cam]} camera: {payload}"
+            try:
+                kind, payload = self._out.get(timeout=timeout)
+            except queue.Empty:
+                if not self._procs[-1].is_alive():
+                    raise CourtsideError("the caller process died unexpectedly") from None
+                self._check_detectors()
+                yield "idle", None
+                continue
+            if kind == "error":
+                raise CourtsideError(payload)
+            if kind == "done":
+                self.summary = payload
+                yield kind, payload
+                return
+            yield kind, payload
+
+    def _check_detectors(self) -> None:
+        """A detector process that died (a crash, the OOM killer) sent no end: say it on its
+        behalf, so that the caller goes on with the other camera."""
+        for c in (0, 1):
+            p = self._procs[c]
+            if c not in self._dead and not p.is_alive() and p.exitcode not in (0, None):
+                self._dead.add(c)
+                self._queues[2].put((c, "end", f"its detector process stopped (exit code "
+                                               f"{p.exitcode})"))
+
+    def _status_messages(self) -> list[tuple[str, int, Any]]:
+        out = []
+        with contextlib.suppress(queue.Empty):
+            while True:
+                out.append(self._status.get_nowait())
+        return out
+
+    def stop(self) -> None:
+        """Ask every process to finish: the sources stop, the last calls are made."""
+        self._stop.set()
+
+    def close(self) -> None:
+        """Stop and end every process."""
+        self._stop.set()
+        for p in self._procs:
+            p.join(timeout=10.0)
+            if p.is_alive():
+                p.terminate()
+                p.join(timeout=2.0)
+        self._procs = []
+
+    def __enter__(self) -> LiveSession:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

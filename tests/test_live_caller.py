@@ -1,0 +1,228 @@
+"""The live caller on candidates as the cameras deliver them: provisional calls within a
+tenth of a second of the bounce, final calls identical to ``courtside track``'s, the offset
+found from the ball, drops counted, a stopped camera making no calls.
+
+The candidates are the truth simulator's ball (:mod:`courtside.core.synth.ball_truth`)
+projected by the synth's own lens with pixel noise, no rendering: two rallies with the empty
+court between them, delivered in batches with a clock that the test advances.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from courtside.core.errors import CourtsideError, InputFileError
+from courtside.core.geometry.rig import Rig
+from courtside.core.live.caller import PROVISIONAL_FRAMES, LiveCall, LiveCaller
+from courtside.core.live.calls_file import CallsFile
+from courtside.core.live.quick_bounce import quick_bounce
+from courtside.core.synth.ball_truth import simulate_true_shot
+from courtside.core.synth.lens import project_points
+from courtside.core.synth.rally import courtside_rig
+from courtside.core.tracking.detection import Candidate
+from courtside.core.tracking.pipeline import track_candidates
+
+FPS = 340.0
+RIG = courtside_rig()
+GAP = 250         # frames of the empty court before, between and after the rallies
+
+
+def _shot(v0, w0=(0.0, -150.0, 0.0), p0=(10.0, 1.0, 1.1)):
+    probe = simulate_true_shot(p0, v0, w0, 2.0, n_bounces_max=1)
+    return simulate_true_shot(p0, v0, w0, probe.bounces[0].t_end + 0.25, n_bounces_max=1)
+
+
+SHOTS = (_shot((-28.0, -0.6, 2.0)), _shot((-24.0, 0.9, 3.0), p0=(9.0, -2.0, 1.2)))
+
+
+def _match(offset: float = 0.0, noise_px: float = 0.15, seed: int = 0):
+    """Each camera's candidates per slot over the match, and each rally's first slot: the
+    right camera's slot j shows the instant of the left camera's slot j - offset."""
+    rng = np.random.default_rng(seed)
+    cams: list[dict[int, list[Candidate]]] = [{}, {}]
+    starts = []
+    slot0 = GAP
+    for shot in SHOTS:
+        starts.append(slot0)
+        n = int(np.floor(shot.t_end * FPS))
+        for c, (pc, off) in enumerate(((RIG.cameras[0], 0.0), (RIG.cameras[1], offset))):
+            j = np.arange(-5, n + 5)
+            t = (j - off) / FPS
+            keep = (t >= 0) & (t <= shot.t_end)
+            uv, _ = project_points(pc.camera, pc.R_cam_world, pc.t_cam_world,
+                                   shot.positions(t[keep]))
+            uv = uv + rng.normal(0, noise_px, uv.shape)
+            for jj, u in zip(j[keep], uv, strict=True):
+                s = int(jj) + slot0
+                cams[c][s] = [Candidate(float(u[0]), float(u[1]), 4.0, 0.9, 50, 1.0, 0.0, s)]
+        slot0 += n + GAP
+    return cams, starts, slot0
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def _play(caller: LiveCaller, cams, end: int, *, batch: int = 4, stop_right_at=None,
+          drop_left=()) -> list[LiveCall]:
+    """Deliver every slot in batches, each frame arriving at slot / fps, the caller
+    stepped after each batch with the clock 2 ms past the last arrival."""
+    clock = caller.clock
+    out: list[LiveCall] = []
+    for s0 in range(0, end, batch):
+        slots = range(s0, min(s0 + batch, end))
+        for c in (0, 1):
+            if c == 1 and stop_right_at is not None and s0 >= stop_right_at:
+                if not caller.cameras[1].stopped:
+                    caller.camera_stopped(1)
+                continue
+            got = [(s, s / FPS, cams[c].get(s, [])) for s in slots
+                   if not (c == 0 and s in drop_left)]
+            dropped = [s for s in slots if c == 0 and s in drop_left]
+            if dropped:
+                caller.add_dropped(0, dropped)
+            caller.add_frames(c, got)
+        clock.now = (slots[-1]) / FPS + 0.002
+        out += caller.step()
+    clock.now += 1.0
+    return out + caller.finish()
+
+
+def _track_calls(cams, offset):
+    left = sorted(cams[0].items())
+    right = sorted(cams[1].items())
+    return track_candidates(RIG, left, right, FPS, offset=offset).bounces
+
+
+@pytest.fixture(scope="module")
+def genlocked():
+    cams, starts, end = _match()
+    caller = LiveCaller(RIG, FPS, offset=0.0, clock=Clock())
+    calls = _play(caller, cams, end)
+    return cams, starts, end, caller, calls
+
+
+def test_each_bounce_gets_a_prompt_provisional_call_and_a_final_one(genlocked):
+    _, starts, end, caller, calls = genlocked
+    prov = [c for c in calls if c.kind == "provisional"]
+    final = [c for c in calls if c.kind == "final"]
+    assert len(prov) == len(final) == len(SHOTS)
+    for shot, start, p, f in zip(SHOTS, starts, prov, final, strict=True):
+        t_true = start / FPS + shot.bounces[0].t
+        assert abs(p.t - t_true) < 3e-3 and abs(f.t - t_true) < 1e-3
+        assert np.linalg.norm(p.xy - shot.bounces[0].xy) < 0.01
+        assert np.linalg.norm(f.xy - shot.bounces[0].xy) < 0.005
+        # the provisional call waits for the outgoing flight's first frames, not longer
+        assert PROVISIONAL_FRAMES / FPS <= p.latency_s <= (PROVISIONAL_FRAMES + 16) / FPS
+        assert f.corrects == p.frame and f.latency_s > p.latency_s
+        assert p.call.call == f.call.call and p.call.line == f.call.line
+        assert abs(p.call.margin_m - f.call.margin_m) < 0.005
+    assert caller.dropped == (0, 0) and caller.paired == end
+
+
+def test_final_calls_are_those_of_courtside_track(genlocked):
+    cams, *_, calls = genlocked
+    final = [c for c in calls if c.kind == "final"]
+    tracked = _track_calls(cams, 0.0)
+    assert len(tracked) == len(final)
+    # track fits the two rallies in one analysis (apart, at a break), live each on its own
+    for f, b in zip(final, tracked, strict=True):
+        assert (f.call.call, f.call.line) == (b.call.call, b.call.line)
+        assert f.call.margin_m == pytest.approx(b.call.margin_m, abs=1e-5)
+        assert f.t == pytest.approx(b.t, abs=1e-6)
+
+
+def test_an_unchanged_final_call_is_not_written_and_a_changed_one_corrects(genlocked):
+    *_, calls = genlocked
+    for c in calls:
+        doc = c.to_json()
+        assert set(doc) >= {"t", "frame", "xy", "call", "line", "margin_m", "sigma_m",
+                            "confidence", "latency_s"}
+        assert doc["call"] in ("IN", "OUT") and len(doc["sigma_m"]) == 2
+        if c.kind == "final":
+            assert doc["corrects"] == c.corrects
+            assert c.written == c.changed
+        else:
+            assert c.written and "corrects" not in doc
+
+
+def test_the_offset_is_found_from_the_ball_and_its_fraction_refined():
+    cams, _, end = _match(offset=2.4, seed=1)
+    caller = LiveCaller(RIG, FPS, offset=None, clock=Clock())
+    calls = _play(caller, cams, end)
+    assert caller.shift == 2
+    assert caller.fraction == pytest.approx(0.4, abs=0.03)
+    final = [c for c in calls if c.kind == "final"]
+    tracked = _track_calls(cams, None)
+    assert [(c.call.call, c.call.line) for c in final] == \
+        [(b.call.call, b.call.line) for b in tracked]
+    for f, b in zip(final, tracked, strict=True):
+        assert abs(f.call.margin_m - b.call.margin_m) < 5e-4
+
+
+def test_a_camera_that_stops_makes_no_more_calls():
+    cams, starts, end = _match(seed=2)
+    caller = LiveCaller(RIG, FPS, offset=0.0, clock=Clock())
+    calls = _play(caller, cams, end, stop_right_at=starts[1] - 10)
+    assert {c.frame for c in calls if c.call is not None} == \
+        {c.frame for c in calls if c.call is not None and c.frame < starts[1]}
+    assert len([c for c in calls if c.kind == "final"]) == 1
+
+
+def test_dropped_frames_are_counted_and_named_in_the_calls_near_them():
+    cams, starts, end = _match(seed=3)
+    bounce = starts[0] + int(SHOTS[0].bounces[0].t * FPS)
+    drop = {bounce - 10, bounce - 9, bounce - 30}
+    caller = LiveCaller(RIG, FPS, offset=0.0, clock=Clock())
+    calls = _play(caller, cams, end, drop_left=drop)
+    assert caller.dropped == (3, 0)
+    first = [c for c in calls if c.call is not None and c.frame < starts[1]]
+    assert first and all(c.dropped_frames == 3 for c in first)
+    assert first[0].to_json()["dropped_frames"] == 3
+
+
+def test_quick_bounce_needs_both_sides_of_the_bounce():
+    cams, starts, _ = _match(seed=4)
+    slots = np.array(sorted(s for s in cams[0] if s < starts[1]), float)
+    b = int(starts[0] + SHOTS[0].bounces[0].t * FPS)
+    keep = slots <= b + 4
+    uv = np.array([[[cams[0][s][0].u, cams[0][s][0].v], [cams[1][s][0].u, cams[1][s][0].v]]
+                   for s in slots[keep]])
+    assert quick_bounce(RIG, slots[keep], np.zeros((keep.sum(), 3)), uv, b, FPS) is None
+
+
+def test_a_rig_not_registered_to_the_court_is_refused():
+    rig = Rig(RIG.cameras, "left")
+    with pytest.raises(CourtsideError, match="register-court"):
+        LiveCaller(rig, FPS)
+
+
+def test_the_calls_file_holds_whole_lines(tmp_path):
+    path = tmp_path / "calls.jsonl"
+    with CallsFile(path) as f:
+        f.write({"t": 1.0, "frame": 340, "call": "IN"})
+        f.write({"t": 2.0, "frame": 680, "call": "OUT", "corrects": 340})
+    lines = path.read_text().splitlines()
+    assert [json.loads(s)["frame"] for s in lines] == [340, 680]
+    with pytest.raises(InputFileError, match="cannot be written"):
+        CallsFile(tmp_path / "missing" / "calls.jsonl")
+
+
+def test_a_break_in_play_is_neither_a_flight_nor_a_hidden_bounce():
+    from courtside.core.tracking.segments import BREAK_S, find_events
+
+    fps = 340.0
+    t1 = np.arange(60) / fps                       # going down at the end of one rally,
+    t2 = t1[-1] + BREAK_S + 0.5 + np.arange(60) / fps   # up at the start of the next
+    z1 = 0.2 - 0.8 * t1
+    z2 = 0.1 + 3.0 * (t2 - t2[0])
+    t = np.concatenate([t1, t2])
+    xyz = np.column_stack([np.zeros_like(t), np.zeros_like(t), np.concatenate([z1, z2])])
+    assert [(e.kind, e.index) for e in find_events(t, xyz)] == [("break", 60)]
