@@ -18,7 +18,7 @@ from courtside.core.errors import CourtsideError, InputFileError
 from courtside.core.geometry.rig import Rig
 from courtside.core.live.caller import PROVISIONAL_FRAMES, LiveCall, LiveCaller
 from courtside.core.live.calls_file import CallsFile
-from courtside.core.live.quick_bounce import quick_bounce
+from courtside.core.live.quick_bounce import QuickBounce, quick_bounce
 from courtside.core.synth.ball_truth import simulate_true_shot
 from courtside.core.synth.lens import project_points
 from courtside.core.synth.rally import courtside_rig
@@ -71,7 +71,7 @@ class Clock:
 
 
 def _play(caller: LiveCaller, cams, end: int, *, batch: int = 4, stop_right_at=None,
-          drop_left=()) -> list[LiveCall]:
+          drop_left=(), finish: bool = True) -> list[LiveCall]:
     """Deliver every slot in batches, each frame arriving at slot / fps, the caller
     stepped after each batch with the clock 2 ms past the last arrival."""
     clock = caller.clock
@@ -92,7 +92,7 @@ def _play(caller: LiveCaller, cams, end: int, *, batch: int = 4, stop_right_at=N
         clock.now = (slots[-1]) / FPS + 0.002
         out += caller.step()
     clock.now += 1.0
-    return out + caller.finish()
+    return out + caller.finish() if finish else out
 
 
 def _track_calls(cams, offset):
@@ -170,10 +170,55 @@ def test_the_offset_is_found_from_the_ball_and_its_fraction_refined():
 def test_a_camera_that_stops_makes_no_more_calls():
     cams, starts, end = _match(seed=2)
     caller = LiveCaller(RIG, FPS, offset=0.0, clock=Clock())
-    calls = _play(caller, cams, end, stop_right_at=starts[1] - 10)
-    assert {c.frame for c in calls if c.call is not None} == \
-        {c.frame for c in calls if c.call is not None and c.frame < starts[1]}
-    assert len([c for c in calls if c.kind == "final"]) == 1
+    stop = starts[1] - 10
+    calls = _play(caller, cams, end, stop_right_at=stop, finish=False)
+    # the left camera is still paired (with empty right sides), nothing waits, no call
+    assert caller.paired >= end - 8 and len(caller.cameras[0].frames) <= 8
+    assert calls and all(c.frame < stop for c in calls)
+    assert not [c for c in caller.finish() if c.frame >= stop]
+
+
+def test_a_provisional_call_the_final_one_changes_is_corrected(monkeypatch):
+    import courtside.core.live.caller as caller_module
+
+    real = caller_module.quick_bounce
+
+    def biased(*args, **kwargs):        # a provisional fit 5 mm off
+        qb = real(*args, **kwargs)
+        if qb is None:
+            return None
+        lc = caller_module.LineCall(qb.call.call, qb.call.line, qb.call.margin_m + 0.005,
+                                    qb.call.sigma_m, qb.call.confidence,
+                                    qb.call.contact_radius_m)
+        return QuickBounce(qb.t, qb.xy, qb.xy_end, qb.cov, qb.normal_speed_mps, lc)
+
+    monkeypatch.setattr(caller_module, "quick_bounce", biased)
+    cams, _, end = _match(seed=5)
+    calls = _play(LiveCaller(RIG, FPS, offset=0.0, clock=Clock()), cams, end)
+    final = [c for c in calls if c.kind == "final"]
+    assert final and all(c.changed and c.written and c.corrects is not None for c in final)
+    assert all(c.to_json()["corrects"] == c.corrects for c in final)
+
+
+def test_a_provisional_call_the_final_analysis_does_not_confirm_is_withdrawn(monkeypatch):
+    import courtside.core.live.caller as caller_module
+
+    monkeypatch.setattr(caller_module, "analyse_rally", lambda *a: ([], None, [], None))
+    cams, _, end = _match(seed=6)
+    calls = _play(LiveCaller(RIG, FPS, offset=0.0, clock=Clock()), cams, end)
+    prov = [c for c in calls if c.kind == "provisional"]
+    gone = [c for c in calls if c.kind == "withdrawn"]
+    assert prov and [c.corrects for c in gone] == [c.frame for c in prov]
+    doc = gone[0].to_json()
+    assert doc["withdrawn"] is True and "call" not in doc and doc["final"] is True
+
+
+def test_a_value_that_is_not_finite_is_written_as_null():
+    c = LiveCall(10, 0.03, np.array([1.0, 2.0]), np.array([np.nan, 0.001]), None,
+                 "withdrawn", float("nan"), 10)
+    doc = c.to_json()
+    assert doc["latency_s"] is None
+    json.dumps(doc, allow_nan=False)
 
 
 def test_dropped_frames_are_counted_and_named_in_the_calls_near_them():
@@ -189,13 +234,18 @@ def test_dropped_frames_are_counted_and_named_in_the_calls_near_them():
 
 
 def test_quick_bounce_needs_both_sides_of_the_bounce():
+    from courtside.core.geometry.triangulate import triangulate
+
     cams, starts, _ = _match(seed=4)
     slots = np.array(sorted(s for s in cams[0] if s < starts[1]), float)
     b = int(starts[0] + SHOTS[0].bounces[0].t * FPS)
-    keep = slots <= b + 4
     uv = np.array([[[cams[0][s][0].u, cams[0][s][0].v], [cams[1][s][0].u, cams[1][s][0].v]]
-                   for s in slots[keep]])
-    assert quick_bounce(RIG, slots[keep], np.zeros((keep.sum(), 3)), uv, b, FPS) is None
+                   for s in slots])
+    xyz = triangulate(uv[:, 0], uv[:, 1], RIG).points
+    whole = quick_bounce(RIG, slots, xyz, uv, b, FPS)
+    assert whole is not None and np.linalg.norm(whole.xy - SHOTS[0].bounces[0].xy) < 0.01
+    keep = slots <= b + 4                  # the outgoing flight not seen yet
+    assert quick_bounce(RIG, slots[keep], xyz[keep], uv[keep], b, FPS) is None
 
 
 def test_a_rig_not_registered_to_the_court_is_refused():
@@ -226,3 +276,38 @@ def test_a_break_in_play_is_neither_a_flight_nor_a_hidden_bounce():
     t = np.concatenate([t1, t2])
     xyz = np.column_stack([np.zeros_like(t), np.zeros_like(t), np.concatenate([z1, z2])])
     assert [(e.kind, e.index) for e in find_events(t, xyz)] == [("break", 60)]
+
+
+def _memory_source(n: int, fps: float):
+    from courtside.core.live.sources import LiveSource, SourceInfo
+
+    frames = [np.full((16, 16, 3), k % 256, np.uint8) for k in range(n)]
+    return LiveSource(lambda: (SourceInfo("memory", "memory", (16, 16), fps, n),
+                               iter(enumerate(frames))))
+
+
+def test_a_slow_detector_drops_the_oldest_frames_and_never_queues_without_bound():
+    import time
+
+    from courtside.core.live.sources import PacedFeed
+
+    feed = PacedFeed(_memory_source(300, 1000.0), 1000.0, pace="realtime", max_lag_s=0.02)
+    taken, most = [], 0
+    while not feed.ended:
+        got = feed.take(1)
+        taken += [s for s, _, _ in got]
+        most = max(most, len(feed._queue))
+        time.sleep(0.003)                  # a third of the frame rate
+    dropped = feed.take_dropped()
+    assert dropped and most <= feed.capacity
+    assert sorted(taken + dropped) == list(range(300))
+
+
+def test_asap_waits_for_the_detector_and_drops_nothing():
+    from courtside.core.live.sources import PacedFeed
+
+    feed = PacedFeed(_memory_source(120, 1000.0), 1000.0, pace="asap", max_lag_s=0.005)
+    taken = []
+    while not feed.ended:
+        taken += [s for s, _, _ in feed.take(2)]
+    assert taken == list(range(120)) and not feed.take_dropped()

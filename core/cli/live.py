@@ -8,6 +8,7 @@ import time
 from collections.abc import Callable
 from typing import Any, TextIO
 
+from ..errors import InputFileError
 from ..io.rig_file import load_rig
 from ..live.caller import LiveCall
 from ..live.calls_file import CallsFile
@@ -67,7 +68,12 @@ def run_session(session: LiveSession, *, calls: CallsFile | None, out: TextIO,
                 on_event(kind, payload)
             if kind == "call":
                 if calls is not None and payload.written:
-                    calls.write(payload.to_json())
+                    try:
+                        calls.write(payload.to_json())
+                    except InputFileError as exc:   # a full disk: the calls go on
+                        err.write(f"courtside: warning: {exc}; the calls are still "
+                                  "printed, not written\n")
+                        calls = None
                 if tty:
                     err.write("\r" + " " * 100 + "\r")
                 out.write(describe_call(payload) + "\n")

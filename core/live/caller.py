@@ -48,8 +48,9 @@ from ..tracking.pixel_analysis import SingleView
 from ..tracking.segments import BREAK_S, MIN_SEGMENT_POINTS, find_events
 from .quick_bounce import SIDE_S, quick_bounce
 
-PROVISIONAL_FRAMES = 20
-"""Frames of the outgoing flight the provisional call waits for (59 ms at 340 fps)."""
+PROVISIONAL_FRAMES = 16
+"""Frames of the outgoing flight the provisional call waits for (47 ms at 340 fps; with
+16 frames the quick fit's margin is within a millimetre or two of the final one)."""
 PAIR_BATCH = 8
 """Frame pairs associated together (each association has a fixed cost of a few ms, so
 pairs wait until this many are ready) ..."""
@@ -67,6 +68,9 @@ CHANGED_MARGIN_M = 0.001
 OFFSET_MIN_FRAMES = 60
 """Frames with a moving candidate, in each camera, before the whole-frame offset is
 estimated."""
+OFFSET_RETRY_FRAMES = 32
+"""An offset search that was ambiguous is tried again once this many more frames with a
+candidate have come."""
 OFFSET_BUFFER_S = 4.0
 """Candidates kept, per camera, while the offset is not yet found (older ones are
 dropped, so memory stays bounded when no ball is seen)."""
@@ -122,23 +126,28 @@ class LiveCall:
         return self.kind != "final" or self.corrects is None or self.changed
 
     def to_json(self) -> dict[str, Any]:
-        """The CALLS.jsonl object (docs/design.md)."""
-        out: dict[str, Any] = {"t": round(self.t, 6), "frame": int(self.frame),
-                               "xy": [round(float(v), 5) for v in self.xy]}
+        """The CALLS.jsonl object (docs/design.md); a value that is not finite is null."""
+        out: dict[str, Any] = {"t": _num(self.t, 6), "frame": int(self.frame),
+                               "xy": [_num(v, 5) for v in self.xy]}
         if self.call is not None:
             out.update({"call": self.call.call, "line": self.call.line,
-                        "margin_m": round(self.call.margin_m, 5),
-                        "sigma_m": [round(float(v), 5) for v in self.sigma_m],
-                        "confidence": round(self.call.confidence, 4)})
+                        "margin_m": _num(self.call.margin_m, 5),
+                        "sigma_m": [_num(v, 5) for v in self.sigma_m],
+                        "confidence": _num(self.call.confidence, 4)})
         else:
             out["withdrawn"] = True
-        out["latency_s"] = round(self.latency_s, 4)
+        out["latency_s"] = _num(self.latency_s, 4)
         out["final"] = self.kind != "provisional"
         if self.corrects is not None:
             out["corrects"] = int(self.corrects)
         if self.dropped_frames:
             out["dropped_frames"] = int(self.dropped_frames)
         return out
+
+
+def _num(value: float, digits: int) -> float | None:
+    v = float(value)
+    return round(v, digits) if np.isfinite(v) else None
 
 
 @dataclass
@@ -234,6 +243,7 @@ class LiveCaller:
         self._jobs: list[_FinalJob] = []
         self._next_slot: int | None = None
         self._estimates: list[tuple[float, float]] = []   # (fraction, sigma) per analysis
+        self._offset_tried = -OFFSET_RETRY_FRAMES
         self._finishing = False
 
     # -- what the cameras deliver -------------------------------------------------------
@@ -252,13 +262,16 @@ class LiveCaller:
             cam.delivered += 1
 
     def add_dropped(self, camera: int, slots: Sequence[int]) -> None:
-        """Slots ``camera`` dropped because the machine could not keep up."""
+        """Slots ``camera`` dropped because the machine could not keep up, sent after the
+        frames delivered before them: those older than its last frame were counted as gaps
+        of its slots already."""
         cam = self.cameras[camera]
-        if len(slots):
-            top = int(max(slots))
-            cam.covered = max(cam.covered, top)
-            cam.last_slot = max(cam.last_slot if cam.last_slot is not None else -1, top)
-        self._count_dropped(camera, slots)
+        last = cam.last_slot if cam.last_slot is not None else -1
+        new = sorted(int(s) for s in slots if int(s) > last)
+        if new:
+            cam.covered = max(cam.covered, new[-1])
+            cam.last_slot = new[-1]
+        self._count_dropped(camera, new)
 
     def _count_dropped(self, camera: int, slots: Sequence[int]) -> None:
         self.cameras[camera].dropped += len(slots)
@@ -324,6 +337,9 @@ class LiveCaller:
         if min(seen) < OFFSET_MIN_FRAMES and not (final and min(seen) > 0):
             self._trim_offset_buffer()
             return False
+        if not final and min(seen) < self._offset_tried + OFFSET_RETRY_FRAMES:
+            return False            # tried on nearly these frames already
+        self._offset_tried = min(seen)
         whole = estimate_whole_offset(self.rig, {s: c for s, (_, c) in left.items()},
                                       {s: c for s, (_, c) in right.items()})
         if whole.ambiguous and not final:
@@ -519,7 +535,10 @@ class LiveCaller:
             if job.future is not None:
                 if not wait and not job.future.done():
                     break
-                job.result = job.future.result()
+                try:
+                    job.result = job.future.result()
+                except Exception as exc:  # the analyses' process failed: say so, go on
+                    job.result = ([], None, [], f"a rally could not be analysed: {exc}")
             self._jobs.pop(0)
             out += self._apply(job)
         return out

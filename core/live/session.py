@@ -45,6 +45,9 @@ CALLER_NICE = 0
 FINAL_NICE = 14
 """How much lower again the final analyses' process runs (the lowest priority there is): a
 final call may wait for idle time, a provisional one and the detectors should not."""
+MAX_PAUSE_S = 15.0
+"""The final analyses are paused while the ball is in play, but not for longer than this
+(a warm-up, a ball bounced by the server: play that is not a rally would hold them up)."""
 START_DELAY_S = 0.3
 """Between the last process being ready and slot 0 being due."""
 
@@ -122,18 +125,21 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
     feed = PacedFeed(source, fps, pace=pace, start_at=start_at.value)
     colour = None
     try:
-        while not stop.is_set():
-            got = feed.take(BATCH)
-            dropped = feed.take_dropped()
-            if dropped:
-                to_caller.put((camera, "dropped", dropped))
+        while True:
+            stopping = stop.is_set()
+            if stopping:
+                feed.stop()     # no more reading; what is waiting is still detected
+            got = feed.take(BATCH, timeout=0.0 if stopping else 0.05)
+            dropped = feed.take_dropped()       # after the frames they came after
             if got:
                 to_caller.put((camera, "frames",
                                [(s, a, det.detect(img, s)) for s, a, img in got]))
                 if det.full_colour != colour:
                     colour = det.full_colour
                     to_caller.put((camera, "colour", colour))
-            elif feed.ended:
+            if dropped:
+                to_caller.put((camera, "dropped", dropped))
+            if not got and (feed.ended or stopping):
                 break
         if feed.error:
             status.put(("warning", camera, feed.error))
@@ -225,7 +231,15 @@ class FinalWorker(Executor):
     def _read(self) -> None:
         while True:
             try:
-                key, result, error = self._results.get()
+                key, result, error = self._results.get(timeout=1.0)
+            except queue.Empty:
+                if self._proc.is_alive():
+                    continue
+                with self._lock:          # it died (the OOM killer): fail what it had
+                    for fut in self._futures.values():
+                        fut.set_exception(RuntimeError("the final analyses' process died"))
+                    self._futures.clear()
+                return
             except (EOFError, OSError):
                 return
             with self._lock:
@@ -247,6 +261,15 @@ class FinalWorker(Executor):
         if self._paused and self._proc.is_alive():
             os.kill(self._proc.pid, signal.SIGCONT)
         self._paused = False
+
+    @property
+    def paused(self) -> bool:
+        return self._paused
+
+    def kill(self) -> None:
+        """End the process now (no lock taken: safe in a signal handler)."""
+        if self._proc.is_alive():
+            self._proc.kill()
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         self.resume()
@@ -272,7 +295,8 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
     pool = FinalWorker()
 
     def on_term(signum, frame) -> None:     # never leave the analyses' process stopped
-        pool.shutdown(wait=False)
+        pool.resume()
+        pool.kill()
         raise SystemExit(1)
 
     signal.signal(signal.SIGTERM, on_term)
@@ -285,6 +309,7 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
         last_health = time.monotonic()
         last_latency: float | None = None
         lag = [0.0, 0.0]
+        in_play_since = time.monotonic()
         said: set[str] = set()
         while not all(ended):
             got = False
@@ -310,10 +335,12 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                         out.put(("warning", f"the {('left', 'right')[c]} camera: {payload}; "
                                  "no calls are made without both cameras"))
             calls = caller.step()
-            if caller.in_play:
+            if caller.in_play and time.monotonic() - in_play_since < MAX_PAUSE_S:
                 pool.pause()
             else:
                 pool.resume()
+            if not caller.in_play:
+                in_play_since = time.monotonic()
             for call in calls:
                 out.put(("call", call))
                 last_latency = call.latency_s
@@ -411,8 +438,9 @@ class LiveSession:
             self._procs.append(p)
         try:
             problems = []
+            answered: set[int] = set()
             deadline = time.monotonic() + timeout
-            while any(i is None for i in self.infos) and len(problems) < 2:
+            while len(answered) < 2:
                 try:
                     kind, c, payload = status.get(timeout=max(deadline - time.monotonic(),
                                                               0.01))
@@ -420,11 +448,9 @@ class LiveSession:
                     raise CourtsideError("the sources did not open within "
                                          f"{timeout:g} s") from None
                 side = ("left", "right")[c]
+                answered.add(c)
                 if kind == "error":
                     problems.append(f"the {side} source: {payload}")
-                    self.infos[c] = None
-                    if len(problems) + sum(i is not None for i in self.infos) == 2:
-                        break
                 elif kind == "ready":
                     self.infos[c] = payload
                     problems += self._check_source(c, payload)
@@ -528,6 +554,8 @@ class LiveSession:
             if p.is_alive():
                 p.terminate()
                 p.join(timeout=2.0)
+            if p.is_alive():
+                p.kill()
         self._procs = []
 
     def __enter__(self) -> LiveSession:

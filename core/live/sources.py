@@ -8,8 +8,11 @@ match) or as fast as it is read with ``pace="asap"``.
 
 :class:`PacedFeed` runs the reading on a thread: frames wait in a queue of at most
 ``max_lag_s`` of footage for the detector, and when the detector falls further behind, the
-oldest waiting frame is dropped (and counted), never queued without bound. With
-``pace="asap"`` the reader waits for the detector instead and nothing is dropped.
+oldest waiting frame is dropped (and counted), never queued without bound. A file or folder
+that cannot be read as fast as its frames are due (decoding a video can be the slower part)
+runs behind the clock: the frames' arrival is when they were read, and nothing is dropped
+for the lateness alone. With ``pace="asap"`` the reader waits for the detector instead and
+nothing is dropped.
 """
 
 from __future__ import annotations
@@ -159,6 +162,7 @@ class PacedFeed:
             raise CourtsideError(f"--pace is 'realtime' or 'asap', got {pace!r}")
         self.source, self.fps, self.pace = source, float(fps), pace
         self.start_at = time.monotonic() if start_at is None else float(start_at)
+        self.max_lag_s = float(max_lag_s)
         self.capacity = max(round(max_lag_s * fps), 2)
         self._queue: deque[tuple[int, float, np.ndarray]] = deque()
         self._cond = threading.Condition()
