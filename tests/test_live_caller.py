@@ -16,7 +16,7 @@ import pytest
 
 from courtside.core.errors import CourtsideError, InputFileError
 from courtside.core.geometry.rig import Rig
-from courtside.core.live.caller import PROVISIONAL_FRAMES, LiveCall, LiveCaller
+from courtside.core.live.caller import PROVISIONAL_FRAMES, STALL_S, LiveCall, LiveCaller
 from courtside.core.live.calls_file import CallsFile
 from courtside.core.live.quick_bounce import QuickBounce, quick_bounce
 from courtside.core.synth.ball_truth import simulate_true_shot
@@ -311,3 +311,20 @@ def test_asap_waits_for_the_detector_and_drops_nothing():
     while not feed.ended:
         taken += [s for s, _, _ in feed.take(2)]
     assert taken == list(range(120)) and not feed.take_dropped()
+
+
+def test_a_camera_that_stalls_is_taken_as_stopped_with_a_warning():
+    cams, starts, end = _match(seed=7)
+    caller = LiveCaller(RIG, FPS, offset=0.0, clock=Clock())
+    stall = starts[1] - 10
+    end += int(STALL_S * FPS) + 100        # the empty court goes on
+    for s0 in range(0, end, 4):            # the right camera delivers nothing after `stall`
+        slots = range(s0, min(s0 + 4, end))
+        caller.add_frames(0, [(s, s / FPS, cams[0].get(s, [])) for s in slots])
+        if s0 < stall:
+            caller.add_frames(1, [(s, s / FPS, cams[1].get(s, [])) for s in slots])
+        caller.clock.now = slots[-1] / FPS + 0.002
+        caller.step()
+    assert caller.cameras[1].stopped and any("delivered no frame" in w
+                                             for w in caller.warnings)
+    assert caller.paired >= end - 8 and len(caller.cameras[0].frames) <= 8

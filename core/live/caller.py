@@ -51,6 +51,10 @@ from .quick_bounce import SIDE_S, quick_bounce
 PROVISIONAL_FRAMES = 16
 """Frames of the outgoing flight the provisional call waits for (47 ms at 340 fps; with
 16 frames the quick fit's margin is within a millimetre or two of the final one)."""
+STALL_S = 2.0
+"""A camera that has delivered nothing for this long (wall time) while the other went on
+has stalled (a driver whose read blocks): it is taken as stopped, with a warning, so that
+the other camera's frames do not wait for it without bound."""
 PAIR_BATCH = 8
 """Frame pairs associated together (each association has a fixed cost of a few ms, so
 pairs wait until this many are ready) ..."""
@@ -188,6 +192,7 @@ class _Camera:
     dropped: int = 0
     delivered: int = 0
     last_slot: int | None = None
+    heard: float | None = None     # the caller's clock when it last delivered anything
 
 
 @dataclass
@@ -252,6 +257,7 @@ class LiveCaller:
         """Candidates of ``camera`` (0 left, 1 right): ``(slot, arrival time, candidates)``
         per frame, slots increasing. A slot skipped is a frame the camera dropped."""
         cam = self.cameras[camera]
+        cam.heard = self.clock()
         for slot, arrival, cands in frames:
             slot = int(slot)
             if cam.last_slot is not None and slot > cam.last_slot + 1:
@@ -266,6 +272,7 @@ class LiveCaller:
         frames delivered before them: those older than its last frame were counted as gaps
         of its slots already."""
         cam = self.cameras[camera]
+        cam.heard = self.clock()
         last = cam.last_slot if cam.last_slot is not None else -1
         new = sorted(int(s) for s in slots if int(s) > last)
         if new:
@@ -364,6 +371,7 @@ class LiveCaller:
         ``slot + shift``: ``(slot, arrival of the later, left, right candidates)``."""
         shift = int(self.shift or 0)
         left, right = self.cameras
+        self._check_stalled()
         lim_l = np.inf if left.stopped else left.covered
         lim_r = np.inf if right.stopped else right.covered - shift
         limit = min(lim_l, lim_r)
@@ -389,6 +397,20 @@ class LiveCaller:
         if out:
             self._next_slot = out[-1][0] + 1
         return out
+
+    def _check_stalled(self) -> None:
+        """Stop waiting for a camera that has delivered nothing for :data:`STALL_S` (of the
+        caller's clock) while the other went on delivering."""
+        for c in (0, 1):
+            cam, other = self.cameras[c], self.cameras[1 - c]
+            if cam.stopped or other.stopped or cam.heard is None or other.heard is None:
+                continue
+            if other.heard - cam.heard > STALL_S:
+                cam.stopped = True
+                side = ("left", "right")[c]
+                self.warnings.append(f"the {side} camera has delivered no frame for "
+                                     f"{STALL_S:g} s while the other went on; it is taken "
+                                     "as stopped, and no calls are made without it")
 
     def _associate(self, ready: list) -> list[LiveCall]:
         out: list[LiveCall] = []

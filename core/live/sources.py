@@ -113,20 +113,25 @@ class LiveSource:
         """A camera delivers frames at its own rate (it is never paced here)."""
         return self.info.kind == "camera"
 
-    def frames(self, fps: float) -> Iterator[tuple[int, np.ndarray]]:
+    def frames(self, fps: float, t0: float | None = None) -> Iterator[tuple[int, np.ndarray]]:
         """``(slot, BGR frame)``: a file's or folder's own slots, a camera's from the time
-        each frame arrived (``fps`` frames a second since the first)."""
+        each frame arrived, ``fps`` frames a second since ``t0`` (``time.monotonic()``; the
+        session gives both cameras the same one, so that their slots share a clock). A
+        camera's frames read before ``t0`` are left out."""
         if self._cap is None:
             yield from self._frames  # type: ignore[misc]
             return
-        t0 = time.monotonic()
-        last = 0
-        yield 0, self._first
+        t0 = time.monotonic() if t0 is None else float(t0)
+        last = -1
+        self._first = None          # read when it was opened: stale by now
         while True:
             ok, frame = self._cap.read()
             if not ok or frame is None:
                 return
-            slot = max(round((time.monotonic() - t0) * fps), last + 1)
+            slot = round((time.monotonic() - t0) * fps)
+            if slot < 0:
+                continue
+            slot = max(slot, last + 1)
             last = slot
             yield slot, frame
 
@@ -177,7 +182,7 @@ class PacedFeed:
     def _run(self) -> None:
         paced = self.pace == "realtime" and not self.source.paces_itself
         try:
-            for slot, frame in self.source.frames(self.fps):
+            for slot, frame in self.source.frames(self.fps, self.start_at):
                 if self._stop:
                     break
                 if paced:
