@@ -142,8 +142,7 @@ def final_calls(calls) -> dict[int, object]:
 def compare_with_track(finals: dict[int, object], track, loop_frames: int) -> dict:
     """Each final live call against track's call of the same bounce (by time, modulo the
     loop)."""
-    same, differ, missing, extra, margin_diff = 0, [], 0, 0, []
-    matched = set()
+    same, differ, extra, margin_diff = 0, [], 0, []
     for c in finals.values():
         if c.call is None:
             continue
@@ -153,7 +152,6 @@ def compare_with_track(finals: dict[int, object], track, loop_frames: int) -> di
             extra += 1
             continue
         b = near[0]
-        matched.add(id(b))
         if (b.call.call, b.call.line) == (c.call.call, c.call.line):
             same += 1
             margin_diff.append(abs(b.call.margin_m - c.call.margin_m))

@@ -39,7 +39,6 @@ def add_board_args(q: argparse.ArgumentParser) -> None:
                         "model that predicts held-out views best (default: auto)")
 
 
-
 def board_from_args(args):
     return BoardSpec.parse(args.board, args.square)
 

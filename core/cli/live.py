@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from typing import Any, TextIO
@@ -61,7 +62,8 @@ def run_session(session: LiveSession, *, calls: CallsFile | None, out: TextIO,
         interrupted.append(True)
         session.stop()
 
-    old = signal.signal(signal.SIGINT, on_sigint) if _main_thread() else None
+    main = threading.current_thread() is threading.main_thread()   # signals need it
+    old = signal.signal(signal.SIGINT, on_sigint) if main else None
     try:
         for kind, payload in session.events():
             if on_event is not None:
@@ -96,12 +98,6 @@ def run_session(session: LiveSession, *, calls: CallsFile | None, out: TextIO,
         if old is not None:
             signal.signal(signal.SIGINT, old)
     raise AssertionError("the session ended without a summary")  # pragma: no cover
-
-
-def _main_thread() -> bool:
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
 
 
 def cmd_live(args) -> int:

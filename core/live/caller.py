@@ -2,7 +2,7 @@
 bounce is determined.
 
 Each camera's candidates arrive in small batches, with each frame's slot and the wall time it
-arrived (:mod:`.feeds`). A frame slot is paired once both cameras have delivered it or
+arrived (:mod:`.session`). A frame slot is paired once both cameras have delivered it or
 reported it dropped (a camera that stopped delivers nothing more, so its side is empty and
 no call is made without it). The pairs are associated and triangulated as ``courtside track``
 does (:class:`~courtside.core.tracking.association.StereoAssociator`, frame by frame), into
@@ -191,17 +191,14 @@ class _Camera:
     stopped: bool = False
     dropped: int = 0
     delivered: int = 0
-    last_slot: int | None = None
     heard: float | None = None     # the caller's clock when it last delivered anything
 
 
 @dataclass
 class _FinalJob:
-    """A final analysis under way: the rally it is of, with a snapshot of its points."""
+    """A final analysis under way, of a rally that is over."""
 
     rally: _Rally
-    points: list[TrackPoint]
-    singles: list[SingleView]
     future: Future | None = None
     result: Any = None
 
@@ -260,10 +257,9 @@ class LiveCaller:
         cam.heard = self.clock()
         for slot, arrival, cands in frames:
             slot = int(slot)
-            if cam.last_slot is not None and slot > cam.last_slot + 1:
-                self._count_dropped(camera, range(cam.last_slot + 1, slot))
+            if cam.covered >= 0 and slot > cam.covered + 1:
+                self._count_dropped(camera, range(cam.covered + 1, slot))
             cam.frames[slot] = (float(arrival), list(cands))
-            cam.last_slot = slot if cam.last_slot is None else max(cam.last_slot, slot)
             cam.covered = max(cam.covered, slot)
             cam.delivered += 1
 
@@ -273,11 +269,9 @@ class LiveCaller:
         of its slots already."""
         cam = self.cameras[camera]
         cam.heard = self.clock()
-        last = cam.last_slot if cam.last_slot is not None else -1
-        new = sorted(int(s) for s in slots if int(s) > last)
+        new = sorted(int(s) for s in slots if int(s) > cam.covered)
         if new:
-            cam.covered = max(cam.covered, new[-1])
-            cam.last_slot = new[-1]
+            cam.covered = new[-1]
         self._count_dropped(camera, new)
 
     def _count_dropped(self, camera: int, slots: Sequence[int]) -> None:
@@ -293,6 +287,12 @@ class LiveCaller:
     def dropped(self) -> tuple[int, int]:
         """Frames each camera dropped so far."""
         return self.cameras[0].dropped, self.cameras[1].dropped
+
+    @property
+    def offset_frames(self) -> float | None:
+        """The cameras' offset in use, whole frames and fraction (None while the whole
+        frames are being found)."""
+        return None if self.shift is None else self.shift + self.fraction
 
     @property
     def in_play(self) -> bool:
@@ -520,7 +520,7 @@ class LiveCaller:
         withdrawn), and a new rally begins."""
         if self.rally.points:
             self._submit(self.rally)
-        self.rally = _Rally(dropped=[s for s in self.rally.dropped])
+        self.rally = _Rally(dropped=list(self.rally.dropped))   # drops just before a rally
         self.assoc.reset()
 
     @property
@@ -539,9 +539,9 @@ class LiveCaller:
             else None
 
     def _submit(self, rally: _Rally) -> None:
-        job = _FinalJob(rally, list(rally.points), list(rally.singles))
+        job = _FinalJob(rally)
         offset = self.fraction if self.offset_settled else None
-        args = (self.rig, job.points, job.singles, self.fps, offset, self.line_set,
+        args = (self.rig, rally.points, rally.singles, self.fps, offset, self.line_set,
                 tuple(self.full_colour))
         if self.executor is None:
             job.result = analyse_rally(*args)
@@ -603,7 +603,7 @@ class LiveCaller:
 
 
 def analyse_rally(rig: Rig, points: list[TrackPoint], singles: list[SingleView], fps: float,
-             offset: float | None, line_set: str, full_colour: tuple) -> tuple:
+                  offset: float | None, line_set: str, full_colour: tuple) -> tuple:
     """A final analysis, as ``courtside track`` makes it: ``(bounces, analysis, warnings,
     error)``."""
     if len(points) < 2 * MIN_SEGMENT_POINTS:

@@ -31,7 +31,7 @@ from ..errors import CourtsideError
 from ..geometry.rig import Rig
 from ..tracking.detection import BallDetector, DetectorConfig
 from ..tracking.pipeline import check_inputs, check_offset
-from .caller import LiveCall, LiveCaller, analyse_rally
+from .caller import LiveCall, LiveCaller
 from .sources import PACES, LiveSource, PacedFeed, SourceInfo
 
 BATCH = 4
@@ -40,11 +40,9 @@ HEALTH_S = 0.5
 """How often the caller reports the session's health, s."""
 FPS_TOLERANCE = 0.01
 """A source's stated frame rate may differ from ``--fps`` by this fraction."""
-CALLER_NICE = 0
-"""How much lower the caller's priority is than the detectors'."""
 FINAL_NICE = 14
-"""How much lower again the final analyses' process runs (the lowest priority there is): a
-final call may wait for idle time, a provisional one and the detectors should not."""
+"""How much lower the final analyses' process runs (the lowest priority there is): a final
+call may wait for idle time, a provisional one and the detectors should not."""
 MAX_PAUSE_S = 15.0
 """The final analyses are paused while the ball is in play, but not for longer than this
 (a warm-up, a ball bounced by the server: play that is not a rally would hold them up)."""
@@ -168,9 +166,10 @@ def _one_core(nice: int = 0) -> None:
             os.nice(nice)
 
 
-def _final_worker_init() -> None:
-    """The final analyses' process: it yields to the others, and ends with the caller (a
-    pool's worker outlives a parent that was killed)."""
+def _final_worker(jobs, results) -> None:
+    """The final analyses' process: run each ``(key, fn, args)`` job of ``jobs`` and put
+    ``(key, result or None, error or None)`` on ``results``, until a None job. It yields to
+    the other processes, and ends with the caller (which may be killed, not ended)."""
     _one_core(FINAL_NICE)
     parent = os.getppid()
 
@@ -180,19 +179,13 @@ def _final_worker_init() -> None:
         os._exit(0)
 
     threading.Thread(target=watch, name="live-final-watch", daemon=True).start()
-
-
-def _final_worker(jobs, results) -> None:
-    """The final analyses' process: run each ``(key, args)`` job of ``jobs`` and put
-    ``(key, result or None, error or None)`` on ``results``, until a None job."""
-    _final_worker_init()
     while True:
         job = jobs.get()
         if job is None:
             return
-        key, args = job
+        key, fn, args = job
         try:
-            results.put((key, analyse_rally(*args), None))
+            results.put((key, fn(*args), None))
         except Exception as exc:  # a bug: report it rather than hang the caller
             results.put((key, None, f"internal error in a final analysis: {exc!r}"))
 
@@ -219,13 +212,14 @@ class FinalWorker(Executor):
         self._reader.start()
 
     def submit(self, fn, /, *args, **kwargs) -> Future:
-        if fn is not analyse_rally or kwargs:
-            raise ValueError("the final worker runs final analyses only")
+        """Run the picklable ``fn(*args)`` in the process (no keywords)."""
+        if kwargs:
+            raise ValueError("the final worker takes positional arguments only")
         fut: Future = Future()
         with self._lock:
             key, self._next = self._next, self._next + 1
             self._futures[key] = fut
-        self._jobs.put((key, args))
+        self._jobs.put((key, fn, args))
         return fut
 
     def _read(self) -> None:
@@ -262,10 +256,6 @@ class FinalWorker(Executor):
             os.kill(self._proc.pid, signal.SIGCONT)
         self._paused = False
 
-    @property
-    def paused(self) -> bool:
-        return self._paused
-
     def kill(self) -> None:
         """End the process now (no lock taken: safe in a signal handler)."""
         if self._proc.is_alive():
@@ -284,13 +274,21 @@ class FinalWorker(Executor):
             self._futures.clear()
 
 
+def _relay_warnings(caller: LiveCaller, said: set[str], out) -> None:
+    """Send each of the caller's warnings once."""
+    for w in caller.warnings:
+        if w not in said:
+            said.add(w)
+            out.put(("warning", w))
+
+
 def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                    inputs, out, status) -> None:
     """The caller's process: report ``("ready", -1, None)`` on ``status``, then feed both
     cameras' candidates to a :class:`LiveCaller`, send ``("call", LiveCall)`` as each is
     made, ``("health", Health)`` every :data:`HEALTH_S`, ``("warning", text)``, and at the
     end ``("done", Summary)``."""
-    _one_core(CALLER_NICE)
+    _one_core()
     parent = os.getppid()
     pool = FinalWorker()
 
@@ -304,7 +302,6 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
         caller = LiveCaller(rig, fps, offset=offset, line_set=line_set, executor=pool)
         status.put(("ready", -1, None))
         ended = [False, False]
-        counts = [0, 0]
         last_counts = [0, 0]
         last_health = time.monotonic()
         last_latency: float | None = None
@@ -322,7 +319,6 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                 got = True
                 if kind == "frames":
                     caller.add_frames(c, payload)
-                    counts[c] += len(payload)
                     lag[c] = max(lag[c], time.monotonic() - payload[0][1])
                 elif kind == "dropped":
                     caller.add_dropped(c, payload)
@@ -344,32 +340,27 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
             for call in calls:
                 out.put(("call", call))
                 last_latency = call.latency_s
-            for w in caller.warnings:
-                if w not in said:
-                    said.add(w)
-                    out.put(("warning", w))
+            _relay_warnings(caller, said, out)
             now = time.monotonic()
-            if now - last_health >= HEALTH_S and os.getppid() != parent:
-                return          # the session's process is gone: nobody reads the calls
             if now - last_health >= HEALTH_S:
-                dt = now - last_health
-                rates = tuple((counts[c] - last_counts[c]) / dt for c in (0, 1))
-                last_counts, last_health = list(counts), now
-                off = None if caller.shift is None else caller.shift + caller.fraction
+                if os.getppid() != parent:
+                    return      # the session's process is gone: nobody reads the calls
+                counts = [cam.delivered for cam in caller.cameras]
+                rates = tuple((counts[c] - last_counts[c]) / (now - last_health)
+                              for c in (0, 1))
+                last_counts, last_health = counts, now
                 out.put(("health", Health(rates, caller.dropped, caller.paired, last_latency,
-                                          off, (ended[0], ended[1]), (lag[0], lag[1]))))
+                                          caller.offset_frames, (ended[0], ended[1]),
+                                          (lag[0], lag[1]))))
                 lag = [0.0, 0.0]
         pool.resume()
         for call in caller.finish():
             out.put(("call", call))
-        for w in caller.warnings:
-            if w not in said:
-                out.put(("warning", w))
-        off = None if caller.shift is None else caller.shift + caller.fraction
+        _relay_warnings(caller, said, out)
         sigma = None if caller.offset_sigma is None else 3.0 * caller.offset_sigma
         out.put(("done", Summary(tuple(caller.calls), caller.dropped, caller.paired,
-                                 tuple(cam.delivered for cam in caller.cameras), off, sigma,
-                                 tuple(caller.warnings))))
+                                 tuple(cam.delivered for cam in caller.cameras),
+                                 caller.offset_frames, sigma, tuple(caller.warnings))))
     except CourtsideError as exc:
         out.put(("error", str(exc)))
     except Exception as exc:  # a bug: report it rather than hang the session

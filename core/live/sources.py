@@ -103,7 +103,6 @@ class LiveSource:
             raise CourtsideError(f"camera {device} opened but delivers no frame")
         fps = cap.get(cv2.CAP_PROP_FPS)
         self._cap = cap
-        self._first = frame
         self.info = SourceInfo(f"camera {device}", "camera",
                                (int(frame.shape[1]), int(frame.shape[0])),
                                float(fps) if fps and fps > 0 else None, None)
@@ -122,8 +121,7 @@ class LiveSource:
             yield from self._frames  # type: ignore[misc]
             return
         t0 = time.monotonic() if t0 is None else float(t0)
-        last = -1
-        self._first = None          # read when it was opened: stale by now
+        last = -1                   # (the frame read when it was opened is stale by now)
         while True:
             ok, frame = self._cap.read()
             if not ok or frame is None:
