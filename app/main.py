@@ -17,6 +17,7 @@ def build_window(session: str | None = None, *, demo: bool = True) -> MainWindow
     else (with ``demo``) the built-in demo opens."""
     from .beacons.workspace import BeaconWorkspace
     from .calibration.workspace import CalibrationWorkspace
+    from .live.workspace import LiveWorkspace
     from .review.workspace import ReviewWorkspace
     from .session_manager import SessionManager
 
@@ -27,6 +28,8 @@ def build_window(session: str | None = None, *, demo: bool = True) -> MainWindow
     review = ReviewWorkspace(window)
     window.add_workspace("Review", review)
     window.review = review
+    window.live = LiveWorkspace(window)
+    window.add_workspace("Live", window.live)
     window.beacons = BeaconWorkspace(window)
     window.add_workspace("Beacons", window.beacons)
     window.openRequested.connect(lambda p: _open_folder(cal, p))

@@ -344,6 +344,10 @@ class MainWindow(QMainWindow):
         QMessageBox.information(self, "Keyboard shortcuts", html)
 
     def closeEvent(self, event) -> None:
+        for ws in self.workspaces:      # a live session ends with the window
+            shutdown = getattr(ws, "shutdown", None)
+            if callable(shutdown):
+                shutdown()
         self.save_layout()
         sessions = getattr(self, "sessions", None)
         if sessions is not None:

@@ -103,3 +103,43 @@ def test_a_calls_file_that_cannot_be_written_is_refused(footage, tmp_path, capsy
                  str(root / "right"), "--fps", "340",
                  "--calls", str(tmp_path / "no" / "calls.jsonl")])
     assert code == 2 and "cannot be written" in capsys.readouterr().err
+
+
+def test_recorded_footage_gives_the_same_calls(footage, tmp_path, capsys):
+    """``--record``: both cameras' frames in MJPG segments that track (and the review)
+    read as the session numbered them, and that give the same call."""
+    root, rig = footage
+    rec, calls = tmp_path / "rec", tmp_path / "calls.jsonl"
+    code = main(["live", "--rig", str(rig), "--left", str(root / "left"), "--right",
+                 str(root / "right"), "--fps", "340", "--pace", "asap", "--offset", "0",
+                 "--record", str(rec), "--calls", str(calls)])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "recorded 140 left frames" in out and "recorded 140 right frames" in out
+    doc = json.loads((rec / "recording.json").read_text())
+    assert doc["format"] == "courtside.recording/1" and doc["fps"] == 340.0
+    last: dict[int, dict] = {}
+    for line in calls.read_text().splitlines():
+        d = json.loads(line)
+        last[d.get("corrects", d["frame"])] = d
+    track = tmp_path / "track.json"
+    assert main(["track", "--rig", str(rig), "--left",
+                 str(rec / "left" / "segment_000000.mkv"), "--right",
+                 str(rec / "right" / "segment_000000.mkv"), "--fps", "340", "--offset", "0",
+                 "--out", str(track)]) == 0
+    (b,) = load_track(track).bounces
+    (d,) = last.values()
+    assert (d["call"], d["line"]) == (b.call.call, b.call.line)
+    assert d["margin_m"] == pytest.approx(b.call.margin_m, abs=2e-3)
+
+
+def test_a_record_folder_that_cannot_be_written_is_refused(footage, tmp_path, capsys):
+    root, rig = footage
+    (tmp_path / "a-file").write_text("x")
+    code = main(["live", "--rig", str(rig), "--left", str(root / "left"), "--right",
+                 str(root / "right"), "--fps", "340",
+                 "--record", str(tmp_path / "a-file" / "rec")])
+    assert code == 2 and "cannot be written" in capsys.readouterr().err
+    code = main(["live", "--rig", str(rig), "--left", str(root / "left"), "--right",
+                 str(root / "right"), "--fps", "340", "--record-minutes", "5"])
+    assert code == 2 and "--record DIR" in capsys.readouterr().err

@@ -20,7 +20,10 @@ from PySide6.QtWidgets import (
 VIDEO_FILTER = "Videos (*.mp4 *.avi *.mov *.mkv);;All files (*)"
 
 
-class _PathField(QWidget):
+class PathField(QWidget):
+    """A path typed or browsed for. ``kind``: "file" (one to open), "save" (one to write),
+    "dir" (a folder), or "video" (a file or a folder of frames)."""
+
     def __init__(self, kind: str, caption: str, filters: str = "") -> None:
         super().__init__()
         self.kind, self.caption, self.filters = kind, caption, filters
@@ -28,16 +31,18 @@ class _PathField(QWidget):
         lay.setContentsMargins(0, 0, 0, 0)
         self.edit = QLineEdit()
         lay.addWidget(self.edit, 1)
-        for label, mode in (("File…", "file"), ("Folder…", "dir")):
-            if kind == "file" and mode == "dir":
-                continue
-            b = QPushButton(label)
+        modes = {"file": ("file",), "save": ("save",), "dir": ("dir",),
+                 "video": ("file", "dir")}[kind]
+        for mode in modes:
+            b = QPushButton("Folder…" if mode == "dir" else "File…")
             b.clicked.connect(lambda _=False, m=mode: self._browse(m))
             lay.addWidget(b)
 
     def _browse(self, mode: str) -> None:
         if mode == "dir":
             path = QFileDialog.getExistingDirectory(self, self.caption)
+        elif mode == "save":
+            path, _ = QFileDialog.getSaveFileName(self, self.caption, "", self.filters)
         else:
             path, _ = QFileDialog.getOpenFileName(self, self.caption, "", self.filters)
         if path:
@@ -54,12 +59,12 @@ class OpenReviewDialog(QDialog):
         super().__init__(parent)
         self.setWindowTitle("Open a review")
         form = QFormLayout(self)
-        self.rig = _PathField("file", "The registered rig", "Rig (*.json)")
-        self.left = _PathField("video", "The left camera's video or frame folder",
+        self.rig = PathField("file", "The registered rig", "Rig (*.json)")
+        self.left = PathField("video", "The left camera's video or frame folder",
                                VIDEO_FILTER)
-        self.right = _PathField("video", "The right camera's video or frame folder",
+        self.right = PathField("video", "The right camera's video or frame folder",
                                 VIDEO_FILTER)
-        self.track = _PathField("file", "A track file (courtside track)", "Track (*.json)")
+        self.track = PathField("file", "A track file (courtside track)", "Track (*.json)")
         self.offset = QSpinBox()
         self.offset.setRange(0, 100000)
         self.offset.setToolTip("frames to skip at the start of the right video")

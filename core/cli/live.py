@@ -9,7 +9,7 @@ import time
 from collections.abc import Callable
 from typing import Any, TextIO
 
-from ..errors import InputFileError
+from ..errors import CourtsideError, InputFileError
 from ..io.rig_file import load_rig
 from ..live.caller import LiveCall
 from ..live.calls_file import CallsFile
@@ -43,8 +43,15 @@ def describe_health(h: Health) -> str:
     stopped = "".join(f", {side} camera stopped" for side, s in zip(("left", "right"),
                                                                      h.stopped, strict=True)
                       if s)
+    rec = ""
+    if h.recording is not None:
+        got = sum(r[0] for r in h.recording)
+        seen = got + sum(r[1] for r in h.recording)
+        size = sum(r[2] for r in h.recording)
+        rec = (f", recorded {100 * got / seen:.0f}% ({size / 1e6:.0f} MB)" if seen
+               else ", recording")
     return (f"live: {h.fps[0]:.0f}/{h.fps[1]:.0f} fps, dropped {h.dropped[0]}/{h.dropped[1]}, "
-            f"last latency {lat}, offset {off} frames{stopped}")
+            f"last latency {lat}, offset {off} frames{stopped}{rec}")
 
 
 def run_session(session: LiveSession, *, calls: CallsFile | None, out: TextIO,
@@ -77,7 +84,7 @@ def run_session(session: LiveSession, *, calls: CallsFile | None, out: TextIO,
                                   "printed, not written\n")
                         calls = None
                 if tty:
-                    err.write("\r" + " " * 100 + "\r")
+                    err.write("\r" + " " * 120 + "\r")
                 out.write(describe_call(payload) + "\n")
                 out.flush()
             elif kind == "warning":
@@ -85,7 +92,7 @@ def run_session(session: LiveSession, *, calls: CallsFile | None, out: TextIO,
             elif kind == "health":
                 now = time.monotonic()
                 if tty:
-                    err.write("\r" + describe_health(payload)[:100].ljust(100))
+                    err.write("\r" + describe_health(payload)[:120].ljust(120))
                     err.flush()
                 elif now - last_status >= STATUS_S:
                     last_status = now
@@ -101,11 +108,15 @@ def run_session(session: LiveSession, *, calls: CallsFile | None, out: TextIO,
 
 
 def cmd_live(args) -> int:
+    if args.record_minutes is not None and args.record is None:
+        raise CourtsideError("--record-minutes keeps the last minutes of a recording: give "
+                             "--record DIR as well")
     rig = load_rig(args.rig)
     calls = CallsFile(args.calls) if args.calls else None
     try:
         with LiveSession(rig, args.left, args.right, args.fps, offset=args.offset,
-                         pace=args.pace, line_set=args.court) as session:
+                         pace=args.pace, line_set=args.court, record=args.record,
+                         record_minutes=args.record_minutes) as session:
             infos = session.start()
             for side, info in zip(("left", "right"), infos, strict=True):
                 sys.stderr.write(f"courtside: {side}: {info.name} ({info.kind}, "
@@ -122,6 +133,12 @@ def cmd_live(args) -> int:
           f"dropped (left/right), {bounces} bounces called, camera offset {off}")
     if args.calls:
         print(f"wrote {written} lines to {args.calls}")
+    if summary.recording is not None:
+        for side, (got, skipped, size) in zip(("left", "right"), summary.recording,
+                                              strict=True):
+            print(f"recorded {got} {side} frames ({size / 1e6:.0f} MB), {skipped} not "
+                  "recorded (the machine was short of time, or the recording stopped)")
+        print(f"the recording is in {args.record}")
     return 0
 
 
@@ -144,5 +161,11 @@ def add_parser(sub) -> None:
                    "rehearsal behaves like a match) or as fast as they are read")
     q.add_argument("--calls", metavar="CALLS.jsonl", default=None,
                    help="write each call as one JSON line as soon as it is made")
+    q.add_argument("--record", metavar="DIR", default=None,
+                   help="record both cameras there (MJPG segments and their timestamps, "
+                   "which the Review workspace opens); a new or empty folder")
+    q.add_argument("--record-minutes", type=float, default=None, metavar="N",
+                   help="keep only the last N minutes of the recording (a ring of "
+                   "segments); by default all of it, until the disk is full")
     q.add_argument("--court", choices=("singles", "doubles"), default="singles")
     q.set_defaults(func=cmd_live)

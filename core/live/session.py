@@ -25,7 +25,10 @@ import time
 from collections.abc import Iterator
 from concurrent.futures import Executor, Future
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from ..errors import CourtsideError
 from ..geometry.rig import Rig
@@ -48,6 +51,11 @@ MAX_PAUSE_S = 15.0
 (a warm-up, a ball bounced by the server: play that is not a rally would hold them up)."""
 START_DELAY_S = 0.3
 """Between the last process being ready and slot 0 being due."""
+PREVIEW_FPS = 15.0
+"""How often each camera's newest frame is sent for display."""
+RECORD_BUSY_FRAMES = BATCH
+"""A detector with more frames than this waiting is behind: the recorder skips the frame
+(calling comes first)."""
 
 
 @dataclass(frozen=True)
@@ -71,6 +79,8 @@ class Health:
     lag_s : (float, float)
         The longest a frame of each camera took, over the last report, from its arrival to
         its candidates reaching the caller (detection, and the wait for it).
+    recording : ((int, int, int), (int, int, int)) or None
+        Each camera's ``(recorded, skipped, bytes)`` so far, when recording.
     """
 
     fps: tuple[float, float]
@@ -80,6 +90,7 @@ class Health:
     offset_frames: float | None
     stopped: tuple[bool, bool]
     lag_s: tuple[float, float] = (0.0, 0.0)
+    recording: tuple[tuple[int, int, int], tuple[int, int, int]] | None = None
 
 
 @dataclass(frozen=True)
@@ -93,15 +104,27 @@ class Summary:
     offset_frames: float | None
     offset_3sigma_frames: float | None
     warnings: tuple[str, ...]
+    recording: tuple[tuple[int, int, int], tuple[int, int, int]] | None = None
+
+
+@dataclass(frozen=True)
+class RecordSpec:
+    """Where and how a session records (``--record DIR [--record-minutes N]``)."""
+
+    folder: str
+    keep_minutes: float | None = None
 
 
 def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorConfig | None,
-                     image_size, to_caller, status, start_at, stop) -> None:
+                     image_size, to_caller, status, start_at, stop,
+                     record: RecordSpec | None = None, previews=None) -> None:
     """One camera's process: open the source, report ``("ready", camera, SourceInfo)`` (or
     ``("error", camera, text)``) on ``status``, wait for ``start_at``, then send the caller
     ``(camera, "frames", [(slot, arrival, candidates), ...])``, ``(camera, "dropped",
-    slots)``, ``(camera, "colour", full)`` and at the end ``(camera, "end", reason or
-    None)``."""
+    slots)``, ``(camera, "colour", full)``, ``(camera, "recording", (recorded, skipped,
+    bytes))`` and at the end ``(camera, "end", reason or None)``. With ``previews``, the
+    newest frame, a quarter of its area, goes there :data:`PREVIEW_FPS` times a second as
+    ``(camera, slot, image)`` (none waits: a full queue skips it)."""
     _one_core()
     try:
         source = LiveSource(spec)
@@ -120,8 +143,20 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
         time.sleep(0.005)
     # every source hands over each frame in an array of its own (LiveSource)
     det = BallDetector(config or DetectorConfig(), image_size=image_size, frames_kept=True)
-    feed = PacedFeed(source, fps, pace=pace, start_at=start_at.value)
+    feed: PacedFeed | None = None
+    recorder = None
+    if record is not None:
+        from .recording import Recorder
+
+        recorder = Recorder(Path(record.folder), camera, fps, source.info.size,
+                            start_at=start_at.value, keep_minutes=record.keep_minutes,
+                            blocking=pace == "asap" and not source.paces_itself,
+                            busy=lambda: feed is not None and feed.waiting > RECORD_BUSY_FRAMES)
+    feed = PacedFeed(source, fps, pace=pace, start_at=start_at.value,
+                     tap=None if recorder is None else recorder.offer)
     colour = None
+    said_recording = False
+    last_report = last_preview = 0.0
     try:
         while True:
             stopping = stop.is_set()
@@ -137,8 +172,27 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
                     to_caller.put((camera, "colour", colour))
             if dropped:
                 to_caller.put((camera, "dropped", dropped))
+            now = time.monotonic()
+            if previews is not None and got and now - last_preview >= 1.0 / PREVIEW_FPS:
+                last_preview = now
+                _send_preview(previews, camera, got[-1][0], got[-1][2])
+            if recorder is not None and now - last_report >= HEALTH_S:
+                last_report = now
+                to_caller.put((camera, "recording",
+                               (recorder.recorded, recorder.skipped, recorder.bytes)))
+                if recorder.warning and not said_recording:
+                    said_recording = True
+                    status.put(("warning", camera, recorder.warning))
             if not got and (feed.ended or stopping):
                 break
+        feed.stop()
+        if recorder is not None:
+            recorder.close()
+            to_caller.put((camera, "recording",
+                           (recorder.recorded, recorder.skipped, recorder.bytes)))
+            if recorder.warning and not said_recording:
+                status.put(("warning", camera, recorder.warning))
+            recorder = None
         if feed.error:
             status.put(("warning", camera, feed.error))
         if source.truncation:
@@ -148,7 +202,18 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
         to_caller.put((camera, "end", f"internal error in the detector process: {exc!r}"))
     finally:
         feed.stop()
+        if recorder is not None:
+            recorder.close()
         source.close()
+
+
+def _send_preview(previews, camera: int, slot: int, frame) -> None:
+    import cv2
+
+    h, w = frame.shape[:2]
+    small = cv2.resize(frame, (w // 2, h // 2), interpolation=cv2.INTER_AREA)
+    with contextlib.suppress(queue.Full):
+        previews.put_nowait((camera, int(slot), small))
 
 
 def _one_core(nice: int = 0) -> None:
@@ -282,6 +347,12 @@ def _relay_warnings(caller: LiveCaller, said: set[str], out) -> None:
             out.put(("warning", w))
 
 
+def _recorded(recording: list) -> tuple | None:
+    if recording[0] is None and recording[1] is None:
+        return None
+    return tuple(r or (0, 0, 0) for r in recording)
+
+
 def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                    inputs, out, status) -> None:
     """The caller's process: report ``("ready", -1, None)`` on ``status``, then feed both
@@ -308,6 +379,7 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
         lag = [0.0, 0.0]
         in_play_since = time.monotonic()
         said: set[str] = set()
+        recording: list[tuple[int, int, int] | None] = [None, None]
         while not all(ended):
             got = False
             for _ in range(16):
@@ -324,6 +396,8 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                     caller.add_dropped(c, payload)
                 elif kind == "colour":
                     caller.full_colour[c] = payload
+                elif kind == "recording":
+                    recording[c] = tuple(payload)
                 elif kind == "end":
                     ended[c] = True
                     caller.camera_stopped(c)
@@ -351,7 +425,7 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                 last_counts, last_health = counts, now
                 out.put(("health", Health(rates, caller.dropped, caller.paired, last_latency,
                                           caller.offset_frames, (ended[0], ended[1]),
-                                          (lag[0], lag[1]))))
+                                          (lag[0], lag[1]), _recorded(recording))))
                 lag = [0.0, 0.0]
         pool.resume()
         for call in caller.finish():
@@ -360,7 +434,8 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
         sigma = None if caller.offset_sigma is None else 3.0 * caller.offset_sigma
         out.put(("done", Summary(tuple(caller.calls), caller.dropped, caller.paired,
                                  tuple(cam.delivered for cam in caller.cameras),
-                                 caller.offset_frames, sigma, tuple(caller.warnings))))
+                                 caller.offset_frames, sigma, tuple(caller.warnings),
+                                 _recorded(recording))))
     except CourtsideError as exc:
         out.put(("error", str(exc)))
     except Exception as exc:  # a bug: report it rather than hang the session
@@ -386,15 +461,33 @@ class LiveSession:
     pace : {"realtime", "asap"}
     line_set : {"singles", "doubles"}
     config : DetectorConfig, optional
+    record : str or Path, optional
+        Record both cameras there (:mod:`.recording`); the folder is created, and refused
+        when it cannot be written or already holds a recording.
+    record_minutes : float, optional
+        Keep only the last this many minutes of the recording (a ring).
+    previews : bool
+        Send each camera's newest frame for display (:meth:`previews`).
     """
 
     def __init__(self, rig: Rig, left, right, fps: float, *, offset: float | None = None,
                  pace: str = "realtime", line_set: str = "singles",
-                 config: DetectorConfig | None = None) -> None:
+                 config: DetectorConfig | None = None, record: str | Path | None = None,
+                 record_minutes: float | None = None, previews: bool = False) -> None:
         check_inputs(rig, fps, line_set)
         check_offset(offset)
         if pace not in PACES:
             raise CourtsideError(f"--pace is 'realtime' or 'asap', got {pace!r}")
+        if record_minutes is not None and not (np.isfinite(record_minutes)
+                                               and record_minutes > 0):
+            raise CourtsideError(f"--record-minutes must be a positive number of minutes, "
+                                 f"got {record_minutes}")
+        self.record: RecordSpec | None = None
+        if record is not None:
+            from .recording import check_record_folder
+
+            folder = check_record_folder(record, fps)
+            self.record = RecordSpec(str(folder), record_minutes)
         self.rig, self.fps, self.offset, self.pace = rig, float(fps), offset, pace
         self.line_set, self.config = line_set, config
         self.sources = (left, right)
@@ -404,6 +497,7 @@ class LiveSession:
         self._procs: list[Any] = []
         self._out = self._ctx.Queue()
         self._dead: set[int] = set()
+        self._previews = self._ctx.Queue(maxsize=4) if previews else None
         self.summary: Summary | None = None
 
     def start(self, timeout: float = 30.0) -> list[SourceInfo]:
@@ -424,7 +518,8 @@ class LiveSession:
             size = self.rig.cameras[c].camera.image_size
             p = ctx.Process(target=detector_process, daemon=True,
                             args=(self.sources[c], c, self.fps, self.pace, self.config, size,
-                                  to_caller, status, start_at, self._stop))
+                                  to_caller, status, start_at, self._stop, self.record,
+                                  self._previews))
             p.start()
             self._procs.append(p)
         try:
@@ -433,11 +528,19 @@ class LiveSession:
             deadline = time.monotonic() + timeout
             while len(answered) < 2:
                 try:
-                    kind, c, payload = status.get(timeout=max(deadline - time.monotonic(),
-                                                              0.01))
+                    kind, c, payload = status.get(timeout=0.2)
                 except queue.Empty:
-                    raise CourtsideError("the sources did not open within "
-                                         f"{timeout:g} s") from None
+                    dead = [c for c in (0, 1) if c not in answered
+                            and self._procs[c].exitcode is not None]
+                    if dead:
+                        raise CourtsideError(
+                            f"the {('left', 'right')[dead[0]]} camera's process ended before "
+                            f"opening its source (exit code {self._procs[dead[0]].exitcode})"
+                            "; see the messages above") from None
+                    if time.monotonic() > deadline:
+                        raise CourtsideError("the sources did not open within "
+                                             f"{timeout:g} s") from None
+                    continue
                 side = ("left", "right")[c]
                 answered.add(c)
                 if kind == "error":
@@ -469,8 +572,36 @@ class LiveSession:
                 continue
             if kind == "ready" and c == -1:
                 break
+        if self.record is not None:
+            self._write_manifest()
         start_at.value = time.monotonic() + START_DELAY_S
         return [i for i in self.infos if i is not None]
+
+    def _write_manifest(self, summary: Summary | None = None) -> None:
+        from datetime import UTC, datetime
+
+        from .recording import write_manifest
+
+        if not hasattr(self, "_started"):
+            self._started = datetime.now(UTC).isoformat(timespec="seconds")
+        extra = {"sources": [i.name if i else None for i in self.infos],
+                 "rig_cameras": [pc.name for pc in self.rig.cameras[:2]],
+                 "offset_frames": None if summary is None else summary.offset_frames}
+        write_manifest(Path(self.record.folder), self.fps,
+                       keep_minutes=self.record.keep_minutes, started=self._started,
+                       extra=extra)
+
+    def previews(self) -> dict[int, tuple[int, np.ndarray]]:
+        """Each camera's newest frame sent since the last call, ``{camera: (slot, BGR
+        image at half the size)}`` (empty without ``previews=True``)."""
+        out: dict[int, tuple[int, np.ndarray]] = {}
+        if self._previews is None:
+            return out
+        with contextlib.suppress(queue.Empty):
+            while True:
+                c, slot, img = self._previews.get_nowait()
+                out[c] = (slot, img)
+        return out
 
     def _check_source(self, c: int, info: SourceInfo) -> list[str]:
         side = ("left", "right")[c]
@@ -512,6 +643,9 @@ class LiveSession:
                 raise CourtsideError(payload)
             if kind == "done":
                 self.summary = payload
+                if self.record is not None:
+                    with contextlib.suppress(OSError):     # the offset, for the review
+                        self._write_manifest(payload)
                 yield kind, payload
                 return
             yield kind, payload

@@ -157,15 +157,20 @@ class PacedFeed:
     start_at : float
         ``time.monotonic()`` at which slot 0 is due (both cameras share it).
     max_lag_s : float
+    tap : callable, optional
+        ``tap(slot, arrival, frame)`` for every frame read, dropped or not, on the reading
+        thread (the recorder's :meth:`~.recording.Recorder.offer`).
     """
 
     def __init__(self, source: LiveSource, fps: float, *, pace: str = "realtime",
-                 start_at: float | None = None, max_lag_s: float = MAX_LAG_S) -> None:
+                 start_at: float | None = None, max_lag_s: float = MAX_LAG_S,
+                 tap: Callable[[int, float, np.ndarray], None] | None = None) -> None:
         if pace not in PACES:
             raise CourtsideError(f"--pace is 'realtime' or 'asap', got {pace!r}")
         self.source, self.fps, self.pace = source, float(fps), pace
         self.start_at = time.monotonic() if start_at is None else float(start_at)
         self.max_lag_s = float(max_lag_s)
+        self.tap = tap
         self.capacity = max(round(max_lag_s * fps), 2)
         self._queue: deque[tuple[int, float, np.ndarray]] = deque()
         self._cond = threading.Condition()
@@ -187,13 +192,17 @@ class PacedFeed:
                     wait = self.start_at + slot / self.fps - time.monotonic()
                     if wait > 0:
                         time.sleep(wait)
+                arrival = time.monotonic()
+                if self.tap is not None:
+                    self.tap(int(slot), arrival, frame)
                 with self._cond:
                     if self.pace == "asap" and not self.source.paces_itself:
                         while len(self._queue) >= self.capacity and not self._stop:
                             self._cond.wait(0.05)
+                        arrival = time.monotonic()     # (it arrives when taken in)
                     elif len(self._queue) >= self.capacity:
                         self._dropped.append(self._queue.popleft()[0])
-                    self._queue.append((int(slot), time.monotonic(), frame))
+                    self._queue.append((int(slot), arrival, frame))
                     self._cond.notify_all()
             if self.source.paces_itself and not self._stop:
                 self.stopped_reason = f"{self.source.info.name} stopped delivering frames"
@@ -215,6 +224,11 @@ class PacedFeed:
             out = [self._queue.popleft() for _ in range(min(most, len(self._queue)))]
             self._cond.notify_all()
             return out
+
+    @property
+    def waiting(self) -> int:
+        """Frames waiting for the detector."""
+        return len(self._queue)
 
     def take_dropped(self) -> list[int]:
         """The slots dropped since the last call."""

@@ -131,8 +131,12 @@ class FrameReader:
                                      "frame; give a smaller offset")
             slots: list[int] = []
             clock = SlotClock(self.fps)
+            self._seek_base = self.offset     # the first kept frame's place for a seek
             while cap.grab():
                 slots.append(clock.next(cap))
+                if len(slots) == 1 and self.fps:
+                    self._seek_base = round(float(cap.get(cv2.CAP_PROP_POS_MSEC))
+                                            * self.fps / 1000.0)
                 if len(slots) % 200 == 0:
                     check(cancelled)
                     if n_est > 0:
@@ -145,8 +149,9 @@ class FrameReader:
         if not slots:
             raise ImageError(f"{self.path}: no frame could be decoded; the video is corrupt "
                              "or empty")
-        check_video_length(self.path, len(slots) + self.offset, n_est)
+        check_video_length(self.path, slots[-1] + 1 + self.offset, n_est)
         self.slots = np.array(slots, dtype=np.int64)
+        self._has_holes = bool(len(slots) and slots[-1] + 1 != len(slots))
         self._cap = self._new_capture()
         first = self._decode_next()
         if first is None:
@@ -202,12 +207,45 @@ class FrameReader:
             self._cap = self._new_capture()
         ahead = index - self._next_index
         if ahead < 0 or ahead > _FORWARD_GRAB_MAX:
+            if self.fps and self._has_holes:
+                return self._seek_by_time(index)
             self._cap.set(cv2.CAP_PROP_POS_FRAMES, float(self.offset + index))
             self._next_index = index
         else:
             for _ in range(ahead):
                 self._cap.grab()
                 self._next_index += 1
+        return self._decode_next()
+
+    def _slot_now(self) -> int:
+        """The slot of the frame last grabbed, from its timestamp."""
+        ms = float(self._cap.get(cv2.CAP_PROP_POS_MSEC))
+        return round(ms * self.fps / 1000.0) - self._seek_base
+
+    def _seek_by_time(self, index: int) -> np.ndarray | None:
+        """Seek a video whose timestamps skip frames (a recording with drops): OpenCV
+        seeks by time but counts frames after the seek as if none were missing, so where
+        it lands is read from the timestamp and corrected."""
+        target = int(self.slots[index])
+        guess = target
+        for _ in range(8):
+            self._cap.set(cv2.CAP_PROP_POS_FRAMES, float(self._seek_base + max(guess, 0)))
+            if not self._cap.grab():
+                break
+            got = self._slot_now()
+            while got < target and self._cap.grab():
+                got = self._slot_now()
+            if got == target:
+                ok, img = self._cap.retrieve()
+                self._next_index = index + 1
+                return img if ok and img is not None else None
+            guess -= max(got - target, 1)
+        # no seek landed: read from the start (slow, but right)
+        self._cap.release()
+        self._cap = self._new_capture()
+        for _ in range(index):
+            self._cap.grab()
+        self._next_index = index
         return self._decode_next()
 
     def _read_file(self, index: int) -> np.ndarray:

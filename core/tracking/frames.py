@@ -41,7 +41,8 @@ def file_numbers(files: list[Path]) -> list[int] | None:
 
 def video_length_problem(path: Path, read: int, stated: int | None) -> str | None:
     """What is wrong with a video that ends well before the frame count its header
-    states, or None.
+    states, or None. ``read`` counts the frame slots spanned (a recording whose timestamps
+    skip the frames it dropped spans its whole duration).
 
     A truncated copy or an interrupted recording keeps the header of the whole video, so
     its decoder simply stops early. Containers whose count is an estimate (from the
@@ -170,16 +171,15 @@ class FrameStream:
                 if not cap.grab():
                     return
             clock = SlotClock(self.fps)
-            read = 0
             while True:
                 ok, img = cap.read()
                 if not ok or img is None:
                     # a long rally tracked so far is kept: the shortfall is a warning
+                    # (the slots spanned: frames dropped while recording are no shortfall)
                     self.truncation = video_length_problem(
-                        self.path, read + self.offset,
+                        self.path, clock.last + 1 + self.offset,
                         None if self.count is None else self.count + self.offset)
                     return
-                read += 1
                 yield clock.next(cap), img
         finally:
             cap.release()
