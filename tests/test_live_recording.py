@@ -81,6 +81,9 @@ def test_segments_roll_over_and_the_ring_keeps_the_last_minutes(tmp_path):
     assert kept == [f"segment_{k:06d}.mkv" for k in range(6, 10)]
     assert len(list((folder / "left").glob("*.csv"))) == 4
     assert recorded_slots(folder) == (600, 999)
+    with FrameReader(folder / "left" / "segment_000009.mkv") as reader:   # not from slot 0
+        assert reader.slots.tolist() == list(range(100))
+        assert abs(level(reader.read(37)) - level(frame(937))) <= 2
 
 
 def test_without_a_ring_every_segment_is_kept(tmp_path):
@@ -148,3 +151,35 @@ def test_the_manifest_says_what_was_recorded(tmp_path):
     doc = json.loads((folder / "recording.json").read_text())
     assert doc["format"] == "courtside.recording/1" and doc["fps"] == FPS
     assert doc["segment_s"] == 2.0 and doc["cameras"] == ["left", "right"]
+
+
+def test_under_pressure_both_cameras_record_the_same_slots(tmp_path):
+    """A recorder that must skip frames raises the stride both share: the two cameras then
+    keep the same slots (stereo pairs at a lower rate), not two unrelated halves."""
+    import multiprocessing
+
+    folder = new_recording(tmp_path)
+    stride = multiprocessing.Value("i", 1)
+    pressed = {"on": True}
+    t0 = time.monotonic()
+    recs = [Recorder(folder, 0, FPS, SIZE, start_at=t0, busy=lambda: pressed["on"],
+                     stride=stride),
+            Recorder(folder, 1, FPS, SIZE, start_at=t0, stride=stride)]
+    for s in range(600):
+        pressed["on"] = s < 300                  # the left detector is behind for 3 s
+        for rec in recs:
+            rec.offer(s, t0 + s / FPS, frame(s))  # (the frames' clock: 1 s = 100 slots)
+        time.sleep(0.002)
+    for rec in recs:
+        rec.close()
+    k = stride.value
+    assert k > 1
+    kept = []
+    for cam in ("left", "right"):
+        rows = (folder / cam / "segment_000000.csv").read_text().splitlines()[1:]
+        slots = [int(r.split(",")[0]) for r in rows]
+        with FrameReader(folder / cam / "segment_000000.mkv") as reader:
+            assert (reader.slots + slots[0]).tolist() == slots    # as the session numbered
+        kept.append({s for s in slots if s >= 400})
+    assert kept[1] and all(s % k == 0 for s in kept[1])
+    assert kept[0] == kept[1]

@@ -60,6 +60,7 @@ class LiveRunner(QObject):
         self.settings = settings
         self.session = None
         self._stop_asked = threading.Event()
+        self._done = threading.Event()
         self._thread = threading.Thread(target=self._run, name="live-session", daemon=True)
 
     def start(self) -> None:
@@ -67,7 +68,8 @@ class LiveRunner(QObject):
 
     @property
     def running(self) -> bool:
-        return self._thread.is_alive()
+        """Started and not yet ended (its processes closed)."""
+        return self._thread.is_alive() and not self._done.is_set()
 
     def stop(self) -> None:
         """Ask the session to finish (the rally under way still gets its calls)."""
@@ -105,10 +107,10 @@ class LiveRunner(QObject):
         session = None
         try:
             rig = load_rig(s.rig)
-            calls = CallsFile(s.calls) if s.calls else None
             session = LiveSession(rig, s.left, s.right, s.fps, offset=s.offset, pace=s.pace,
                                   line_set=s.court, record=s.record,
                                   record_minutes=s.record_minutes, previews=True)
+            calls = CallsFile(s.calls) if s.calls else None
             infos = session.start()
             self.session = session
             if self._stop_asked.is_set():
@@ -116,13 +118,15 @@ class LiveRunner(QObject):
             self.started.emit(infos)
             summary = run_session(session, calls=calls, out=_Discard(), err=_Discard(),
                                   on_event=self._relay)
-            self.finished.emit(summary)
+            outcome = (self.finished, summary)
         except CourtsideError as exc:
-            self.failed.emit(str(exc))
+            outcome = (self.failed, str(exc))
         except Exception:  # a bug: show it rather than lose it
-            self.failed.emit(traceback.format_exc())
+            outcome = (self.failed, traceback.format_exc())
         finally:
             if session is not None:
                 session.close()
             if calls is not None:
                 calls.close()
+        self._done.set()        # (before the signal: the next Start may come at once)
+        outcome[0].emit(outcome[1])

@@ -230,6 +230,7 @@ class LiveWorkspace(QWidget):
         from courtside.core.errors import CourtsideError
 
         if self.running:
+            self._say("a session is running: stop it first", error=True)
             return
         try:
             settings = settings or self.form_settings()
@@ -389,8 +390,11 @@ class LiveWorkspace(QWidget):
                                     str(demo.right_dir), FPS, 0.0,
                                     self.pace.currentText(), str(folder)))
 
+        if self.window.run_task("preparing the demo rally", review_demo,
+                                on_done=ready) is None:
+            self._say("another task is running; wait for it, or cancel it", error=True)
+            return
         self._say("preparing the demo rally …")
-        self.window.run_task("preparing the demo rally", review_demo, on_done=ready)
 
     # ------------------------------------------------------------------ challenge
     def challenge(self, frame: int) -> None:
@@ -427,11 +431,18 @@ class LiveWorkspace(QWidget):
                     model.set_frame(max(target, 0))
 
             review.open(s.rig, str(clip.left), str(clip.right), None, fps=fps,
-                        then=at_bounce)
+                        then=at_bounce, line_set=s.court)
             self.window.sidebar.setCurrentRow(self.window.stack.indexOf(review))
+            after = (clip.first_slot + clip.frames - 1 - frame) / fps
+            short = (f"; the clip ends {after:.2f} s after the bounce (the recording had "
+                     "not gone further yet: challenge again for more)"
+                     if after < CLIP_AFTER_S - 0.1 else "")
             self._say(f"challenge: the bounce at frame {frame} opened in Review "
-                      f"(clip in {out})")
+                      f"(clip in {out}){short}")
 
+        if self.window.run_task("cutting the challenged bounce out of the recording", cut,
+                                on_done=done) is None:
+            self._say("challenge: another task is running; wait for it, or cancel it, and "
+                      "challenge again", error=True)
+            return
         self._say(f"challenge: cutting frame {frame} out of the recording …")
-        self.window.run_task("cutting the challenged bounce out of the recording", cut,
-                             on_done=done)

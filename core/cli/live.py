@@ -80,8 +80,10 @@ def run_session(session: LiveSession, *, calls: CallsFile | None, out: TextIO,
                     try:
                         calls.write(payload.to_json())
                     except InputFileError as exc:   # a full disk: the calls go on
-                        err.write(f"courtside: warning: {exc}; the calls are still "
-                                  "printed, not written\n")
+                        text = f"{exc}; the calls are still printed, not written"
+                        err.write(f"courtside: warning: {text}\n")
+                        if on_event is not None:
+                            on_event("warning", text)
                         calls = None
                 if tty:
                     err.write("\r" + " " * 120 + "\r")
@@ -112,11 +114,13 @@ def cmd_live(args) -> int:
         raise CourtsideError("--record-minutes keeps the last minutes of a recording: give "
                              "--record DIR as well")
     rig = load_rig(args.rig)
-    calls = CallsFile(args.calls) if args.calls else None
+    calls = None
     try:
         with LiveSession(rig, args.left, args.right, args.fps, offset=args.offset,
                          pace=args.pace, line_set=args.court, record=args.record,
                          record_minutes=args.record_minutes) as session:
+            # (after the session's checks: a refused command leaves an old file as it was)
+            calls = CallsFile(args.calls) if args.calls else None
             infos = session.start()
             for side, info in zip(("left", "right"), infos, strict=True):
                 sys.stderr.write(f"courtside: {side}: {info.name} ({info.kind}, "

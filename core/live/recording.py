@@ -14,7 +14,8 @@ it is complete, so a session that is killed leaves whole segments and one readab
 ``.part`` (Matroska needs no index at the end), never a broken ``.mkv``.
 
 Each frame is compressed once (JPEG through OpenCV's libjpeg-turbo) and its bytes are
-muxed as they are (PyAV), with the timestamp ``round(slot * 1000 / fps)`` ms: a dropped
+muxed as they are (PyAV), with the timestamp ``round((slot - first) * 1000 / fps)`` ms,
+``first`` being the segment's first slot (in its ``COURTSIDE_FIRST_SLOT`` tag): a dropped
 frame leaves a hole in the timestamps, and readers that number frames by their timestamps
 (:class:`~courtside.core.tracking.frames.FrameStream`,
 :class:`~courtside.core.review.frames.FrameReader`) number them as the session did.
@@ -57,13 +58,27 @@ SEGMENT_S = 30.0
 """Footage per segment, s (the ring deletes whole segments)."""
 JPEG_QUALITY = 90
 """JPEG quality of the recorded frames (about 120 kB a 1280x720 court frame)."""
-QUEUE_S = 0.25
-"""Footage that may wait for the recorder before frames are skipped, s."""
+QUEUE_S = 0.05
+"""Footage that may wait for the recorder before frames are skipped, s (each frame waiting
+holds its memory: 2.8 MB at 1280x720)."""
+MAX_STRIDE = 16
+"""The shared stride never records fewer than one slot in this many."""
+STRIDE_CALM_S = 5.0
+"""A stride is lowered again after this long without pressure, s."""
+PRESSURE_SHARE = 0.01
+"""Pressure: more frames than this share of a second's skipped in a second (the queue full,
+the detector behind). A skip now and then (a hiccup of the machine) raises no stride."""
 RESERVE_BYTES = 512 * 2**20
 """Free space left on the disk: below it the ring deletes, or the recording stops."""
+RECORD_NICE = 19
+"""The recorder's thread runs at the lowest priority there is: below the detectors, the
+caller and the final analyses (nice 14), so that recording takes only time left over."""
 MAX_FPS = 500.0
 """Matroska's timestamps are in milliseconds: above this rate two slots could share one."""
 _TIME_BASE = Fraction(1, 1000)
+FIRST_SLOT_TAG = "COURTSIDE_FIRST_SLOT"
+"""The Matroska tag holding a segment's first slot: its timestamps count from that frame
+(so that a reader's frame count, from the duration, is the slots the segment spans)."""
 _SEGMENT = re.compile(r"segment_(\d{6})\.mkv(\.part)?$")
 
 
@@ -176,14 +191,18 @@ class _Segment:
             raise
         self.fps = fps
         self.bytes = 0
+        self.first_slot: int | None = None
 
     def write(self, slot: int, t_s: float, jpeg: bytes) -> None:
         import av
 
+        if self.first_slot is None:         # (the header is written with the first frame)
+            self.first_slot = int(slot)
+            self._out.metadata[FIRST_SLOT_TAG] = str(slot)
         packet = av.Packet(jpeg)
         packet.stream = self._stream
         packet.time_base = _TIME_BASE
-        packet.pts = packet.dts = round(slot * 1000.0 / self.fps)
+        packet.pts = packet.dts = round((slot - self.first_slot) * 1000.0 / self.fps)
         self._out.mux(packet)
         self._csv.write(f"{slot},{t_s:.6f}\n")
         self.bytes += len(jpeg)
@@ -229,11 +248,19 @@ class Recorder:
         Free space kept on the disk.
     segment_s : float
         Footage per segment (as the manifest states it).
+    stride : multiprocessing.Value of int, optional
+        Shared by both cameras' recorders: only slots that are multiples of it are
+        recorded. A recorder that has to skip frames (its queue full, its detector behind)
+        raises it (:data:`PRESSURE_SHARE`), and lowers it again after :data:`STRIDE_CALM_S`
+        without; both
+        cameras then record the same slots, so that a challenge finds stereo pairs, not
+        two unrelated sets of frames.
 
     Attributes
     ----------
     recorded, skipped : int
-        Frames written, and frames not recorded (queue full, detector behind, stopped).
+        Frames written, and frames not recorded (the stride, queue full, detector behind,
+        stopped).
     bytes : int
         Compressed footage written.
     warning : str or None
@@ -243,7 +270,8 @@ class Recorder:
     def __init__(self, folder: Path, camera: int, fps: float, size: tuple[int, int], *,
                  start_at: float, keep_minutes: float | None = None, blocking: bool = False,
                  busy: Callable[[], bool] | None = None,
-                 reserve_bytes: int = RESERVE_BYTES, segment_s: float = SEGMENT_S) -> None:
+                 reserve_bytes: int = RESERVE_BYTES, segment_s: float = SEGMENT_S,
+                 stride=None) -> None:
         import av  # noqa: F401  (imported now: an import on the first frame holds the GIL)
 
         self.dir = Path(folder) / CAMERAS[camera]
@@ -254,10 +282,15 @@ class Recorder:
                               max(int(np.ceil(keep_minutes * 60.0 / segment_s)), 1) + 1)
         self.blocking, self.busy = blocking, busy
         self.reserve_bytes = int(reserve_bytes)
-        self.recorded = self.skipped = self.bytes = 0
+        self.recorded = self.bytes = 0
+        self._skipped_offered = self._skipped_taken = 0    # (one counter a thread)
         self.warning: str | None = None
+        self._closed = False
         self._segment: _Segment | None = None
         self._queue: queue.Queue = queue.Queue(maxsize=max(round(QUEUE_S * self.fps), 2))
+        self._stride = stride
+        self._pressure = 0          # frames skipped under pressure since the last check
+        self._calm_since = self._checked = 0.0
         self._thread = threading.Thread(target=self._run, name="live-recorder", daemon=True)
         self._thread.start()
 
@@ -265,10 +298,18 @@ class Recorder:
     def stopped(self) -> bool:
         return self.warning is not None
 
+    @property
+    def skipped(self) -> int:
+        return self._skipped_offered + self._skipped_taken
+
     def offer(self, slot: int, arrival: float, frame: np.ndarray) -> None:
         """Hand a frame over (it is never written to afterwards)."""
-        if self.warning is not None:
-            self.skipped += 1
+        if self.warning is not None or self._closed:
+            self._skipped_offered += 1
+            return
+        if (not self.blocking and self._stride is not None
+                and slot % max(self._stride.value, 1)):
+            self._skipped_offered += 1
             return
         item = (int(slot), float(arrival), frame)
         if self.blocking:
@@ -277,30 +318,53 @@ class Recorder:
         try:
             self._queue.put_nowait(item)
         except queue.Full:
-            self.skipped += 1
+            self._skipped_offered += 1
+            self._pressure += 1
 
     def close(self) -> None:
         """Write what is waiting and finish the last segment."""
-        self._queue.put(None)
+        self._closed = True
+        while self._thread.is_alive():
+            try:
+                self._queue.put(None, timeout=0.5)
+                break
+            except queue.Full:
+                continue
         self._thread.join()
+
+    def _adapt_stride(self, now: float) -> None:
+        """Raise the shared stride under pressure, lower it after a calm spell."""
+        if self._stride is None or now - self._checked < 1.0:
+            return
+        self._checked = now
+        with self._stride.get_lock():
+            if self._pressure > PRESSURE_SHARE * self.fps:
+                self._stride.value = min(self._stride.value + 1, MAX_STRIDE)
+                self._calm_since = now
+            elif now - self._calm_since >= STRIDE_CALM_S and self._stride.value > 1:
+                self._stride.value -= 1
+                self._calm_since = now
+        self._pressure = 0
 
     # --- the thread ----------------------------------------------------------------
     def _run(self) -> None:
         import cv2
 
         with contextlib.suppress(OSError, AttributeError):   # this thread only (Linux)
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), RECORD_NICE)
         params = [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY]
         while True:
             item = self._queue.get()
             if item is None:
                 break
             if self.warning is not None:
-                self.skipped += 1
+                self._skipped_taken += 1
                 continue
             slot, arrival, frame = item
+            self._adapt_stride(arrival)
             if not self.blocking and self.busy is not None and self.busy():
-                self.skipped += 1       # calling first: the detector is behind
+                self._skipped_taken += 1       # calling first: the detector is behind
+                self._pressure += 1
                 continue
             try:
                 ok, buf = cv2.imencode(".jpg", frame, params)
@@ -309,10 +373,10 @@ class Recorder:
                 self._write(slot, arrival - self.start_at, buf.tobytes())
             except OSError as exc:
                 self._fail(exc)
-                self.skipped += 1
+                self._skipped_taken += 1
             except Exception as exc:  # a bug or a library failure: stop recording only
                 self._fail(OSError(repr(exc)))
-                self.skipped += 1
+                self._skipped_taken += 1
         if self._segment is not None:
             try:
                 self._segment.close()
@@ -353,7 +417,8 @@ class Recorder:
         where = self.dir.parent
         if _is_full(exc):
             self.warning = (f"the disk holding {where} is full: recording stopped, calling "
-                            "goes on; free some space, or record with --record-minutes")
+                            "goes on; free some space, or keep fewer minutes of recording "
+                            "(--record-minutes, the Live workspace's 'keep')")
         else:
             self.warning = (f"recording to {where} failed ({exc.strerror or exc}): recording "
                             "stopped, calling goes on")
@@ -370,17 +435,29 @@ def _packets(video: Path, fps: float) -> Iterator[tuple[int, bytes]]:
     """``(slot, JPEG bytes)`` of a segment, from its timestamps (no decoding)."""
     import av
 
+    if not video.exists() and video.name.endswith(".part"):
+        video = video.with_name(video.name[:-len(".part")])   # finished meanwhile
+    if not video.exists():
+        return      # deleted by the ring meanwhile: its frames are no longer recorded
     try:
         container = av.open(str(video))
     except (OSError, av.error.FFmpegError) as exc:
-        raise RecordingError(f"{video} cannot be read ({exc})") from None
+        raise RecordingError(f"{video} cannot be read ({exc}); the recording is damaged "
+                             "there: the other segments can still be reviewed") from None
     with container:
+        tags = {k.upper(): v for k, v in container.metadata.items()}
+        try:
+            base = int(tags.get(FIRST_SLOT_TAG, "0"))
+        except ValueError:
+            raise RecordingError(f"{video} is not a courtside recording's segment (its "
+                                 f"{FIRST_SLOT_TAG} tag is not a number)") from None
         stream = container.streams.video[0]
         try:
             for packet in container.demux(stream):
                 if packet.pts is None or packet.size == 0:
                     continue
-                yield round(float(packet.pts * packet.time_base) * fps), bytes(packet)
+                yield (base + round(float(packet.pts * packet.time_base) * fps),
+                       bytes(packet))
         except av.error.FFmpegError:
             return      # a .part cut short by a crash: what was written before is kept
 
@@ -454,15 +531,15 @@ def extract_clip(folder: str | os.PathLike, first_slot: int, last_slot: int,
     start = common[0]
     import cv2
 
-    first = cv2.imdecode(np.frombuffer(per_cam[0][0][1], np.uint8), cv2.IMREAD_COLOR)
-    if first is None:
-        raise RecordingError(f"the recording in {folder} holds a frame that is not a JPEG")
-    height, width = first.shape[:2]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for cam, got in zip(CAMERAS, per_cam, strict=True):
-        seg = _Segment(out, 0, fps, (width, height))
+        first = cv2.imdecode(np.frombuffer(got[0][1], np.uint8), cv2.IMREAD_COLOR)
+        if first is None:
+            raise RecordingError(f"the {cam} camera's recording in {folder} holds a frame "
+                                 "that is not a JPEG; the recording is damaged")
+        seg = _Segment(out, 0, fps, (first.shape[1], first.shape[0]))
         try:
             for s, b in got:
                 if s >= start:

@@ -115,9 +115,29 @@ class RecordSpec:
     keep_minutes: float | None = None
 
 
+def _recorder(record: RecordSpec | None, camera: int, fps: float, source: LiveSource,
+              pace: str, start_at: float, stride, busy, status):
+    """The camera's :class:`~.recording.Recorder`, or None; one that cannot start is a
+    warning, and calling goes on without it."""
+    if record is None:
+        return None
+    try:
+        from .recording import Recorder
+
+        return Recorder(Path(record.folder), camera, fps, source.info.size,
+                        start_at=start_at, keep_minutes=record.keep_minutes,
+                        blocking=pace == "asap" and not source.paces_itself, busy=busy,
+                        stride=stride)
+    except Exception as exc:    # a missing library, a folder gone: calling goes on
+        status.put(("warning", camera, f"recording could not start ({exc}); calling goes "
+                    "on without it"))
+        return None
+
+
 def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorConfig | None,
                      image_size, to_caller, status, start_at, stop,
-                     record: RecordSpec | None = None, previews=None) -> None:
+                     record: RecordSpec | None = None, previews=None,
+                     stride=None) -> None:
     """One camera's process: open the source, report ``("ready", camera, SourceInfo)`` (or
     ``("error", camera, text)``) on ``status``, wait for ``start_at``, then send the caller
     ``(camera, "frames", [(slot, arrival, candidates), ...])``, ``(camera, "dropped",
@@ -144,14 +164,11 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
     # every source hands over each frame in an array of its own (LiveSource)
     det = BallDetector(config or DetectorConfig(), image_size=image_size, frames_kept=True)
     feed: PacedFeed | None = None
-    recorder = None
-    if record is not None:
-        from .recording import Recorder
-
-        recorder = Recorder(Path(record.folder), camera, fps, source.info.size,
-                            start_at=start_at.value, keep_minutes=record.keep_minutes,
-                            blocking=pace == "asap" and not source.paces_itself,
-                            busy=lambda: feed is not None and feed.waiting > RECORD_BUSY_FRAMES)
+    if previews is not None:        # frames for display may be thrown away at the end
+        previews.cancel_join_thread()
+    recorder = _recorder(record, camera, fps, source, pace, start_at.value, stride,
+                         lambda: feed is not None and feed.waiting > RECORD_BUSY_FRAMES,
+                         status)
     feed = PacedFeed(source, fps, pace=pace, start_at=start_at.value,
                      tap=None if recorder is None else recorder.offer)
     colour = None
@@ -498,6 +515,7 @@ class LiveSession:
         self._out = self._ctx.Queue()
         self._dead: set[int] = set()
         self._previews = self._ctx.Queue(maxsize=4) if previews else None
+        self._started: str | None = None        # when recording started (UTC, ISO)
         self.summary: Summary | None = None
 
     def start(self, timeout: float = 30.0) -> list[SourceInfo]:
@@ -512,14 +530,15 @@ class LiveSession:
         ctx = self._ctx
         status = ctx.Queue()
         start_at = ctx.Value("d", 0.0)
+        stride = ctx.Value("i", 1)      # the recorders' shared stride
         to_caller = ctx.Queue(maxsize=8192)
-        self._queues = (status, start_at, to_caller)   # alive while the children unpickle
+        self._queues = (status, start_at, to_caller, stride)   # alive while unpickled
         for c in (0, 1):
             size = self.rig.cameras[c].camera.image_size
             p = ctx.Process(target=detector_process, daemon=True,
                             args=(self.sources[c], c, self.fps, self.pace, self.config, size,
                                   to_caller, status, start_at, self._stop, self.record,
-                                  self._previews))
+                                  self._previews, stride))
             p.start()
             self._procs.append(p)
         try:
@@ -536,7 +555,7 @@ class LiveSession:
                         raise CourtsideError(
                             f"the {('left', 'right')[dead[0]]} camera's process ended before "
                             f"opening its source (exit code {self._procs[dead[0]].exitcode})"
-                            "; see the messages above") from None
+                            "; run it again, and report it if it happens again") from None
                     if time.monotonic() > deadline:
                         raise CourtsideError("the sources did not open within "
                                              f"{timeout:g} s") from None
@@ -573,7 +592,11 @@ class LiveSession:
             if kind == "ready" and c == -1:
                 break
         if self.record is not None:
-            self._write_manifest()
+            try:
+                self._write_manifest()
+            except CourtsideError as exc:
+                self.close()
+                raise CourtsideError(f"the record folder cannot be written: {exc}") from None
         start_at.value = time.monotonic() + START_DELAY_S
         return [i for i in self.infos if i is not None]
 
@@ -582,7 +605,7 @@ class LiveSession:
 
         from .recording import write_manifest
 
-        if not hasattr(self, "_started"):
+        if self._started is None:
             self._started = datetime.now(UTC).isoformat(timespec="seconds")
         extra = {"sources": [i.name if i else None for i in self.infos],
                  "rig_cameras": [pc.name for pc in self.rig.cameras[:2]],
@@ -644,8 +667,10 @@ class LiveSession:
             if kind == "done":
                 self.summary = payload
                 if self.record is not None:
-                    with contextlib.suppress(OSError):     # the offset, for the review
+                    try:                                # the offset, for the review
                         self._write_manifest(payload)
+                    except CourtsideError as exc:       # a full disk: the calls stand
+                        yield "warning", f"the recording's manifest was not updated: {exc}"
                 yield kind, payload
                 return
             yield kind, payload

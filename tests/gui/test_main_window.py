@@ -82,12 +82,14 @@ EVERY_WORKSPACE = PRELUDE + textwrap.dedent("""
     w = build_window()          # as `courtside gui` opens: the demo capture and rally
     w.ask_recover = lambda rec: False
     w.show()
-    cal, review, beacons = w.calibration, w.review, w.beacons
+    cal, review, live, beacons = w.calibration, w.review, w.live, w.beacons
+    index = w.stack.indexOf
     states = (
-        ("calibration", 0, lambda: len(cal.model.cameras[0]) > 0 and not w.busy
+        ("calibration", index(cal), lambda: len(cal.model.cameras[0]) > 0 and not w.busy
          and not cal.capture_page.guidance_runner.running),
-        ("review", 1, lambda: review.model.inputs is not None and not w.busy),
-        ("beacons", 2, lambda: beacons.model.bundle is not None and not w.busy))
+        ("review", index(review), lambda: review.model.inputs is not None and not w.busy),
+        ("live", index(live), lambda: not w.busy),
+        ("beacons", index(beacons), lambda: beacons.model.bundle is not None and not w.busy))
     spin(lambda: False, 0.2)
     screen = w.screen().availableGeometry()
     report = {"screen": rect(screen), "opened": rect(w.frameGeometry()),
@@ -146,13 +148,13 @@ REMEMBER = PRELUDE + textwrap.dedent("""
     if phase == "first":
         w.resize(1500, 880)
         w.move(30, 40)
-        for row, ws, want in ((1, w.review, [820, 600]), (2, w.beacons, [600, 760])):
-            w.sidebar.setCurrentRow(row)
+        for ws, want in ((w.review, [820, 600]), (w.beacons, [600, 760])):
+            w.sidebar.setCurrentRow(w.stack.indexOf(ws))
             spin(lambda: not w.busy, 30)
             ws.splitter.setSizes(want)
             spin(lambda: False, 0.1)
-    for row, ws in ((1, w.review), (2, w.beacons)):
-        w.sidebar.setCurrentRow(row)
+    for ws in (w.review, w.beacons):
+        w.sidebar.setCurrentRow(w.stack.indexOf(ws))
         spin(lambda: not w.busy, 30)
         sizes[ws.splitter.objectName()] = ws.splitter.sizes()
     report = {"size": [w.width(), w.height()], "frame": rect(w.frameGeometry()),
