@@ -169,7 +169,10 @@ def test_under_pressure_both_cameras_record_the_same_slots(tmp_path):
         pressed["on"] = s < 300                  # the left detector is behind for 3 s
         for rec in recs:
             rec.offer(s, t0 + s / FPS, frame(s))  # (the frames' clock: 1 s = 100 slots)
-        time.sleep(0.002)
+        for rec in recs:     # each frame handled before the next (a busy machine in CI
+            deadline = time.monotonic() + 5.0    # would otherwise fill the queue)
+            while rec.recorded + rec.skipped <= s and time.monotonic() < deadline:
+                time.sleep(0.0005)
     for rec in recs:
         rec.close()
     k = stride.value

@@ -46,19 +46,11 @@ NO_RECORDING = "record the session (a record folder) to challenge its calls"
 
 def call_row(call) -> CallRow:
     """What the strip and the banner show of a :class:`~courtside.core.live.caller.LiveCall`."""
-    if call.call is None:
-        status = "withdrawn"
-    elif call.kind == "provisional":
-        status = "provisional"
-    elif call.corrects is not None and call.changed:
-        status = "corrected"
-    else:
-        status = "final"
     c = call.call
     return CallRow(int(call.frame), float(call.t), None if c is None else c.call,
                    "" if c is None else c.line,
                    float("nan") if c is None else 1000.0 * c.margin_m,
-                   float("nan") if c is None else 1000.0 * c.sigma_m, status,
+                   float("nan") if c is None else 1000.0 * c.sigma_m, call.status,
                    1000.0 * float(call.latency_s), int(call.dropped_frames))
 
 
@@ -325,12 +317,9 @@ class LiveWorkspace(QWidget):
                             "#ffe600")
 
     def _on_health(self, h) -> None:
-        pct = gb = None
-        if h.recording is not None:
-            got = sum(r[0] for r in h.recording)
-            seen = got + sum(r[1] for r in h.recording)
-            pct = 100.0 * got / seen if seen else 100.0
-            gb = sum(r[2] for r in h.recording) / 1e9
+        share = h.recorded_share
+        pct = None if share is None else 100.0 * share
+        gb = None if share is None else h.recorded_bytes / 1e9
         self.health.set_health(fps=h.fps, target_fps=self.settings.fps, dropped=h.dropped,
                                latency_ms=None if h.latency_s is None else 1000 * h.latency_s,
                                offset_frames=h.offset_frames, stopped=h.stopped,
@@ -358,6 +347,8 @@ class LiveWorkspace(QWidget):
     def _on_finished(self, summary) -> None:
         self.summary = summary
         self._ended()
+        for v in self.views:    # the sources ended with the session: no camera to flag
+            v.set_message(None)
         self.health.set_state("stopped")
         bounces = sum(1 for c in summary.calls if c.kind != "provisional" and c.call)
         where = (f"; the recording is in {self.settings.record}"

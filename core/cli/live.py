@@ -26,11 +26,9 @@ def describe_call(call: LiveCall) -> str:
         return (f"t={call.t:.4f} s frame {call.frame}: call withdrawn (the pixel fit finds "
                 "no bounce there)")
     c = call.call
-    what = {"provisional": "provisional", "withdrawn": "withdrawn"}.get(call.kind)
-    if call.kind == "final":
-        what = ("final, corrects the provisional call" if call.corrects is not None and
-                call.changed else "final, confirms" if call.corrects is not None
-                else "final")
+    what = {"corrected": "final, corrects the provisional call",
+            "final": "final, confirms" if call.corrects is not None else "final"
+            }.get(call.status, call.status)
     drop = f", {call.dropped_frames} frames dropped near it" if call.dropped_frames else ""
     return (f"t={call.t:.4f} s frame {call.frame}: {c.call} by {1000 * c.margin_m:+.1f} mm "
             f"from {c.line} (sigma {1000 * c.sigma_m:.1f} mm, confidence "
@@ -43,13 +41,9 @@ def describe_health(h: Health) -> str:
     stopped = "".join(f", {side} camera stopped" for side, s in zip(("left", "right"),
                                                                      h.stopped, strict=True)
                       if s)
-    rec = ""
-    if h.recording is not None:
-        got = sum(r[0] for r in h.recording)
-        seen = got + sum(r[1] for r in h.recording)
-        size = sum(r[2] for r in h.recording)
-        rec = (f", recorded {100 * got / seen:.0f}% ({size / 1e6:.0f} MB)" if seen
-               else ", recording")
+    share = h.recorded_share
+    rec = ("" if share is None else
+           f", recorded {100 * share:.0f}% ({h.recorded_bytes / 1e6:.0f} MB)")
     return (f"live: {h.fps[0]:.0f}/{h.fps[1]:.0f} fps, dropped {h.dropped[0]}/{h.dropped[1]}, "
             f"last latency {lat}, offset {off} frames{stopped}{rec}")
 

@@ -125,6 +125,16 @@ class LiveCall:
     dropped_frames: int = 0
 
     @property
+    def status(self) -> str:
+        """"provisional", "final" (new, or confirming the provisional call), "corrected"
+        (a final call that changes it) or "withdrawn"."""
+        if self.call is None:
+            return "withdrawn"
+        if self.kind == "provisional":
+            return "provisional"
+        return "corrected" if self.corrects is not None and self.changed else "final"
+
+    @property
     def written(self) -> bool:
         """Whether this call goes into CALLS.jsonl."""
         return self.kind != "final" or self.corrects is None or self.changed

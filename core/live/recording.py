@@ -511,12 +511,13 @@ def extract_clip(folder: str | os.PathLike, first_slot: int, last_slot: int,
     folder = Path(folder)
     doc = read_manifest(folder)
     fps = float(doc["fps"])
+    per_segment = max(round(float(doc["segment_s"]) * fps), 1)
     per_cam: list[list[tuple[int, bytes]]] = []
     for k, cam in enumerate(CAMERAS):
         got: list[tuple[int, bytes]] = []
         for index, video in _segments(folder / cam):
-            lo = index * round(float(doc["segment_s"]) * fps)
-            hi = lo + round(float(doc["segment_s"]) * fps)
+            lo = index * per_segment
+            hi = lo + per_segment
             if hi <= first_slot or lo > last_slot:
                 continue
             check(cancelled)

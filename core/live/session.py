@@ -92,6 +92,21 @@ class Health:
     lag_s: tuple[float, float] = (0.0, 0.0)
     recording: tuple[tuple[int, int, int], tuple[int, int, int]] | None = None
 
+    @property
+    def recorded_share(self) -> float | None:
+        """The share of both cameras' frames recorded so far (None when not recording;
+        1 before the first frame)."""
+        if self.recording is None:
+            return None
+        got = sum(r[0] for r in self.recording)
+        seen = got + sum(r[1] for r in self.recording)
+        return got / seen if seen else 1.0
+
+    @property
+    def recorded_bytes(self) -> int:
+        """Compressed footage written so far, both cameras."""
+        return 0 if self.recording is None else sum(r[2] for r in self.recording)
+
 
 @dataclass(frozen=True)
 class Summary:
@@ -174,6 +189,15 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
     colour = None
     said_recording = False
     last_report = last_preview = 0.0
+
+    def report_recording() -> None:
+        nonlocal said_recording
+        to_caller.put((camera, "recording",
+                       (recorder.recorded, recorder.skipped, recorder.bytes)))
+        if recorder.warning and not said_recording:
+            said_recording = True
+            status.put(("warning", camera, recorder.warning))
+
     try:
         while True:
             stopping = stop.is_set()
@@ -195,20 +219,13 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
                 _send_preview(previews, camera, got[-1][0], got[-1][2])
             if recorder is not None and now - last_report >= HEALTH_S:
                 last_report = now
-                to_caller.put((camera, "recording",
-                               (recorder.recorded, recorder.skipped, recorder.bytes)))
-                if recorder.warning and not said_recording:
-                    said_recording = True
-                    status.put(("warning", camera, recorder.warning))
+                report_recording()
             if not got and (feed.ended or stopping):
                 break
         feed.stop()
         if recorder is not None:
             recorder.close()
-            to_caller.put((camera, "recording",
-                           (recorder.recorded, recorder.skipped, recorder.bytes)))
-            if recorder.warning and not said_recording:
-                status.put(("warning", camera, recorder.warning))
+            report_recording()
             recorder = None
         if feed.error:
             status.put(("warning", camera, feed.error))
