@@ -141,3 +141,43 @@ def test_undistortion_maps_match_opencv(model, d):
         rx, ry = cv2.initUndistortRectifyMap(cam.K, d, R, P, (640, 480), cv2.CV_32FC1)
     assert mx.shape == (480, 640) and mx.dtype == np.float32
     assert np.abs(mx - rx).max() < 1e-2 and np.abs(my - ry).max() < 1e-2
+
+
+@pytest.mark.parametrize(("model", "d"), LENS_CASES)
+def test_distortion_without_the_coefficients_jacobian_is_the_same(model, d):
+    xn = np.random.default_rng(6).uniform(-0.5, 0.5, (20, 2))
+    xd, Jx, _ = distort_jacobians(xn, d, model)
+    xd2, Jx2, none = distort_jacobians(xn, d, model, coefficients=False)
+    assert none is None
+    assert np.array_equal(xd, xd2) and np.array_equal(Jx, Jx2)
+
+
+@pytest.mark.parametrize(("model", "d"), LENS_CASES)
+def test_optimal_triangulation_is_the_reprojection_optimum(model, d):
+    """Noisy pixels triangulate to the point where the squared reprojection error, measured
+    by each camera's own projection, is stationary: for every lens model, with skew, two
+    different lenses (the triangulation projects two pinhole cameras in one pass)."""
+    from courtside.core.geometry.rig import PosedCamera, Rig
+    from courtside.core.geometry.triangulate import triangulate
+
+    rng = np.random.default_rng(7)
+    cams = []
+    for k, (skew, scale) in enumerate(((0.0, 1.0), (30.0, 0.6))):
+        cam = CameraModel(1500.0 + 40 * k, 1490.0, 641.0, 358.0, skew, d * scale,
+                          (1280, 720), model)
+        R = rotation_from_rvec(np.array([0.02, -0.3 + 0.6 * k, 0.01]))
+        cams.append(PosedCamera(f"c{k}", cam, R, np.array([1.2 - 2.4 * k, 0.1, 4.0])))
+    rig = Rig((cams[0], cams[1]))
+    X = rng.uniform(-0.8, 0.8, (30, 3))
+    uv = [c.camera.project(X, c.R_cam_world, c.t_cam_world) + rng.normal(0, 0.7, (30, 2))
+          for c in cams]
+    P = triangulate(uv[0], uv[1], rig).points
+
+    def cost(Q):
+        return sum(np.sum((c.camera.project(Q, c.R_cam_world, c.t_cam_world) - o) ** 2,
+                          axis=1) for c, o in zip(cams, uv, strict=True))
+
+    h = 1e-6
+    grad = np.stack([(cost(P + h * e) - cost(P - h * e)) / (2 * h) for e in np.eye(3)], 1)
+    assert np.abs(grad).max() < 1e-3       # px^2 per m, against ~1e4 a millimetre away
+    assert np.all(cost(P) <= cost(P + rng.normal(0, 1e-4, P.shape)))

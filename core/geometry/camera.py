@@ -132,9 +132,10 @@ class CameraModel:
         """Undistorted normalized coordinates, shape (N, 2), to distorted ones."""
         return distortion.distort(xn, self.dist, self.model)
 
-    def distort_jacobians(self, xn: np.ndarray):
+    def distort_jacobians(self, xn: np.ndarray, *, coefficients: bool = True):
         """:func:`.distortion.distort_jacobians` with this camera's lens."""
-        return distortion.distort_jacobians(xn, self.dist, self.model)
+        return distortion.distort_jacobians(xn, self.dist, self.model,
+                                            coefficients=coefficients)
 
     def undistort(self, xd: np.ndarray) -> np.ndarray:
         """Distorted normalized coordinates, shape (N, 2), to undistorted ones."""

@@ -107,8 +107,8 @@ def _fisheye_scale(xn: np.ndarray, d: np.ndarray):
 
 
 def distort_jacobians(
-    xn: np.ndarray, dist: np.ndarray, model: str
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    xn: np.ndarray, dist: np.ndarray, model: str, *, coefficients: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Distortion and its derivatives.
 
     Parameters
@@ -116,6 +116,9 @@ def distort_jacobians(
     xn : ndarray, shape (N, 2)
     dist : ndarray, shape (M,)
     model : str
+    coefficients : bool
+        Whether to compute ``d_dist`` too (None otherwise: Newton's steps and the
+        triangulation need ``d_xn`` only, and skipping it halves the cost on a few points).
 
     Returns
     -------
@@ -123,13 +126,13 @@ def distort_jacobians(
         Distorted normalized coordinates.
     d_xn : ndarray, shape (N, 2, 2)
         ``d xd / d xn``.
-    d_dist : ndarray, shape (N, 2, M)
+    d_dist : ndarray, shape (N, 2, M) or None
         ``d xd / d dist``, in the model's order.
     """
     xn = np.asarray(xn, dtype=float).reshape(-1, 2)
     d = np.asarray(dist, dtype=float).reshape(-1)
     if is_fisheye(model):
-        return _fisheye_jacobians(xn, d)
+        return _fisheye_jacobians(xn, d, coefficients)
     n_terms = len(MODEL_TERMS[model])
     c = _pinhole_coefficients(d)
     k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = c
@@ -148,6 +151,9 @@ def distort_jacobians(
     d_xn[:, 0, 1] = 2.0 * xy * d_radial + 2.0 * p1 * x + 2.0 * p2 * y + 2.0 * y * d_sx
     d_xn[:, 1, 0] = 2.0 * xy * d_radial + 2.0 * p1 * x + 2.0 * p2 * y + 2.0 * x * d_sy
     d_xn[:, 1, 1] = radial + 2.0 * y * y * d_radial + 6.0 * p1 * y + 2.0 * p2 * x + 2.0 * y * d_sy
+    xd = xn * radial[:, None] + shift
+    if not coefficients:
+        return xd, d_xn, None
     J = np.zeros((m, 2, 12))
     for i, rp in enumerate((r2, r4, r6)):
         J[:, 0, (0, 1, 4)[i]] = x * rp / den
@@ -160,11 +166,10 @@ def distort_jacobians(
     J[:, 1, 3] = 2.0 * xy
     J[:, 0, 8], J[:, 0, 9] = r2, r4
     J[:, 1, 10], J[:, 1, 11] = r2, r4
-    xd = xn * radial[:, None] + shift
     return xd, d_xn, J[:, :, :n_terms]
 
 
-def _fisheye_jacobians(xn: np.ndarray, d: np.ndarray):
+def _fisheye_jacobians(xn: np.ndarray, d: np.ndarray, coefficients: bool = True):
     x, y = xn[:, 0], xn[:, 1]
     r = np.hypot(x, y)
     theta = np.arctan(r)
@@ -185,6 +190,8 @@ def _fisheye_jacobians(xn: np.ndarray, d: np.ndarray):
     d_xn[:, 0, 1] = x * y * ds_over_r
     d_xn[:, 1, 0] = d_xn[:, 0, 1]
     d_xn[:, 1, 1] = scale + y * y * ds_over_r
+    if not coefficients:
+        return xn * scale[:, None], d_xn, None
     # d xd / d k_i = x theta^(2i + 1) / r.
     theta_over_r = np.where(small, 1.0, theta / rs)
     powers = np.stack([t2, t2 ** 2, t2 ** 3, t2 ** 4], axis=1) * theta_over_r[:, None]
@@ -222,7 +229,7 @@ def undistort(xd: np.ndarray, dist: np.ndarray, model: str, *,
         radial, shift, _ = _pinhole_parts(xn, c)
         xn = (xd - shift) / radial[:, None]
     for _ in range(iterations):
-        f, J, _ = distort_jacobians(xn, d, model)
+        f, J, _ = distort_jacobians(xn, d, model, coefficients=False)
         r = f - xd
         det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
         det = np.where(np.abs(det) < 1e-12, 1e-12, det)

@@ -16,7 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .distortion import is_fisheye
 from .rig import PosedCamera, Rig
+
+STEP_TOL = 1e-7
+"""The refinement stops once no point moves by more than this (in the world's units, m:
+a tenth of a micron) in a step. Its convergence is quadratic, so the point is then within
+a few nanometres of the optimum; a tighter test costs an iteration or two more."""
 
 
 @dataclass(frozen=True)
@@ -61,7 +67,7 @@ def _project_with_jacobian(X: np.ndarray, cam: PosedCamera) -> tuple[np.ndarray,
     Xc = X @ R.T + np.asarray(cam.t_cam_world, float).reshape(3)
     z = Xc[:, 2]
     xn = Xc[:, :2] / z[:, None]
-    xd, d_xn, _ = cam.camera.distort_jacobians(xn)
+    xd, d_xn, _ = cam.camera.distort_jacobians(xn, coefficients=False)
     c = cam.camera
     uv = c.normalized_to_pixels(xd)
     K2 = np.array([[c.fx, c.skew], [0.0, c.fy]])
@@ -74,18 +80,82 @@ def _project_with_jacobian(X: np.ndarray, cam: PosedCamera) -> tuple[np.ndarray,
     return uv, J
 
 
+class _PinholePair:
+    """Both cameras' projection and its Jacobian in one pass, for two pinhole lenses.
+
+    The same arithmetic as :func:`_project_with_jacobian` and
+    :func:`~.distortion.distort_jacobians`, with each camera's constants stacked along a
+    first axis of length 2: on the few points of a frame pair the cost is the number of
+    numpy operations, not their size, and this halves it.
+    """
+
+    def __init__(self, cams) -> None:
+        self.R = np.stack([np.asarray(c.R_cam_world, float) for c in cams])     # (2, 3, 3)
+        self.t = np.stack([np.asarray(c.t_cam_world, float).reshape(3) for c in cams])
+        coef = np.stack([np.concatenate([np.asarray(c.camera.dist, float).reshape(-1),
+                                         np.zeros(12)])[:12] for c in cams])
+        (self.k1, self.k2, self.p1, self.p2, self.k3, self.k4, self.k5, self.k6, self.s1,
+         self.s2, self.s3, self.s4) = (coef[:, i:i + 1] for i in range(12))   # (2, 1) each
+        self.fx, self.fy, self.cx, self.cy, self.skew = (
+            np.array([[float(getattr(c.camera, a))] for c in cams])
+            for a in ("fx", "fy", "cx", "cy", "skew"))
+
+    def __call__(self, X: np.ndarray, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals (N, 4) (left u, v, right u, v) of points X (N, 3) against ``obs``
+        (N, 4), and their Jacobian (N, 4, 3)."""
+        Xc = np.einsum("cij,nj->cni", self.R, X) + self.t[:, None, :]    # (2, N, 3)
+        iz = 1.0 / Xc[..., 2]
+        x, y = Xc[..., 0] * iz, Xc[..., 1] * iz
+        p1, p2 = self.p1, self.p2
+        r2 = x * x + y * y
+        num = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
+        den = 1.0 + r2 * (self.k4 + r2 * (self.k5 + r2 * self.k6))
+        radial = num / den
+        xy = x * y
+        xd = x * radial + 2.0 * p1 * xy + p2 * (r2 + 2.0 * x * x) + r2 * (self.s1 + self.s2 * r2)
+        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * xy + r2 * (self.s3 + self.s4 * r2)
+        r4 = r2 * r2
+        d_num = self.k1 + 2.0 * self.k2 * r2 + 3.0 * self.k3 * r4
+        d_den = self.k4 + 2.0 * self.k5 * r2 + 3.0 * self.k6 * r4
+        d_radial = (d_num * den - num * d_den) / (den * den)
+        d_sx = self.s1 + 2.0 * self.s2 * r2
+        d_sy = self.s3 + 2.0 * self.s4 * r2
+        common = 2.0 * xy * d_radial + 2.0 * p1 * x + 2.0 * p2 * y
+        a = radial + 2.0 * x * x * d_radial + 2.0 * p1 * y + 6.0 * p2 * x + 2.0 * x * d_sx
+        b = common + 2.0 * y * d_sx
+        c = common + 2.0 * x * d_sy
+        d = radial + 2.0 * y * y * d_radial + 6.0 * p1 * y + 2.0 * p2 * x + 2.0 * y * d_sy
+        fx, fy, skew = self.fx, self.fy, self.skew
+        # d uv / d xn = K2 d_xn, then d xn / d Xc = [[1/z, 0, -x/z], [0, 1/z, -y/z]]
+        m00, m01 = fx * a + skew * c, fx * b + skew * d
+        m10, m11 = fy * c, fy * d
+        M = np.stack([np.stack([m00 * iz, m01 * iz, -(m00 * x + m01 * y) * iz], axis=-1),
+                      np.stack([m10 * iz, m11 * iz, -(m10 * x + m11 * y) * iz], axis=-1)],
+                     axis=2)                                              # (2, N, 2, 3)
+        J = M @ self.R[:, None]                                           # (2, N, 2, 3)
+        u = fx * xd + skew * yd + self.cx
+        v = fy * yd + self.cy
+        res = np.stack([u[0], v[0], u[1], v[1]], axis=1) - obs
+        return res, np.concatenate([J[0], J[1]], axis=1)
+
+
 def _refine(X: np.ndarray, uv: tuple[np.ndarray, np.ndarray], cams, iterations: int):
     """Per-point Levenberg-Marquardt on the stacked 4-vector of pixel residuals."""
     X = X.copy()
     lam = np.full(len(X), 1e-3)
+    if not any(is_fisheye(c.camera.model) for c in cams):
+        pair, obs = _PinholePair(cams), np.concatenate(uv, axis=1)
 
-    def residual_and_jac(P):
-        res, jac = [], []
-        for obs, cam in zip(uv, cams, strict=True):
-            pred, J = _project_with_jacobian(P, cam)
-            res.append(pred - obs)
-            jac.append(J)
-        return np.concatenate(res, axis=1), np.concatenate(jac, axis=1)  # (N,4), (N,4,3)
+        def residual_and_jac(P):
+            return pair(P, obs)
+    else:
+        def residual_and_jac(P):
+            res, jac = [], []
+            for o, cam in zip(uv, cams, strict=True):
+                pred, J = _project_with_jacobian(P, cam)
+                res.append(pred - o)
+                jac.append(J)
+            return np.concatenate(res, axis=1), np.concatenate(jac, axis=1)  # (N,4), (N,4,3)
 
     r, J = residual_and_jac(X)
     cost = np.sum(r * r, axis=1)
@@ -102,7 +172,7 @@ def _refine(X: np.ndarray, uv: tuple[np.ndarray, np.ndarray], cams, iterations: 
         X[better], r[better], J[better], cost[better] = (
             X_try[better], r_try[better], J_try[better], cost_try[better])
         lam = np.where(better, lam * 0.1, lam * 10.0)
-        if np.all(np.abs(step) < 1e-12 + 1e-10 * np.abs(X)):
+        if np.all(np.abs(step) < STEP_TOL + 1e-10 * np.abs(X)):
             break
     return X, r
 
@@ -114,6 +184,7 @@ def triangulate(
     *,
     method: str = "optimal",
     iterations: int = 10,
+    normalized: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> TriangulationResult:
     """Triangulate matched pixels of a calibrated stereo pair.
 
@@ -130,6 +201,10 @@ def triangulate(
         reprojection error in distorted pixels of both cameras.
     iterations : int
         Most LM iterations for ``"optimal"`` (it converges in 2-4).
+    normalized : (ndarray, ndarray), shapes (N, 2), optional
+        The pixels' undistorted normalized coordinates in each camera
+        (``undistort_normalized``), when the caller has them already: undistorting is
+        most of the cost on a few points.
 
     Returns
     -------
@@ -149,8 +224,13 @@ def triangulate(
     cams = (rig.cameras[0], rig.cameras[1])
     if len(uv_l) == 0:
         return TriangulationResult(np.empty((0, 3)), np.empty((0, 2)), method)
-    xn_l = cams[0].camera.undistort_normalized(uv_l)
-    xn_r = cams[1].camera.undistort_normalized(uv_r)
+    if normalized is None:
+        xn_l = cams[0].camera.undistort_normalized(uv_l)
+        xn_r = cams[1].camera.undistort_normalized(uv_r)
+    else:
+        xn_l, xn_r = (np.asarray(x, dtype=float).reshape(-1, 2) for x in normalized)
+        if xn_l.shape != uv_l.shape or xn_r.shape != uv_r.shape:
+            raise ValueError("normalized must hold one point per pixel of each camera")
     X = _dlt(xn_l, xn_r, cams)
     ok = np.all(np.isfinite(X), axis=1)
     for cam in cams:

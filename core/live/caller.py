@@ -55,10 +55,10 @@ STALL_S = 2.0
 """A camera that has delivered nothing for this long (wall time) while the other went on
 has stalled (a driver whose read blocks): it is taken as stopped, with a warning, so that
 the other camera's frames do not wait for it without bound."""
-PAIR_BATCH = 8
+PAIR_BATCH = 12
 """Frame pairs associated together (each association has a fixed cost of a few ms, so
 pairs wait until this many are ready) ..."""
-PAIR_WAIT_S = 0.008
+PAIR_WAIT_S = 0.01
 """... or until the oldest of them has waited this long."""
 RALLY_GAP_S = BREAK_S
 """No stereo point for this long: the rally is over, and its bounces get their final calls

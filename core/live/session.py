@@ -39,16 +39,36 @@ from .sources import PACES, LiveSource, PacedFeed, SourceInfo
 
 BATCH = 4
 """Frames per batch of candidates (12 ms at 340 fps)."""
+DRAIN_MAX = 1000
+"""The caller reads every message waiting (up to this many) before it pairs and calls: a
+step costs about the same for one frame pair as for twenty, so a caller that read a few
+messages a step would fall further behind the more it had to do."""
 HEALTH_S = 0.5
 """How often the caller reports the session's health, s."""
 FPS_TOLERANCE = 0.01
 """A source's stated frame rate may differ from ``--fps`` by this fraction."""
+CALLER_NICE = 5
+"""How much lower the caller runs than the detectors. While the ball is in play the
+detectors and the caller want more than two cores: at the same priority the detectors fell
+0.25 s behind and dropped frames (about 60 in 10,000 pairs, and the calls waited for them
+too); five lower, none was dropped over twelve runs of the benchmark, and the calls came
+sooner (ten lower, later again: the caller itself waited)."""
 FINAL_NICE = 14
 """How much lower the final analyses' process runs (the lowest priority there is): a final
 call may wait for idle time, a provisional one and the detectors should not."""
 MAX_PAUSE_S = 15.0
-"""The final analyses are paused while the ball is in play, but not for longer than this
-(a warm-up, a ball bounced by the server: play that is not a rally would hold them up)."""
+"""The final analyses are paused while the ball is in play or the detectors are behind,
+but not for longer than this (a warm-up, a ball bounced by the server: play that is not a
+rally would hold them up)."""
+BEHIND_S = 0.04
+"""A detector whose newest candidates reached the caller this long after their frame
+arrived is behind: the final analyses are paused until both are back within
+:data:`CAUGHT_UP_S` (an analysis beside the detectors slows them by a fifth or more on a
+machine they fill, ball in play or not) ..."""
+CAUGHT_UP_S = 0.02
+"""... of their frames."""
+WORKER_START_S = 120.0
+"""How long the final analyses' process may take to start (its imports)."""
 START_DELAY_S = 0.3
 """Between the last process being ready and slot 0 being due."""
 PREVIEW_FPS = 15.0
@@ -278,6 +298,7 @@ def _final_worker(jobs, results) -> None:
         os._exit(0)
 
     threading.Thread(target=watch, name="live-final-watch", daemon=True).start()
+    results.put(("ready", None, None))     # its imports are done (seconds of a core)
     while True:
         job = jobs.get()
         if job is None:
@@ -302,6 +323,16 @@ class FinalWorker(Executor):
         self._proc = ctx.Process(target=_final_worker, args=(self._jobs, self._results),
                                  daemon=True)
         self._proc.start()
+        # wait for its imports (a spawned process imports the main module again: the whole
+        # command line), which would otherwise take seconds of a core from the detectors
+        try:
+            ready = self._results.get(timeout=WORKER_START_S)
+        except queue.Empty:
+            ready = None
+        if ready is None or ready[0] != "ready":
+            self._proc.kill()
+            raise CourtsideError("the final analyses' process did not start; is the "
+                                 "machine out of memory?")
         self._futures: dict[int, Future] = {}
         self._next = 0
         self._lock = threading.Lock()
@@ -389,13 +420,18 @@ def _recorded(recording: list) -> tuple | None:
 
 def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                    inputs, out, status) -> None:
-    """The caller's process: report ``("ready", -1, None)`` on ``status``, then feed both
+    """The caller's process: report ``("ready", -1, None)`` on ``status`` (or ``("error",
+    -1, text)``) once its final analyses' process has started, then feed both
     cameras' candidates to a :class:`LiveCaller`, send ``("call", LiveCall)`` as each is
     made, ``("health", Health)`` every :data:`HEALTH_S`, ``("warning", text)``, and at the
     end ``("done", Summary)``."""
-    _one_core()
+    _one_core(CALLER_NICE)
     parent = os.getppid()
-    pool = FinalWorker()
+    try:
+        pool = FinalWorker()
+    except CourtsideError as exc:
+        status.put(("error", -1, str(exc)))
+        return
 
     def on_term(signum, frame) -> None:     # never leave the analyses' process stopped
         pool.resume()
@@ -411,12 +447,14 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
         last_health = time.monotonic()
         last_latency: float | None = None
         lag = [0.0, 0.0]
-        in_play_since = time.monotonic()
+        behind = [0.0, 0.0]         # each camera's newest candidates: arrival to here, s
+        held = False                # the detectors are behind
+        hold_since = time.monotonic()
         said: set[str] = set()
         recording: list[tuple[int, int, int] | None] = [None, None]
         while not all(ended):
             got = False
-            for _ in range(16):
+            for _ in range(DRAIN_MAX):
                 try:
                     c, kind, payload = inputs.get(timeout=0.0 if got else
                                                   0.005 if caller.busy else 0.05)
@@ -425,7 +463,9 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                 got = True
                 if kind == "frames":
                     caller.add_frames(c, payload)
-                    lag[c] = max(lag[c], time.monotonic() - payload[0][1])
+                    now = time.monotonic()
+                    lag[c] = max(lag[c], now - payload[0][1])
+                    behind[c] = now - payload[-1][1]
                 elif kind == "dropped":
                     caller.add_dropped(c, payload)
                 elif kind == "colour":
@@ -434,17 +474,20 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                     recording[c] = tuple(payload)
                 elif kind == "end":
                     ended[c] = True
+                    behind[c] = 0.0
                     caller.camera_stopped(c)
                     if payload:
                         out.put(("warning", f"the {('left', 'right')[c]} camera: {payload}; "
                                  "no calls are made without both cameras"))
             calls = caller.step()
-            if caller.in_play and time.monotonic() - in_play_since < MAX_PAUSE_S:
+            held = max(behind) > (CAUGHT_UP_S if held else BEHIND_S)
+            hold = caller.in_play or held
+            if hold and time.monotonic() - hold_since < MAX_PAUSE_S:
                 pool.pause()
             else:
                 pool.resume()
-            if not caller.in_play:
-                in_play_since = time.monotonic()
+            if not hold:
+                hold_since = time.monotonic()
             for call in calls:
                 out.put(("call", call))
                 last_latency = call.latency_s
@@ -608,6 +651,9 @@ class LiveSession:
                 continue
             if kind == "ready" and c == -1:
                 break
+            if kind == "error" and c == -1:
+                self.close()
+                raise CourtsideError(payload)
         if self.record is not None:
             try:
                 self._write_manifest()

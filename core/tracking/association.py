@@ -131,12 +131,14 @@ class StereoAssociator:
         xyz = np.full((n_pairs, 3), np.nan)
         reproj = np.full((n_pairs, 2), np.inf)
         if n_pairs:
-            ul = self.left_cam.undistort_pixels(uv_l)
-            ur = self.right_cam.undistort_pixels(uv_r)
-            epi = symmetric_epipolar_distance(self.F, ul[pl], ur[pr])
+            xl = self.left_cam.undistort_normalized(uv_l)
+            xr = self.right_cam.undistort_normalized(uv_r)
+            epi = symmetric_epipolar_distance(self.F, _to_pixels(xl, self.left_cam.K)[pl],
+                                              _to_pixels(xr, self.right_cam.K)[pr])
             ok = epi <= self.max_epipolar_px
             if ok.any():
-                tri = triangulate(uv_l[pl[ok]], uv_r[pr[ok]], self.rig)
+                tri = triangulate(uv_l[pl[ok]], uv_r[pr[ok]], self.rig,
+                                  normalized=(xl[pl[ok]], xr[pr[ok]]))
                 xyz[ok] = tri.points
                 reproj[ok] = np.where(np.isfinite(tri.reprojection_px),
                                       tri.reprojection_px, np.inf)
@@ -215,6 +217,13 @@ def _pair_indices(left, right) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         e = np.empty(0, int)
         return e, e, e
     return np.concatenate(pl), np.concatenate(pr), np.concatenate(pf)
+
+
+def _to_pixels(xn: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Undistorted normalized coordinates, shape (N, 2), to undistorted pixels of ``K``
+    (as ``CameraModel.undistort_pixels`` gives them)."""
+    h = np.column_stack([xn, np.ones(len(xn))]) @ K.T
+    return h[:, :2] / h[:, 2:3]
 
 
 def _centres(lists) -> np.ndarray:

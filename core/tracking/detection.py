@@ -338,6 +338,8 @@ class BallDetector:
         c = self.config
         roi = frame[y0:y1, x0:x1]
         mask = cv2.inRange(cv2.cvtColor(roi, cv2.COLOR_BGR2HSV), self._hsv_lo, self._hsv_hi)
+        if not cv2.countNonZero(mask):     # most regions (players, shadows): 10x cheaper
+            return []
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if n <= 1:
             return []
