@@ -51,8 +51,8 @@ CALLER_NICE = 5
 """How much lower the caller runs than the detectors. While the ball is in play the
 detectors and the caller want more than two cores: at the same priority the detectors fell
 0.25 s behind and dropped frames (about 60 in 10,000 pairs, and the calls waited for them
-too); five lower, none was dropped over twelve runs of the benchmark, and the calls came
-sooner (ten lower, later again: the caller itself waited)."""
+too); five lower, none was dropped in 15 runs of 17 (3 and 5 in the others), and the calls
+came sooner (ten lower, later again: the caller itself waited)."""
 FINAL_NICE = 14
 """How much lower the final analyses' process runs (the lowest priority there is): a final
 call may wait for idle time, a provisional one and the detectors should not."""
