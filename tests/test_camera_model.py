@@ -181,3 +181,31 @@ def test_optimal_triangulation_is_the_reprojection_optimum(model, d):
     grad = np.stack([(cost(P + h * e) - cost(P - h * e)) / (2 * h) for e in np.eye(3)], 1)
     assert np.abs(grad).max() < 1e-3       # px^2 per m, against ~1e4 a millimetre away
     assert np.all(cost(P) <= cost(P + rng.normal(0, 1e-4, P.shape)))
+
+
+@pytest.mark.parametrize(("left", "right"), [(LENS_CASES[0], LENS_CASES[2]),
+                                             (LENS_CASES[1], LENS_CASES[3])])
+def test_two_different_lens_models_triangulate_to_the_optimum(left, right):
+    """A pinhole and a rational lens (one pass), a pinhole and a fisheye (each alone), and
+    the normalized coordinates handed over give the same point as computed here."""
+    from courtside.core.geometry.rig import PosedCamera, Rig
+    from courtside.core.geometry.triangulate import triangulate
+
+    rng = np.random.default_rng(8)
+    cams = []
+    for k, (model, d) in enumerate((left, right)):
+        cam = CameraModel(900.0, 905.0, 641.0, 358.0, 0.0, d, (1280, 720), model)
+        R = rotation_from_rvec(np.array([0.0, -0.3 + 0.6 * k, 0.0]))
+        cams.append(PosedCamera(f"c{k}", cam, R, np.array([1.2 - 2.4 * k, 0.0, 4.0])))
+    rig = Rig((cams[0], cams[1]))
+    X = rng.uniform(-0.8, 0.8, (20, 3))
+    uv = [c.camera.project(X, c.R_cam_world, c.t_cam_world) for c in cams]
+    res = triangulate(uv[0], uv[1], rig)
+    assert np.abs(res.points - X).max() < 1e-9
+    noisy = [u + rng.normal(0, 0.5, u.shape) for u in uv]
+    a = triangulate(noisy[0], noisy[1], rig)
+    b = triangulate(noisy[0], noisy[1], rig, normalized=tuple(
+        c.camera.undistort_normalized(u) for c, u in zip(cams, noisy, strict=True)))
+    assert np.array_equal(a.points, b.points)
+    with pytest.raises(ValueError, match="one point per pixel"):
+        triangulate(noisy[0], noisy[1], rig, normalized=(np.zeros((3, 2)), np.zeros((3, 2))))

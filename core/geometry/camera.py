@@ -196,7 +196,12 @@ class CameraModel:
 
     def undistort_pixels(self, uv: np.ndarray, K_new: np.ndarray | None = None) -> np.ndarray:
         """Pixels to undistorted pixels of ``K_new`` (this camera's K by default)."""
-        xn = self.undistort_normalized(uv)
+        return self.undistorted_pixels(self.undistort_normalized(uv), K_new)
+
+    def undistorted_pixels(self, xn: np.ndarray, K_new: np.ndarray | None = None
+                           ) -> np.ndarray:
+        """Undistorted normalized coordinates, shape (N, 2), to undistorted pixels of
+        ``K_new`` (this camera's K by default)."""
         K_new = self.K if K_new is None else np.asarray(K_new, float)
         h = np.column_stack([xn, np.ones(len(xn))]) @ K_new.T
         return h[:, :2] / h[:, 2:3]

@@ -1,8 +1,9 @@
 """Triangulate matched pixels of a calibrated stereo pair.
 
-Both methods start by undistorting the pixels to normalized coordinates ``(X/Z, Y/Z)`` of
-each camera. ``"dlt"`` is the homogeneous linear solve (Hartley & Zisserman, *Multiple View
-Geometry*, 2nd ed., sec. 12.2), batched over points with one ``np.linalg.svd`` call.
+Both methods start from the pixels' undistorted normalized coordinates ``(X/Z, Y/Z)`` in
+each camera (computed here, or handed over by a caller that has them). ``"dlt"`` is the
+homogeneous linear solve (Hartley & Zisserman, *Multiple View Geometry*, 2nd ed., sec.
+12.2), batched over points with one ``np.linalg.svd`` call.
 ``"optimal"`` refines each DLT point by Levenberg-Marquardt on the reprojection error in
 *distorted pixels* of both cameras (the maximum-likelihood point under isotropic Gaussian
 pixel noise, the same optimum Hartley-Sturm's polynomial method reaches for an undistorted
@@ -21,8 +22,8 @@ from .rig import PosedCamera, Rig
 
 STEP_TOL = 1e-7
 """The refinement stops once no point moves by more than this (in the world's units, m:
-a tenth of a micron) in a step. Its convergence is quadratic, so the point is then within
-a few nanometres of the optimum; a tighter test costs an iteration or two more."""
+a tenth of a micron) in a step. Against a test at 1e-12, the points moved by 2-8 nm on
+noisy pixels, for an iteration or two less."""
 
 
 @dataclass(frozen=True)

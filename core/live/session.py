@@ -51,24 +51,34 @@ CALLER_NICE = 5
 """How much lower the caller runs than the detectors. While the ball is in play the
 detectors and the caller want more than two cores: at the same priority the detectors fell
 0.25 s behind and dropped frames (about 60 in 10,000 pairs, and the calls waited for them
-too); five lower, none was dropped in 15 runs of 17 (3 and 5 in the others), and the calls
-came sooner (ten lower, later again: the caller itself waited)."""
+too); five lower, none was dropped in 20 runs of 23 (3, 5 and 18 in the others), and the
+calls came sooner (ten lower, later again: the caller itself waited)."""
 FINAL_NICE = 14
-"""How much lower the final analyses' process runs (the lowest priority there is): a final
-call may wait for idle time, a provisional one and the detectors should not."""
+"""How much lower than the caller the final analyses' process runs (it inherits the
+caller's :data:`CALLER_NICE`: 19 in all, the lowest priority there is): a final call may
+wait for idle time, a provisional one and the detectors should not."""
 MAX_PAUSE_S = 15.0
 """The final analyses are paused while the ball is in play or the detectors are behind,
 but not for longer than this (a warm-up, a ball bounced by the server: play that is not a
 rally would hold them up)."""
 BEHIND_S = 0.04
-"""A detector whose newest candidates reached the caller this long after their frame
-arrived is behind: the final analyses are paused until both are back within
-:data:`CAUGHT_UP_S` (an analysis beside the detectors slows them by a fifth or more on a
-machine they fill, ball in play or not) ..."""
+"""A detector that sent its newest candidates this long after their frame arrived is
+behind: the final analyses are paused until both are back within :data:`CAUGHT_UP_S` (an
+analysis beside the detectors slows them by a fifth or more on a machine they fill, ball in
+play or not) ..."""
 CAUGHT_UP_S = 0.02
 """... of their frames."""
-WORKER_START_S = 120.0
-"""How long the final analyses' process may take to start (its imports)."""
+MAX_HOLD_S = 2.0
+"""The longest the final analyses are paused at a stretch for detectors that are behind;
+they then run for at least :data:`MIN_RUN_S` before being paused for it again, so that on a
+machine that is always short of time the final calls still come."""
+MIN_RUN_S = 0.5
+STALE_S = 0.5
+"""How old a detector's report of its lag may be and still count (a camera that stalled
+reports nothing more)."""
+WORKER_START_S = 20.0
+"""How long the final analyses' process may take to start (its imports: 2-3 s here), less
+than the session's own start timeout."""
 START_DELAY_S = 0.3
 """Between the last process being ready and slot 0 being due."""
 PREVIEW_FPS = 15.0
@@ -175,7 +185,8 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
                      stride=None) -> None:
     """One camera's process: open the source, report ``("ready", camera, SourceInfo)`` (or
     ``("error", camera, text)``) on ``status``, wait for ``start_at``, then send the caller
-    ``(camera, "frames", [(slot, arrival, candidates), ...])``, ``(camera, "dropped",
+    ``(camera, "frames", ([(slot, arrival, candidates), ...], lag))`` (``lag``: from the
+    newest frame's arrival to its candidates being sent, s), ``(camera, "dropped",
     slots)``, ``(camera, "colour", full)``, ``(camera, "recording", (recorded, skipped,
     bytes))`` and at the end ``(camera, "end", reason or None)``. With ``previews``, the
     newest frame, a quarter of its area, goes there :data:`PREVIEW_FPS` times a second as
@@ -226,8 +237,8 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
             got = feed.take(BATCH, timeout=0.0 if stopping else 0.05)
             dropped = feed.take_dropped()       # after the frames they came after
             if got:
-                to_caller.put((camera, "frames",
-                               [(s, a, det.detect(img, s)) for s, a, img in got]))
+                found = [(s, a, det.detect(img, s)) for s, a, img in got]
+                to_caller.put((camera, "frames", (found, time.monotonic() - got[-1][1])))
                 if det.full_colour != colour:
                     colour = det.full_colour
                     to_caller.put((camera, "colour", colour))
@@ -310,12 +321,59 @@ def _final_worker(jobs, results) -> None:
             results.put((key, None, f"internal error in a final analysis: {exc!r}"))
 
 
+class AnalysisGate:
+    """When the final analyses may run: not while the ball is in play (for at most
+    :data:`MAX_PAUSE_S` at a stretch), and not while a detector is behind (for at most
+    :data:`MAX_HOLD_S` at a stretch, then they run for :data:`MIN_RUN_S` at least). Pure:
+    fed the caller's state and the clock, it answers whether to pause.
+
+    Parameters
+    ----------
+    paced : bool
+        The frames arrive at their rate (``--pace realtime``, or a camera). Files read
+        ``asap`` "arrive" when the reader can hand them over, so the detectors' lag says
+        nothing, and only play pauses the analyses.
+    """
+
+    def __init__(self, paced: bool, now: float) -> None:
+        self.paced = bool(paced)
+        self.behind = [(0.0, -np.inf), (0.0, -np.inf)]   # (lag, when reported) per camera
+        self.held = False
+        self.in_play_since = now
+        self.held_since = now
+        self.run_until = -np.inf
+
+    def report(self, camera: int, lag_s: float, now: float) -> None:
+        """``camera``'s detector sent candidates ``lag_s`` after their frame arrived."""
+        self.behind[camera] = (float(lag_s), now)
+
+    def forget(self, camera: int) -> None:
+        """``camera`` stopped: its lag no longer counts."""
+        self.behind[camera] = (0.0, -np.inf)
+
+    def pause(self, in_play: bool, now: float) -> bool:
+        """Whether the final analyses should be paused now."""
+        if not in_play:
+            self.in_play_since = now
+        lag = max((lag for lag, when in self.behind if now - when <= STALE_S), default=0.0)
+        was = self.held
+        self.held = self.paced and lag > (CAUGHT_UP_S if was else BEHIND_S)
+        if self.held and not was:
+            self.held_since = now
+        if self.held and now - self.held_since >= MAX_HOLD_S and now >= self.run_until:
+            self.run_until = now + MIN_RUN_S      # they have waited long enough: a turn
+            self.held_since = self.run_until
+        hold = self.held and now >= self.run_until
+        return hold or (in_play and now - self.in_play_since < MAX_PAUSE_S)
+
+
 class FinalWorker(Executor):
     """One process for the final analyses, that the caller pauses while the ball is in play
-    (:meth:`pause`, :meth:`resume`): on a machine whose cores the detectors fill, an
-    analysis running beside them slows them by a fifth or more, whatever its priority
-    (the cores share their caches and memory), and the frames and the provisional calls
-    would wait for it. It runs in the idle time between rallies instead."""
+    or a detector is behind (:meth:`pause`, :meth:`resume`; :class:`AnalysisGate`): on a
+    machine whose cores the detectors fill, an analysis running beside them slows them by a
+    fifth or more, whatever its priority (the cores share their caches and memory), and the
+    frames and the provisional calls would wait for it. It runs in the idle time between
+    rallies instead. It starts once its imports are done, or raises CourtsideError."""
 
     def __init__(self) -> None:
         ctx = mp.get_context("spawn")
@@ -325,14 +383,20 @@ class FinalWorker(Executor):
         self._proc.start()
         # wait for its imports (a spawned process imports the main module again: the whole
         # command line), which would otherwise take seconds of a core from the detectors
-        try:
-            ready = self._results.get(timeout=WORKER_START_S)
-        except queue.Empty:
-            ready = None
+        deadline = time.monotonic() + WORKER_START_S
+        ready = None
+        while ready is None and self._proc.exitcode is None and time.monotonic() < deadline:
+            with contextlib.suppress(queue.Empty):
+                ready = self._results.get(timeout=0.25)
         if ready is None or ready[0] != "ready":
+            code = self._proc.exitcode
             self._proc.kill()
-            raise CourtsideError("the final analyses' process did not start; is the "
-                                 "machine out of memory?")
+            self._proc.join(timeout=1.0)
+            raise CourtsideError(
+                "the final analyses' process " + (f"ended as it started (exit code {code})"
+                                                  if code is not None else
+                                                  f"did not start within {WORKER_START_S:g} s")
+                + "; run the session again, and report it if it happens again")
         self._futures: dict[int, Future] = {}
         self._next = 0
         self._lock = threading.Lock()
@@ -419,7 +483,7 @@ def _recorded(recording: list) -> tuple | None:
 
 
 def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
-                   inputs, out, status) -> None:
+                   inputs, out, status, paced: bool = True) -> None:
     """The caller's process: report ``("ready", -1, None)`` on ``status`` (or ``("error",
     -1, text)``) once its final analyses' process has started, then feed both
     cameras' candidates to a :class:`LiveCaller`, send ``("call", LiveCall)`` as each is
@@ -447,9 +511,7 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
         last_health = time.monotonic()
         last_latency: float | None = None
         lag = [0.0, 0.0]
-        behind = [0.0, 0.0]         # each camera's newest candidates: arrival to here, s
-        held = False                # the detectors are behind
-        hold_since = time.monotonic()
+        gate = AnalysisGate(paced, time.monotonic())
         said: set[str] = set()
         recording: list[tuple[int, int, int] | None] = [None, None]
         while not all(ended):
@@ -462,10 +524,11 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                     break
                 got = True
                 if kind == "frames":
-                    caller.add_frames(c, payload)
+                    frames, behind = payload
+                    caller.add_frames(c, frames)
                     now = time.monotonic()
-                    lag[c] = max(lag[c], now - payload[0][1])
-                    behind[c] = now - payload[-1][1]
+                    lag[c] = max(lag[c], now - frames[0][1])
+                    gate.report(c, behind, now)
                 elif kind == "dropped":
                     caller.add_dropped(c, payload)
                 elif kind == "colour":
@@ -474,20 +537,19 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                     recording[c] = tuple(payload)
                 elif kind == "end":
                     ended[c] = True
-                    behind[c] = 0.0
+                    gate.forget(c)
                     caller.camera_stopped(c)
                     if payload:
                         out.put(("warning", f"the {('left', 'right')[c]} camera: {payload}; "
                                  "no calls are made without both cameras"))
             calls = caller.step()
-            held = max(behind) > (CAUGHT_UP_S if held else BEHIND_S)
-            hold = caller.in_play or held
-            if hold and time.monotonic() - hold_since < MAX_PAUSE_S:
+            for c in (0, 1):
+                if caller.cameras[c].stopped:
+                    gate.forget(c)
+            if gate.pause(caller.in_play, time.monotonic()):
                 pool.pause()
             else:
                 pool.resume()
-            if not hold:
-                hold_since = time.monotonic()
             for call in calls:
                 out.put(("call", call))
                 last_latency = call.latency_s
@@ -585,7 +647,8 @@ class LiveSession:
         ------
         CourtsideError
             A source that cannot be opened, of another size than the rig's camera, or
-            whose frame rate contradicts ``fps``.
+            whose frame rate contradicts ``fps``; a process of the session that did not
+            start.
         """
         ctx = self._ctx
         status = ctx.Queue()
@@ -636,7 +699,10 @@ class LiveSession:
         # both detectors have, or when this process is gone
         caller = ctx.Process(target=caller_process, daemon=False,
                              args=(self.rig, self.fps, self.offset, self.line_set,
-                                   to_caller, self._out, status))
+                                   to_caller, self._out, status,
+                                   self.pace == "realtime" or any(
+                                       i is not None and i.kind == "camera"
+                                       for i in self.infos)))
         caller.start()
         self._procs.append(caller)
         self._status = status

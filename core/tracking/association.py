@@ -133,8 +133,8 @@ class StereoAssociator:
         if n_pairs:
             xl = self.left_cam.undistort_normalized(uv_l)
             xr = self.right_cam.undistort_normalized(uv_r)
-            epi = symmetric_epipolar_distance(self.F, _to_pixels(xl, self.left_cam.K)[pl],
-                                              _to_pixels(xr, self.right_cam.K)[pr])
+            epi = symmetric_epipolar_distance(self.F, self.left_cam.undistorted_pixels(xl)[pl],
+                                              self.right_cam.undistorted_pixels(xr)[pr])
             ok = epi <= self.max_epipolar_px
             if ok.any():
                 tri = triangulate(uv_l[pl[ok]], uv_r[pr[ok]], self.rig,
@@ -217,13 +217,6 @@ def _pair_indices(left, right) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         e = np.empty(0, int)
         return e, e, e
     return np.concatenate(pl), np.concatenate(pr), np.concatenate(pf)
-
-
-def _to_pixels(xn: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """Undistorted normalized coordinates, shape (N, 2), to undistorted pixels of ``K``
-    (as ``CameraModel.undistort_pixels`` gives them)."""
-    h = np.column_stack([xn, np.ones(len(xn))]) @ K.T
-    return h[:, :2] / h[:, 2:3]
 
 
 def _centres(lists) -> np.ndarray:
