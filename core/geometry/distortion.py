@@ -71,6 +71,27 @@ def _pinhole_parts(xn: np.ndarray, d: np.ndarray):
     return radial, np.stack([sx, sy], axis=1), (x, y, r2, num, den)
 
 
+def pinhole_with_jacobian(xn: np.ndarray, c) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """The pinhole model's distortion of ``xn`` (N, 2), its ``d xd / d xn`` (N, 2, 2) and
+    intermediates ``(x, y, r2, num, den)``. ``c`` holds the 12 coefficients in OpenCV's
+    order, each a number or, for points seen by different lenses, an array of shape (N,)."""
+    k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = c
+    radial, shift, (x, y, r2, num, den) = _pinhole_parts(xn, c)
+    r4 = r2 * r2
+    d_num = k1 + 2.0 * k2 * r2 + 3.0 * k3 * r4
+    d_den = k4 + 2.0 * k5 * r2 + 3.0 * k6 * r4
+    d_radial = (d_num * den - num * d_den) / (den * den)     # d radial / d r2
+    d_sx = s1 + 2.0 * s2 * r2                                # d prism_x / d r2
+    d_sy = s3 + 2.0 * s4 * r2
+    xy = x * y
+    d_xn = np.empty((len(x), 2, 2))
+    d_xn[:, 0, 0] = radial + 2.0 * x * x * d_radial + 2.0 * p1 * y + 6.0 * p2 * x + 2.0 * x * d_sx
+    d_xn[:, 0, 1] = 2.0 * xy * d_radial + 2.0 * p1 * x + 2.0 * p2 * y + 2.0 * y * d_sx
+    d_xn[:, 1, 0] = 2.0 * xy * d_radial + 2.0 * p1 * x + 2.0 * p2 * y + 2.0 * x * d_sy
+    d_xn[:, 1, 1] = radial + 2.0 * y * y * d_radial + 6.0 * p1 * y + 2.0 * p2 * x + 2.0 * y * d_sy
+    return xn * radial[:, None] + shift, d_xn, (x, y, r2, num, den)
+
+
 def distort(xn: np.ndarray, dist: np.ndarray, model: str) -> np.ndarray:
     """Distort normalized coordinates.
 
@@ -135,25 +156,13 @@ def distort_jacobians(
         return _fisheye_jacobians(xn, d, coefficients)
     n_terms = len(MODEL_TERMS[model])
     c = _pinhole_coefficients(d)
-    k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = c
-    radial, shift, (x, y, r2, num, den) = _pinhole_parts(xn, c)
-    r4 = r2 * r2
-    r6 = r4 * r2
-    d_num = k1 + 2.0 * k2 * r2 + 3.0 * k3 * r4
-    d_den = k4 + 2.0 * k5 * r2 + 3.0 * k6 * r4
-    d_radial = (d_num * den - num * d_den) / (den * den)     # d radial / d r2
-    d_sx = s1 + 2.0 * s2 * r2                                # d prism_x / d r2
-    d_sy = s3 + 2.0 * s4 * r2
-    xy = x * y
-    m = len(x)
-    d_xn = np.empty((m, 2, 2))
-    d_xn[:, 0, 0] = radial + 2.0 * x * x * d_radial + 2.0 * p1 * y + 6.0 * p2 * x + 2.0 * x * d_sx
-    d_xn[:, 0, 1] = 2.0 * xy * d_radial + 2.0 * p1 * x + 2.0 * p2 * y + 2.0 * y * d_sx
-    d_xn[:, 1, 0] = 2.0 * xy * d_radial + 2.0 * p1 * x + 2.0 * p2 * y + 2.0 * x * d_sy
-    d_xn[:, 1, 1] = radial + 2.0 * y * y * d_radial + 6.0 * p1 * y + 2.0 * p2 * x + 2.0 * y * d_sy
-    xd = xn * radial[:, None] + shift
+    xd, d_xn, (x, y, r2, num, den) = pinhole_with_jacobian(xn, c)
     if not coefficients:
         return xd, d_xn, None
+    r4 = r2 * r2
+    r6 = r4 * r2
+    xy = x * y
+    m = len(x)
     J = np.zeros((m, 2, 12))
     for i, rp in enumerate((r2, r4, r6)):
         J[:, 0, (0, 1, 4)[i]] = x * rp / den

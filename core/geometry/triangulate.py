@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .distortion import is_fisheye
+from .distortion import is_fisheye, pinhole_with_jacobian
 from .rig import PosedCamera, Rig
 
 STEP_TOL = 1e-7
@@ -84,49 +84,33 @@ def _project_with_jacobian(X: np.ndarray, cam: PosedCamera) -> tuple[np.ndarray,
 class _PinholePair:
     """Both cameras' projection and its Jacobian in one pass, for two pinhole lenses.
 
-    The same arithmetic as :func:`_project_with_jacobian` and
-    :func:`~.distortion.distort_jacobians`, with each camera's constants stacked along a
-    first axis of length 2: on the few points of a frame pair the cost is the number of
-    numpy operations, not their size, and this halves it.
+    :func:`_project_with_jacobian`'s arithmetic on both cameras' points at once, each point
+    with its own camera's constants (:func:`~.distortion.pinhole_with_jacobian` takes them
+    per point): on the few points of a frame pair the cost is the number of numpy
+    operations, not their size, and this halves it.
     """
 
     def __init__(self, cams) -> None:
         self.R = np.stack([np.asarray(c.R_cam_world, float) for c in cams])     # (2, 3, 3)
         self.t = np.stack([np.asarray(c.t_cam_world, float).reshape(3) for c in cams])
-        coef = np.stack([np.concatenate([np.asarray(c.camera.dist, float).reshape(-1),
-                                         np.zeros(12)])[:12] for c in cams])
-        (self.k1, self.k2, self.p1, self.p2, self.k3, self.k4, self.k5, self.k6, self.s1,
-         self.s2, self.s3, self.s4) = (coef[:, i:i + 1] for i in range(12))   # (2, 1) each
+        self.coef = np.stack([np.concatenate([np.asarray(c.camera.dist, float).reshape(-1),
+                                              np.zeros(12)])[:12] for c in cams])  # (2, 12)
         self.fx, self.fy, self.cx, self.cy, self.skew = (
             np.array([[float(getattr(c.camera, a))] for c in cams])
-            for a in ("fx", "fy", "cx", "cy", "skew"))
+            for a in ("fx", "fy", "cx", "cy", "skew"))                         # (2, 1)
 
     def __call__(self, X: np.ndarray, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Residuals (N, 4) (left u, v, right u, v) of points X (N, 3) against ``obs``
         (N, 4), and their Jacobian (N, 4, 3)."""
+        n = len(X)
         Xc = np.einsum("cij,nj->cni", self.R, X) + self.t[:, None, :]    # (2, N, 3)
         iz = 1.0 / Xc[..., 2]
         x, y = Xc[..., 0] * iz, Xc[..., 1] * iz
-        p1, p2 = self.p1, self.p2
-        r2 = x * x + y * y
-        num = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
-        den = 1.0 + r2 * (self.k4 + r2 * (self.k5 + r2 * self.k6))
-        radial = num / den
-        xy = x * y
-        xd = x * radial + 2.0 * p1 * xy + p2 * (r2 + 2.0 * x * x) + r2 * (self.s1 + self.s2 * r2)
-        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * xy + r2 * (self.s3 + self.s4 * r2)
-        r4 = r2 * r2
-        d_num = self.k1 + 2.0 * self.k2 * r2 + 3.0 * self.k3 * r4
-        d_den = self.k4 + 2.0 * self.k5 * r2 + 3.0 * self.k6 * r4
-        d_radial = (d_num * den - num * d_den) / (den * den)
-        d_sx = self.s1 + 2.0 * self.s2 * r2
-        d_sy = self.s3 + 2.0 * self.s4 * r2
-        common = 2.0 * xy * d_radial + 2.0 * p1 * x + 2.0 * p2 * y
-        a = radial + 2.0 * x * x * d_radial + 2.0 * p1 * y + 6.0 * p2 * x + 2.0 * x * d_sx
-        b = common + 2.0 * y * d_sx
-        c = common + 2.0 * x * d_sy
-        d = radial + 2.0 * y * y * d_radial + 6.0 * p1 * y + 2.0 * p2 * x + 2.0 * y * d_sy
+        xd, d_xn, _ = pinhole_with_jacobian(np.column_stack([x.ravel(), y.ravel()]),
+                                            np.repeat(self.coef.T, n, axis=1))
+        xd, d_xn = xd.reshape(2, n, 2), d_xn.reshape(2, n, 2, 2)
         fx, fy, skew = self.fx, self.fy, self.skew
+        a, b, c, d = d_xn[..., 0, 0], d_xn[..., 0, 1], d_xn[..., 1, 0], d_xn[..., 1, 1]
         # d uv / d xn = K2 d_xn, then d xn / d Xc = [[1/z, 0, -x/z], [0, 1/z, -y/z]]
         m00, m01 = fx * a + skew * c, fx * b + skew * d
         m10, m11 = fy * c, fy * d
@@ -134,8 +118,8 @@ class _PinholePair:
                       np.stack([m10 * iz, m11 * iz, -(m10 * x + m11 * y) * iz], axis=-1)],
                      axis=2)                                              # (2, N, 2, 3)
         J = M @ self.R[:, None]                                           # (2, N, 2, 3)
-        u = fx * xd + skew * yd + self.cx
-        v = fy * yd + self.cy
+        u = fx * xd[..., 0] + skew * xd[..., 1] + self.cx
+        v = fy * xd[..., 1] + self.cy
         res = np.stack([u[0], v[0], u[1], v[1]], axis=1) - obs
         return res, np.concatenate([J[0], J[1]], axis=1)
 

@@ -543,9 +543,6 @@ def caller_process(rig: Rig, fps: float, offset: float | None, line_set: str,
                         out.put(("warning", f"the {('left', 'right')[c]} camera: {payload}; "
                                  "no calls are made without both cameras"))
             calls = caller.step()
-            for c in (0, 1):
-                if caller.cameras[c].stopped:
-                    gate.forget(c)
             if gate.pause(caller.in_play, time.monotonic()):
                 pool.pause()
             else:
