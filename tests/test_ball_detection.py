@@ -139,3 +139,86 @@ def test_backwards_seek_restarts_the_background():
     for i, f in enumerate(frames):
         det.detect(f, i)
     assert det.detect(frames[0], 0) == []
+
+
+class _CountingDetector(BallDetector):
+    """Counts the whole-frame downscalings (the whole searches)."""
+
+    whole = 0
+
+    def _downscaled(self, frame, size=None):
+        if size is None:
+            self.whole += 1
+        return super()._downscaled(frame, size)
+
+
+def _top_centres(results):
+    return [(c[0].u, c[0].v) if c else None for c, _, _ in results]
+
+
+@pytest.mark.parametrize("blur", [False, True])
+def test_windowed_search_finds_the_ball_as_the_whole_search_does(blur):
+    frames = list(iter_ball_frames(N, image_size=SIZE, seed=7, blur=blur))
+    whole = BallDetector(image_size=SIZE)
+    windowed = _CountingDetector(DetectorConfig(full_search_every=3), image_size=SIZE)
+    a = [whole.detect(f, i) for i, (f, _, _) in enumerate(frames)]
+    b = [windowed.detect(f, i) for i, (f, _, _) in enumerate(frames)]
+    # one frame in three searched whole, the others in windows round the ball
+    assert windowed.whole == pytest.approx(N / 3, abs=2)
+    found = [i for i in range(N) if a[i]]
+    assert len(found) >= 0.99 * (N - WARMUP)
+    shift = np.array([np.hypot(a[i][0].u - b[i][0].u, a[i][0].v - b[i][0].v) if b[i]
+                      else np.inf for i in found])
+    # the same blob, and mostly the same centre (the background, updated on whole searches
+    # only, may pick another earlier frame to read the coverage against)
+    assert np.mean(shift < 1e-6) >= 0.9
+    assert np.mean(shift < 0.06) >= 0.98
+    recall, precision, rms = _scores([(c, np.array(uv), info)
+                                      for c, (_, uv, info) in zip(b, frames, strict=True)])
+    assert recall >= 0.98 and precision >= 0.99
+    assert rms < (0.6 if blur else 0.3)
+
+
+def _jumping_path(n: int, jump_at: int) -> np.ndarray:
+    """A ball moving right along the top of the frame, then (from ``jump_at``) on the other
+    side of it, far from where it was heading."""
+    i = np.arange(n, dtype=float)
+    path = np.column_stack([200 + 4 * i, np.full(n, 150.0), np.full(n, 5.0)])
+    path[jump_at:, 0] = 1000 - 4 * (i[jump_at:] - jump_at)
+    path[jump_at:, 1] = 550.0
+    return path
+
+
+def test_a_ball_far_from_the_windows_is_found_at_the_next_whole_search():
+    n, jump = 40, 20
+    frames = list(iter_ball_frames(n, image_size=SIZE, seed=8, blur=False,
+                                   ball_path_px=_jumping_path(n, jump)))
+    det = BallDetector(DetectorConfig(full_search_every=3), image_size=SIZE)
+    first_after = None
+    for i, (f, uv, _) in enumerate(frames):
+        cands = det.detect(f, i)
+        if i >= jump and first_after is None and cands and \
+                np.hypot(cands[0].u - uv[0], cands[0].v - uv[1]) < 1.5:
+            first_after = i
+    assert first_after is not None and first_after - jump <= 2
+
+
+def test_a_gap_in_the_frames_is_searched_whole():
+    n, jump = 40, 20
+    frames = list(iter_ball_frames(n, image_size=SIZE, seed=8, blur=False,
+                                   ball_path_px=_jumping_path(n, jump)))
+    det = _CountingDetector(DetectorConfig(full_search_every=3), image_size=SIZE)
+    for i in range(10):
+        det.detect(frames[i][0], i)
+    det.whole = 0
+    f, uv, _ = frames[jump + 1]
+    cands = det.detect(f, jump + 1)        # frames were skipped: no window can be trusted
+    assert det.whole == 1
+    assert cands and np.hypot(cands[0].u - uv[0], cands[0].v - uv[1]) < 1.5
+
+
+def test_full_search_every_must_be_a_positive_integer():
+    with pytest.raises(CourtsideError, match="full_search_every"):
+        DetectorConfig(full_search_every=0)
+    with pytest.raises(CourtsideError, match="full_search_every"):
+        DetectorConfig(full_search_every=2.5)

@@ -86,6 +86,10 @@ PREVIEW_FPS = 15.0
 RECORD_BUSY_FRAMES = BATCH
 """A detector with more frames than this waiting is behind: the recorder skips the frame
 (calling comes first)."""
+LIVE_DETECTOR = DetectorConfig(full_search_every=3)
+"""The detectors' settings unless given: one frame in three searched whole, the others
+round the ball (half a detector's time: the whole frame's downscaling is most of it). A ball
+entering the view is found up to two frames later than ``track`` finds it."""
 
 
 @dataclass(frozen=True)
@@ -208,7 +212,7 @@ def detector_process(spec, camera: int, fps: float, pace: str, config: DetectorC
             return
         time.sleep(0.005)
     # every source hands over each frame in an array of its own (LiveSource)
-    det = BallDetector(config or DetectorConfig(), image_size=image_size, frames_kept=True)
+    det = BallDetector(config or LIVE_DETECTOR, image_size=image_size, frames_kept=True)
     feed: PacedFeed | None = None
     if previews is not None:        # frames for display may be thrown away at the end
         previews.cancel_join_thread()
@@ -597,6 +601,7 @@ class LiveSession:
     pace : {"realtime", "asap"}
     line_set : {"singles", "doubles"}
     config : DetectorConfig, optional
+        The detectors' settings (:data:`LIVE_DETECTOR` by default).
     record : str or Path, optional
         Record both cameras there (:mod:`.recording`); the folder is created, and refused
         when it cannot be written or already holds a recording.

@@ -9,6 +9,12 @@ Two stages keep it fast enough for 1280x720 frames at 340 fps on one core:
    bounding boxes of its outer contours give regions of interest.
    Anything that does not move (a ball lying on the court, the lines, a still player) is
    absorbed into the background and never reaches the second stage.
+   With ``full_search_every`` above 1, only one frame in that many is searched whole; the
+   frames in between search windows round the last frames' candidates, each moved on by its
+   own velocity (:meth:`BallDetector._windows`), which skips the downscaling of the whole
+   frame, most of a frame's cost (live calling, where two cameras share a machine in real
+   time). A ball entering the view, or reappearing far from where it was hidden, is then
+   found at the next whole search.
 2. **Colour and shape**, at full resolution but only inside those regions: an HSV gate for
    optic yellow, connected components gated by size, circularity ``4 pi A / P^2`` (relaxed
    for motion-blurred streaks, whose minor axis must fit the radius range instead) and the
@@ -46,6 +52,9 @@ _MIN_GAP = 2   # the background frame is at least this many frames before
 _RING_RMS_MAX = 6.0   # grey levels: a background frame whose ring differs more is not used
 _COLOUR_EVERY = 64    # frames between two measurements of the colour's resolution
 _COLOUR_KEPT = 32     # the measurements kept (the latest)
+_WINDOW_PX = 24       # a window's half-size beyond the candidate's own extent and motion
+_WINDOW_FROM = 3      # the last frames whose candidates open windows
+_MAX_STEP_PX = 80     # a candidate moving further in a frame is not taken for the same
 
 
 class FrameError(ImageError):
@@ -87,6 +96,11 @@ class DetectorConfig:
     max_regions : int
         Motion regions examined per frame (smallest first), bounding the cost of a frame
         in which much moves (a camera bump).
+    full_search_every : int
+        One frame in this many is searched whole (1: every frame); the others only in
+        windows round the last frames' candidates (see the module). Where the ball is found
+        in both, it is the same blob; the windows miss new objects until the next whole
+        search (a ball entering the view: up to ``full_search_every - 1`` frames).
     """
 
     hue_range: tuple[int, int] = (25, 45)
@@ -104,6 +118,7 @@ class DetectorConfig:
     yellowness_ref: float = 100.0
     max_candidates: int = 8
     max_regions: int = 32
+    full_search_every: int = 1
 
     def __post_init__(self) -> None:
         h0, h1 = self.hue_range
@@ -119,6 +134,9 @@ class DetectorConfig:
             raise CourtsideError(f"background_alpha {self.background_alpha} must be in (0, 1]")
         if self.max_candidates < 1 or self.max_regions < 1:
             raise CourtsideError("max_candidates and max_regions must be at least 1")
+        if int(self.full_search_every) != self.full_search_every or self.full_search_every < 1:
+            raise CourtsideError(f"full_search_every {self.full_search_every} must be a "
+                                 "positive integer (1: search every frame whole)")
 
 
 @dataclass(frozen=True)
@@ -198,6 +216,10 @@ class BallDetector:
         # candidates, for the temporal background of the sub-pixel centre
         self._history: deque[tuple[int, np.ndarray, list[Candidate] | None]] = deque()
         self._spare: list[np.ndarray] = []
+        # the last frames' candidates, for the windows between whole searches
+        self._recent: deque[tuple[int, list[Candidate]]] = deque(maxlen=_WINDOW_FROM)
+        self._since_full = 0      # frames since the last whole search
+        self._background_age = 0  # frames since the background was last updated
         self._seen = 0
         self._colour: deque[float] = deque(maxlen=_COLOUR_KEPT)
         self._full_colour: bool | None = None     # from _colour, renewed as it grows
@@ -217,6 +239,7 @@ class BallDetector:
         """Forget the background (after a cut or a seek)."""
         self._background = None
         self._last_index = None
+        self._recent.clear()
         while self._history:
             old = self._history.popleft()[1]
             if not self.frames_kept:
@@ -224,6 +247,8 @@ class BallDetector:
 
     def _remember(self, frame: np.ndarray, frame_index: int,
                   found: list[Candidate] | None) -> None:
+        if found is not None:
+            self._recent.append((frame_index, found))
         if len(self._history) >= _HISTORY:
             old = self._history.popleft()[1]
             if not self.frames_kept:
@@ -238,7 +263,9 @@ class BallDetector:
     def _background_frames(self, frame_index: int, u: float, v: float,
                            clearance: float) -> Iterator[np.ndarray]:
         """Recent earlier frames, newest first, searched without a candidate within
-        ``clearance`` pixels of ``(u, v)``."""
+        ``clearance`` pixels of ``(u, v)`` (a frame searched in windows only is taken as
+        clear elsewhere: :func:`_temporal_centroid` refuses a background window holding any
+        of the ball's colour)."""
         for j, img, cands in reversed(self._history):
             if not _MIN_GAP <= frame_index - j <= 2 * _HISTORY or cands is None:
                 continue
@@ -247,19 +274,97 @@ class BallDetector:
                 yield img
 
     # -- stage 1 -----------------------------------------------------------------------
-    def _downscaled(self, frame: np.ndarray) -> np.ndarray:
+    def _downscaled(self, frame: np.ndarray, size: tuple[int, int] | None = None
+                    ) -> np.ndarray:
         # Area averaging, by halvings when the factor is a power of two (3x faster than
         # OpenCV's general area path). Bilinear would be 3x faster again, but it samples
         # only the central 2x2 pixels of each block, and balls of 2-3 px radius slip
         # between the samples (recall 98.4% against 99.7% on rendered rallies).
+        size = self._small_size if size is None else size
         g = frame
         if self._halvings >= 0:
             for _ in range(self._halvings):
                 g = cv2.resize(g, (g.shape[1] // 2, g.shape[0] // 2),
                                interpolation=cv2.INTER_AREA)
-            if (g.shape[1], g.shape[0]) == self._small_size:
+            if (g.shape[1], g.shape[0]) == size:
                 return g
-        return cv2.resize(g, self._small_size, interpolation=cv2.INTER_AREA)
+        return cv2.resize(g, size, interpolation=cv2.INTER_AREA)
+
+    def _moving_regions(self, small: np.ndarray, at: tuple[int, int]
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """What moved in ``small``, the downscaled frame or a window of it whose top-left
+        corner is ``at`` (downscaled pixels): the bounding boxes of its moving regions,
+        shape (R, 4) ``(x, y, w, h)`` in downscaled pixels of the whole frame, and its
+        motion mask (255 where it moved), shape of ``small``."""
+        x, y = at
+        h, w = small.shape[:2]
+        background = self._background[y:y + h, x:x + w]
+        db, dg, dr = cv2.split(cv2.absdiff(small, cv2.convertScaleAbs(background)))
+        diff = cv2.max(cv2.max(db, dg), dr)
+        _, moving = cv2.threshold(diff, self.config.diff_threshold, 255, cv2.THRESH_BINARY)
+        grown = cv2.dilate(moving, _KERNEL3)
+        # bounding boxes of the moving regions (contours: ~20x cheaper than labelling)
+        contours, _ = cv2.findContours(grown, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        regions = np.array([cv2.boundingRect(ct) for ct in contours], int).reshape(-1, 4)
+        regions[:, :2] += (x, y)
+        return regions, moving
+
+    def _windows(self, frame_index: int) -> list[tuple[int, int, int, int]]:
+        """Where to search a frame between whole searches: round each candidate of the last
+        :data:`_WINDOW_FROM` frames, moved on to ``frame_index`` by its velocity (from the
+        nearest candidate of an earlier frame, when one lies within a plausible step),
+        ``(x0, y0, x1, y1)`` in downscaled pixels, overlapping windows merged."""
+        f = self._sx, self._sy
+        sw, sh = self._small_size
+        boxes: list[list[int]] = []
+        recent = list(self._recent)
+        for k, (j, cands) in enumerate(recent):
+            earlier = [(i, q) for i, cs in recent[:k] for q in cs]
+            for q in cands:
+                vel = np.zeros(2)
+                if earlier:
+                    i, p = min(earlier, key=lambda e: (e[1].u - q.u) ** 2 + (e[1].v - q.v) ** 2
+                               + 1e-6 * (j - e[0]))
+                    step = np.array([q.u - p.u, q.v - p.v]) / (j - i)
+                    if float(np.hypot(*step)) <= _MAX_STEP_PX:
+                        vel = step
+                ahead = frame_index - j
+                centre = np.array([q.u, q.v]) + ahead * vel
+                half = _WINDOW_PX + 2.0 * ahead * float(np.hypot(*vel)) \
+                    + q.radius_px * q.elongation
+                x0 = max(int((centre[0] - half) // f[0]), 0)
+                y0 = max(int((centre[1] - half) // f[1]), 0)
+                x1 = min(math.ceil((centre[0] + half) / f[0]), sw)
+                y1 = min(math.ceil((centre[1] + half) / f[1]), sh)
+                if x1 > x0 and y1 > y0:
+                    boxes.append([x0, y0, x1, y1])
+        merged: list[list[int]] = []
+        for b in sorted(boxes):
+            for m in merged:
+                if b[0] <= m[2] and m[0] <= b[2] and b[1] <= m[3] and m[1] <= b[3]:
+                    m[:] = [min(m[0], b[0]), min(m[1], b[1]), max(m[2], b[2]),
+                            max(m[3], b[3])]
+                    break
+            else:
+                merged.append(b)
+        return [(x0, y0, x1, y1) for x0, y0, x1, y1 in merged]
+
+    def _moving_in_windows(self, frame: np.ndarray, windows: list[tuple[int, int, int, int]]
+                           ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_moving_regions` of the windows only (downscaled pixels): each window of
+        the frame is downscaled as the whole frame is (the same pixels, block for block),
+        and the motion mask is 0 outside them."""
+        sw, sh = self._small_size
+        moving = np.zeros((sh, sw), np.uint8)
+        found = [np.zeros((0, 4), int)]
+        fx, fy = round(self._sx), round(self._sy)
+        for x0, y0, x1, y1 in windows:
+            crop = frame[y0 * fy:y1 * fy, x0 * fx:x1 * fx]
+            regions, mask = self._moving_regions(self._downscaled(crop, (x1 - x0, y1 - y0)),
+                                                 (x0, y0))
+            moving[y0:y1, x0:x1] = mask
+            found.append(regions)
+        return np.concatenate(found), moving
 
     def _check(self, frame: np.ndarray) -> None:
         w, h = self.image_size
@@ -298,27 +403,36 @@ class BallDetector:
         frame_index = int(frame_index)
         if self._last_index is not None and frame_index <= self._last_index:
             self.reset()
-        self._last_index = frame_index
         if self._seen % _COLOUR_EVERY == 0:
             self._colour.append(colour_resolution.chroma_detail(frame_bgr))
             self._full_colour = colour_resolution.full_colour(self._colour)
         self._seen += 1
-        small = self._downscaled(frame_bgr)
-        if self._background is None:
-            self._background = small.astype(np.float32)
-            self._remember(frame_bgr, frame_index, None)     # not searched
-            return []
-        db, dg, dr = cv2.split(cv2.absdiff(small, cv2.convertScaleAbs(self._background)))
-        diff = cv2.max(cv2.max(db, dg), dr)
-        cv2.accumulateWeighted(small, self._background, c.background_alpha)
-        _, moving = cv2.threshold(diff, c.diff_threshold, 255, cv2.THRESH_BINARY)
-        grown = cv2.dilate(moving, _KERNEL3)
-        # bounding boxes of the moving regions (contours: ~20x cheaper than labelling)
-        contours, _ = cv2.findContours(grown, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        if not contours:
+        whole = (self._background is None or c.full_search_every == 1
+                 or frame_index - self._last_index != 1
+                 or self._since_full >= c.full_search_every - 1)
+        self._last_index = frame_index
+        if whole:
+            self._since_full = 0
+            small = self._downscaled(frame_bgr)
+            if self._background is None:
+                self._background = small.astype(np.float32)
+                self._background_age = 0
+                self._remember(frame_bgr, frame_index, None)     # not searched
+                return []
+            regions, moving = self._moving_regions(small, (0, 0))
+            # the background is updated on whole searches only: as often as every frame
+            # with the weight of the frames since
+            age = self._background_age + 1
+            alpha = c.background_alpha if age == 1 else 1.0 - (1.0 - c.background_alpha) ** age
+            cv2.accumulateWeighted(small, self._background, alpha)
+            self._background_age = 0
+        else:
+            self._since_full += 1
+            self._background_age += 1
+            regions, moving = self._moving_in_windows(frame_bgr, self._windows(frame_index))
+        if not len(regions):
             self._remember(frame_bgr, frame_index, [])
             return []
-        regions = np.array([cv2.boundingRect(ct) for ct in contours]).reshape(-1, 4)
         if len(regions) > c.max_regions:
             regions = regions[np.argsort(regions[:, 2] * regions[:, 3])[: c.max_regions]]
         w, h = self.image_size
