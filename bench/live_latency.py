@@ -49,7 +49,7 @@ from support.truth_rallies import truth_rally
 
 from courtside.core.cli.live import run_session
 from courtside.core.io.rig_file import save_rig
-from courtside.core.live.session import LiveSession
+from courtside.core.live.session import LIVE_DETECTOR, LiveSession
 from courtside.core.synth.installation import random_installation
 from courtside.core.synth.rally import RallyRenderer
 from courtside.core.tracking.detection import BallDetector
@@ -219,7 +219,8 @@ def run_mjpg(rig_path: Path, left: Path, right: Path, calls_path: Path) -> dict:
 
 
 def time_per_frame(path: Path, frames: int = 300) -> dict:
-    """Decoding and detection of one camera's MJPG frames, each timed alone, one thread."""
+    """Decoding and detection of one camera's MJPG frames, each timed alone, one thread
+    (the live session's detector settings)."""
     cv2.setNumThreads(1)
     cap = cv2.VideoCapture(str(path))
     imgs, t0 = [], time.perf_counter()
@@ -230,7 +231,7 @@ def time_per_frame(path: Path, frames: int = 300) -> dict:
         imgs.append(img)
     decode = (time.perf_counter() - t0) / max(len(imgs), 1)
     cap.release()
-    det = BallDetector(image_size=(imgs[0].shape[1], imgs[0].shape[0]))
+    det = BallDetector(LIVE_DETECTOR, image_size=(imgs[0].shape[1], imgs[0].shape[0]))
     t0 = time.perf_counter()
     for i, img in enumerate(imgs):
         det.detect(img, i)
