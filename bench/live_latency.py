@@ -263,7 +263,8 @@ def main() -> int:
               f"({time.monotonic() - t0:.0f} s)")
         names = [c.name for c in rig.cameras[:2]]
         track = track_videos(rig, TrackFrames(files[names[0]], FPS),
-                             TrackFrames(files[names[1]], FPS), FPS, offset=None)
+                             TrackFrames(files[names[1]], FPS), FPS, offset=None,
+                             serve_box="auto")
         print("track: " + "; ".join(f"t={b.t:.4f} {b.call.call} {b.call.line} "
                                     f"{1000 * b.call.margin_m:+.1f} mm" for b in track.bounces))
         mem = run_memory(rig, files, args.loops)

@@ -87,7 +87,8 @@ def main() -> int:
         loop_frames = MemoryMatch(files[names[0]], FPS).frames_per_loop
         loops = int(np.ceil(args.minutes * 60.0 * FPS / loop_frames))
         track = track_videos(rig, TrackFrames(files[names[0]], FPS),
-                             TrackFrames(files[names[1]], FPS), FPS, offset=None)
+                             TrackFrames(files[names[1]], FPS), FPS, offset=None,
+                             serve_box="auto")
         print(f"{loops} loops of {loop_frames} frames ({loop_frames / FPS:.1f} s, "
               f"{len(track.bounces)} bounces by track)", flush=True)
         rec = args.record_dir or tmp / "recording"

@@ -38,14 +38,14 @@ def _shot(v0, w0=(0.0, -150.0, 0.0), p0=(10.0, 1.0, 1.1)):
 SHOTS = (_shot((-28.0, -0.6, 2.0)), _shot((-24.0, 0.9, 3.0), p0=(9.0, -2.0, 1.2)))
 
 
-def _match(offset: float = 0.0, noise_px: float = 0.15, seed: int = 0):
+def _match(offset: float = 0.0, noise_px: float = 0.15, seed: int = 0, shots=SHOTS):
     """Each camera's candidates per slot over the match, and each rally's first slot: the
     right camera's slot j shows the instant of the left camera's slot j - offset."""
     rng = np.random.default_rng(seed)
     cams: list[dict[int, list[Candidate]]] = [{}, {}]
     starts = []
     slot0 = GAP
-    for shot in SHOTS:
+    for shot in shots:
         starts.append(slot0)
         n = int(np.floor(shot.t_end * FPS))
         for c, (pc, off) in enumerate(((RIG.cameras[0], 0.0), (RIG.cameras[1], offset))):
@@ -165,6 +165,35 @@ def test_the_offset_is_found_from_the_ball_and_its_fraction_refined():
         [(b.call.call, b.call.line) for b in tracked]
     for f, b in zip(final, tracked, strict=True):
         assert abs(f.call.margin_m - b.call.margin_m) < 5e-4
+
+
+def test_a_serve_is_called_against_the_box_across_from_the_server():
+    # served from the far baseline, right of the centre mark, 1.5 m long of the service line
+    # (inside the singles court)
+    serve = _shot((-40.0, 3.0, -4.0), w0=(0.0, 200.0, 0.0), p0=(11.9, -0.8, 2.7))
+    cams, starts, end = _match(shots=(serve, SHOTS[0]))
+    calls = _play(LiveCaller(RIG, FPS, offset=0.0, clock=Clock()), cams, end)
+    prov = [c for c in calls if c.kind == "provisional"]
+    final = [c for c in calls if c.kind == "final"]
+    assert len(prov) == 2 and len(final) == 2
+    for c in (prov[0], final[0]):
+        assert c.serve_box == "near_left"
+        assert (c.call.call, c.call.line) == ("OUT", "near_service_line")
+    assert prov[0].to_json()["serve"] == "near_left"
+    # the groundstroke that follows is no serve, and called against the singles court
+    assert prov[1].serve_box is None and "serve" not in prov[1].to_json()
+    assert "service" not in prov[1].call.line
+    # as courtside track calls the serve with --serve-box near_left
+    left = sorted((s, c) for s, c in cams[0].items() if s < starts[1])
+    right = sorted((s, c) for s, c in cams[1].items() if s < starts[1])
+    tr = track_candidates(RIG, left, right, FPS, offset=0.0, serve_box="near_left").bounces
+    assert tr[0].call.line == final[0].call.line
+    assert abs(tr[0].call.margin_m - final[0].call.margin_m) < 1e-4
+    # and as courtside track --serve-box auto calls the whole match
+    auto = track_candidates(RIG, sorted(cams[0].items()), sorted(cams[1].items()), FPS,
+                            offset=0.0, serve_box="auto").bounces
+    assert [(b.call.call, b.call.line) for b in auto] == \
+        [(c.call.call, c.call.line) for c in final]
 
 
 def test_a_camera_that_stops_makes_no_more_calls():

@@ -52,6 +52,8 @@ class CallRow:
         "provisional", "final", "corrected" or "withdrawn".
     latency_ms : float
     dropped_frames : int
+    serve_box : str or None
+        The service box a serve's bounce was called against.
     """
 
     frame: int
@@ -63,6 +65,7 @@ class CallRow:
     status: str
     latency_ms: float
     dropped_frames: int = 0
+    serve_box: str | None = None
 
 
 def _call_colour(call: str | None) -> str:
@@ -112,8 +115,11 @@ class CallBanner(QWidget):
         self._style(row.call)
         dropped = (f"<br><span style='color:{PALETTE.warning}'>{row.dropped_frames} frames "
                    "dropped near it</span>" if row.dropped_frames else "")
+        serve = (f"serve into the {row.serve_box.replace('_', ' ')} box: "
+                 if row.serve_box else "")
         self.detail.setText(
-            f"<b>{row.margin_mm:+.1f} mm</b> from the <b>{row.line.replace('_', ' ')}</b>"
+            f"{serve}<b>{row.margin_mm:+.1f} mm</b> from the "
+            f"<b>{row.line.replace('_', ' ')}</b>"
             f"<br><span style='font-size:14px'>± {row.sigma_mm:.1f} mm (1σ) · t = "
             f"{row.t:.3f} s · {row.status} · called in {row.latency_ms:.0f} ms</span>"
             + dropped)

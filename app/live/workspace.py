@@ -51,7 +51,8 @@ def call_row(call) -> CallRow:
                    "" if c is None else c.line,
                    float("nan") if c is None else 1000.0 * c.margin_m,
                    float("nan") if c is None else 1000.0 * c.sigma_m, call.status,
-                   1000.0 * float(call.latency_s), int(call.dropped_frames))
+                   1000.0 * float(call.latency_s), int(call.dropped_frames),
+                   call.serve_box if c is not None else None)
 
 
 def parse_offset_text(text: str) -> float | None:
@@ -397,6 +398,10 @@ class LiveWorkspace(QWidget):
             self._say(NO_RECORDING, error=True)
             return
         fps = s.fps
+        # a serve is reviewed against the box it was called against (the clip may start
+        # after the serve was struck)
+        serve = next((c.serve_box for c in reversed(self.calls) if c.frame == frame
+                      and c.call is not None), None)
         out = Path(s.record) / "challenges" / f"frame_{frame:08d}"
         first, last = frame - round(CLIP_BEFORE_S * fps), frame + round(CLIP_AFTER_S * fps)
 
@@ -422,7 +427,7 @@ class LiveWorkspace(QWidget):
                     model.set_frame(max(target, 0))
 
             review.open(s.rig, str(clip.left), str(clip.right), None, fps=fps,
-                        then=at_bounce, line_set=s.court)
+                        then=at_bounce, line_set=s.court, serve_box=serve)
             self.window.sidebar.setCurrentRow(self.window.stack.indexOf(review))
             after = (clip.first_slot + clip.frames - 1 - frame) / fps
             short = (f"; the clip ends {after:.2f} s after the bounce (the recording had "

@@ -36,9 +36,11 @@ from .view_model import ReviewModel
 
 
 def load_review(rig, left, right, track=None, *, offset: int = 0, fps: float | None = None,
-                line_set: str = "singles", progress=None, cancelled=None):
+                line_set: str = "singles", serve_box: str | None = None, progress=None,
+                cancelled=None):
     """Worker body: open the inputs; without a track, also find every frame's candidates
-    and track the ball from them.
+    and track the ball from them (the first bounce against ``serve_box`` when given, as
+    ``courtside track --serve-box``).
 
     Returns
     -------
@@ -64,6 +66,7 @@ def load_review(rig, left, right, track=None, *, offset: int = 0, fps: float | N
     cands = find_candidates(inputs, progress=sub_progress(progress, 0.1, 0.9),
                             cancelled=cancelled)
     track = track_from_candidates(inputs.rig, cands, float(fps), line_set=line_set,
+                                  serve_box=serve_box,
                                   progress=sub_progress(progress, 0.9, 1.0),
                                   cancelled=cancelled)
     return replace(inputs, track=track), cands
@@ -154,10 +157,12 @@ class ReviewWorkspace(QWidget):
             self.open(*dlg.values())
 
     def open(self, rig, left, right, track=None, offset: int = 0,
-             fps: float | None = None, then=None, line_set: str = "singles") -> None:
+             fps: float | None = None, then=None, line_set: str = "singles",
+             serve_box: str | None = None) -> None:
         """Load a review on the worker; the views update when it is ready (and ``then()``
         runs, if given). ``line_set`` is the court the ball is called on when it is tracked
-        here (no track file)."""
+        here (no track file), and ``serve_box`` the box its first bounce is called against
+        (a challenged serve)."""
         self.message.setText("opening the review …")
 
         def done(result) -> None:
@@ -186,7 +191,8 @@ class ReviewWorkspace(QWidget):
             self.window.show_error("Opening the review", msg)
 
         self.window.run_task("opening the review", load_review, rig, left, right, track,
-                             offset=offset, fps=fps, line_set=line_set, on_done=done,
+                             offset=offset, fps=fps, line_set=line_set,
+                             serve_box=serve_box, on_done=done,
                              on_failed=failed,
                              on_cancelled=lambda: self.message.setText("opening cancelled"))
 

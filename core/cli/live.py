@@ -30,7 +30,9 @@ def describe_call(call: LiveCall) -> str:
             "final": "final, confirms" if call.corrects is not None else "final"
             }.get(call.status, call.status)
     drop = f", {call.dropped_frames} frames dropped near it" if call.dropped_frames else ""
-    return (f"t={call.t:.4f} s frame {call.frame}: {c.call} by {1000 * c.margin_m:+.1f} mm "
+    serve = f"serve into {call.serve_box}: " if call.serve_box else ""
+    return (f"t={call.t:.4f} s frame {call.frame}: {serve}{c.call} by "
+            f"{1000 * c.margin_m:+.1f} mm "
             f"from {c.line} (sigma {1000 * c.sigma_m:.1f} mm, confidence "
             f"{c.confidence:.3f}) in {1000 * call.latency_s:.0f} ms [{what}{drop}]")
 

@@ -81,8 +81,11 @@ def add_parser(sub) -> None:
                    "negative when the right one started later); 'auto' (the default) "
                    "estimates it from the ball")
     q.add_argument("--court", choices=("singles", "doubles"), default="singles")
-    q.add_argument("--serve-box", choices=("near_left", "near_right", "far_left", "far_right"),
+    q.add_argument("--serve-box", choices=("near_left", "near_right", "far_left", "far_right",
+                                            "auto"),
                    default=None, help="the rally starts with a serve: call its first bounce "
-                   "against this service box")
+                   "against this service box; 'auto' calls the first bounce of every rally "
+                   "whose flight was a serve (struck high and fast from behind a baseline) "
+                   "against the box across the centre mark from the server")
     q.add_argument("--out", required=True, metavar="TRACK.json")
     q.set_defaults(func=cmd_track)

@@ -12,6 +12,10 @@ the *rally*: the stereo points since the ball was last lost for :data:`RALLY_GAP
   (:func:`~courtside.core.tracking.segments.find_events`) followed by
   :data:`PROVISIONAL_FRAMES` frames of the outgoing flight, the bounce is placed by the quick
   fit (:mod:`.quick_bounce`) and called.
+- **Serves.** A rally's first bounce is called against the service box across the
+  centre mark from the server when its flight was a serve (struck high and fast from
+  behind a baseline: :func:`~courtside.core.tracking.serve.serve_box`), as
+  ``courtside track --serve-box auto`` calls it.
 - **Final call.** When the rally is over, it is analysed exactly as ``courtside track``
   analyses a video of it (:func:`~courtside.core.tracking.pipeline.analyse_in_pixels`, the
   flights fitted to the pixels), and every bounce gets its final call. A final call that
@@ -46,6 +50,7 @@ from ..tracking.offset_search import estimate_whole_offset
 from ..tracking.pipeline import TrackPoint, analyse_in_pixels, check_inputs, check_offset
 from ..tracking.pixel_analysis import SingleView
 from ..tracking.segments import BREAK_S, MIN_SEGMENT_POINTS, find_events
+from ..tracking.serve import GUARD_S, serve_box
 from .quick_bounce import SIDE_S, quick_bounce
 
 PROVISIONAL_FRAMES = 16
@@ -111,6 +116,9 @@ class LiveCall:
         margin by :data:`CHANGED_MARGIN_M`); an unchanged final call is not written.
     dropped_frames : int
         Frames either camera dropped within the stretch the call was fitted on.
+    serve_box : str or None
+        The service box the bounce was called against: the rally's first bounce, when its
+        flight was a serve (:func:`~courtside.core.tracking.serve.serve_box`).
     """
 
     frame: int
@@ -123,6 +131,7 @@ class LiveCall:
     corrects: int | None = None
     changed: bool = True
     dropped_frames: int = 0
+    serve_box: str | None = None
 
     @property
     def status(self) -> str:
@@ -156,6 +165,8 @@ class LiveCall:
             out["corrects"] = int(self.corrects)
         if self.dropped_frames:
             out["dropped_frames"] = int(self.dropped_frames)
+        if self.serve_box is not None and self.call is not None:
+            out["serve"] = self.serve_box
         return out
 
 
@@ -184,6 +195,7 @@ class _Rally:
     dropped: list[int] = field(default_factory=list)
     bounces: list[_Bounce] = field(default_factory=list)
     checked_at: int = 0             # points when the events were last searched
+    serve: tuple[str | None] | None = None   # (box,) once judged: was its first flight a serve
 
     def known(self, t: float) -> _Bounce | None:
         for b in self.bounces:
@@ -494,10 +506,12 @@ class LiveCaller:
         if rally.points[-1].frame - slot < PROVISIONAL_FRAMES:
             return []
         near = [p for p in rally.points if abs(p.frame - slot) <= SIDE_S * self.fps + 2]
+        first = not any(b.t < t_guess - SAME_BOUNCE_S for b in rally.bounces)
+        box = self._serve_box(rally, slot) if first else None
         qb = quick_bounce(self.rig, np.array([p.frame for p in near], float),
                           np.array([p.xyz for p in near]), np.array([p.uv for p in near]),
                           slot, self.fps, offset_frames=self.fraction,
-                          line_set=self.line_set)
+                          line_set=self.line_set, serve_box=box)
         if known is None:
             known = _Bounce(t_guess)
             rally.bounces.append(known)
@@ -506,12 +520,33 @@ class LiveCaller:
             return []
         known.t = qb.t
         known.provisional = self._make(rally, qb.t, qb.xy, qb.cov[:2, :2], qb.call,
-                                       "provisional")
+                                       "provisional", serve_box=box)
         return [known.provisional]
+
+    def _serve_box(self, rally: _Rally, slot: int | None = None) -> str | None:
+        """The service box of the rally's first bounce when its flight was a serve
+        (:func:`~courtside.core.tracking.serve.serve_box`), judged once, on the points
+        before ``slot`` (that bounce's), or before the rally's first bounce when not
+        given."""
+        if rally.serve is None:
+            pts = rally.points
+            if slot is None:
+                frames = np.array([p.frame for p in pts], float)
+                bounces = [e for e in find_events(frames / self.fps,
+                                                  np.array([p.xyz for p in pts]))
+                           if e.kind == "bounce"] if len(pts) >= 2 * MIN_SEGMENT_POINTS \
+                    else []
+                if not bounces:
+                    return None
+                slot = int(frames[bounces[0].index])
+            before = [p for p in pts if p.frame < slot - GUARD_S * self.fps]
+            rally.serve = (serve_box(np.array([p.frame for p in before], float) / self.fps,
+                                     np.array([p.xyz for p in before]).reshape(-1, 3)),)
+        return rally.serve[0]
 
     def _make(self, rally: _Rally, t: float, xy: np.ndarray, cov_xy: np.ndarray,
               lc: LineCall | None, kind: str, corrects: int | None = None,
-              changed: bool = True) -> LiveCall:
+              changed: bool = True, serve_box: str | None = None) -> LiveCall:
         frame = round(t * self.fps)
         arrival = rally.arrivals.get(frame)
         if arrival is None and rally.arrivals:
@@ -521,7 +556,7 @@ class LiveCaller:
         dropped = sum(1 for s in rally.dropped if lo <= s <= hi)
         call = LiveCall(frame, float(t), np.asarray(xy, float).copy(),
                         np.sqrt(np.maximum(np.diag(cov_xy), 0.0)), lc, kind, float(latency),
-                        corrects, changed, dropped)
+                        corrects, changed, dropped, serve_box)
         self.calls.append(call)
         return call
 
@@ -552,7 +587,7 @@ class LiveCaller:
         job = _FinalJob(rally)
         offset = self.fraction if self.offset_settled else None
         args = (self.rig, rally.points, rally.singles, self.fps, offset, self.line_set,
-                tuple(self.full_colour))
+                tuple(self.full_colour), self._serve_box(rally))
         if self.executor is None:
             job.result = analyse_rally(*args)
         else:
@@ -587,8 +622,9 @@ class LiveCaller:
             self.fraction, self.offset_sigma = pooled if pooled is not None else \
                 (float(res.offset_frames), float(res.offset_sigma_frames))
         rally = job.rally
+        box = rally.serve[0] if rally.serve else None
         out: list[LiveCall] = []
-        for b in bounces:
+        for k, b in enumerate(bounces):
             known = rally.known(b.t)
             if known is not None and known.final is not None:
                 continue
@@ -597,7 +633,8 @@ class LiveCaller:
                 prov.call.call != b.call.call or prov.call.line != b.call.line or \
                 abs(prov.call.margin_m - b.call.margin_m) >= CHANGED_MARGIN_M
             call = self._make(rally, b.t, b.xy, b.cov_xy, b.call, "final",
-                              prov.frame if prov is not None else None, changed)
+                              prov.frame if prov is not None else None, changed,
+                              box if k == 0 else None)
             if known is None:
                 known = _Bounce(b.t)
                 rally.bounces.append(known)
@@ -613,14 +650,15 @@ class LiveCaller:
 
 
 def analyse_rally(rig: Rig, points: list[TrackPoint], singles: list[SingleView], fps: float,
-                  offset: float | None, line_set: str, full_colour: tuple) -> tuple:
-    """A final analysis, as ``courtside track`` makes it: ``(bounces, analysis, warnings,
-    error)``."""
+                  offset: float | None, line_set: str, full_colour: tuple,
+                  serve_box: str | None = None) -> tuple:
+    """A final analysis, as ``courtside track`` makes it (``courtside track --serve-box``
+    when the rally is a serve's): ``(bounces, analysis, warnings, error)``."""
     if len(points) < 2 * MIN_SEGMENT_POINTS:
         return [], None, [], None
     try:
         bounces, res, warn = analyse_in_pixels(rig, points, singles, fps, offset, line_set,
-                                               None, full_colour)
+                                               serve_box, full_colour)
     except CourtsideError as exc:
         return [], None, [], f"a rally could not be analysed: {exc}"
     return bounces, res, warn, None

@@ -26,6 +26,7 @@ from .offset_search import estimate_whole_offset
 from .physics import BALL_RADIUS
 from .pixel_analysis import SingleView, analyse_pixels
 from .segments import find_events, split
+from .serve import bounce_serve_boxes
 from .sync import SyncReport, pair_by_slot
 from .trajectory_fit import fit_segments
 
@@ -356,25 +357,29 @@ def _batches(items: Iterable, size: int) -> Iterator[list]:
 def analyse(points: list[TrackPoint] | tuple[TrackPoint, ...], *,
             line_set: str = "singles", serve_box: str | None = None) -> list[BounceCall]:
     """Split the track into flights, fit them, and call every bounce (the first against
-    ``serve_box`` when the rally starts with a serve)."""
+    ``serve_box`` when the rally starts with a serve; ``"auto"``: each rally's first one
+    when its flight was a serve, :func:`~.serve.bounce_serve_boxes`)."""
     t = np.array([p.t for p in points])
     xyz = np.array([p.xyz for p in points])
     events = find_events(t, xyz)
     segs = split(t, xyz, events)
     fits = fit_segments(t, xyz, segs, sigma=POINT_SIGMA_M)
-    out = []
+    placed = []
     for k, e in enumerate(events):
         if e.kind != "bounce" or k + 1 >= len(fits):
             continue
         inc, outg = fits[k], fits[k + 1]
         if inc is None and outg is None:
             continue
-        est = bounce_point(inc, outg, BALL_RADIUS)
+        placed.append((inc, outg, bounce_point(inc, outg, BALL_RADIUS)))
+    boxes = bounce_serve_boxes(serve_box, t, xyz, events, [est.t for _, _, est in placed])
+    out = []
+    for (inc, outg, est), box in zip(placed, boxes, strict=True):
         v_in = inc.velocity(est.t) if inc is not None else outg.velocity(est.t)
         v_out = outg.velocity(est.t) if outg is not None else v_in
         v_in, v_out = np.asarray(v_in).reshape(-1)[:3], np.asarray(v_out).reshape(-1)[:3]
         lc = call_bounce(est.xy, est.cov_xy, normal_speed_mps=abs(float(v_in[2])),
-                         line_set=line_set, serve_box=serve_box if not out else None)
+                         line_set=line_set, serve_box=box)
         out.append(BounceCall(float(est.t), np.asarray(est.xy), est.sigma_m, lc,
                               np.asarray(est.cov_xy), float(np.linalg.norm(v_in) * 3.6),
                               float(np.linalg.norm(v_out) * 3.6)))

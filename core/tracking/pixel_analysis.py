@@ -19,6 +19,7 @@ from ..geometry.rig import Rig
 from .line_call import LineCall, call_skidding_bounce
 from .pixel_fit import FittedBounce, FlightSpec, Observations, PixelFit, fit_rally
 from .segments import find_events, split
+from .serve import bounce_serve_boxes
 from .trajectory_fit import fit_segments
 
 POINT_SIGMA_M = 0.01
@@ -295,7 +296,8 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
         The right camera's offset beyond the pairing (the start when estimated).
     estimate_offset : bool
     line_set, serve_box
-        As for :func:`~.line_call.call_bounce`; the serve box applies to the first bounce.
+        As for :func:`~.line_call.call_bounce`; the serve box applies to the first bounce,
+        ``"auto"`` judges each rally's first one (:func:`~.serve.bounce_serve_boxes`).
     full_colour : (bool or None, bool or None)
         Whether each camera's frames carry full-resolution colour (see
         :func:`~.pixel_fit.fit_rally`).
@@ -337,9 +339,11 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise CourtsideError(f"the flights could not be fitted to the pixels: {exc}") from exc
     out = []
-    for fb in (fb for fit in fits for fb in fit.bounces):
+    fitted = [fb for fit in fits for fb in fit.bounces]
+    boxes = bounce_serve_boxes(serve_box, t, xyz, events, [fb.t for fb in fitted])
+    for fb, box in zip(fitted, boxes, strict=True):
         vn = abs(float(fb.v_in[2])) if np.isfinite(fb.v_in[2]) else abs(float(fb.v_out[2]))
         lc = call_skidding_bounce(fb.xy, fb.xy_end, fb.cov, normal_speed_mps=vn,
-                                  line_set=line_set, serve_box=serve_box if not out else None)
+                                  line_set=line_set, serve_box=box)
         out.append(PixelBounce(fb, lc))
     return PixelAnalysis(tuple(fits), tuple(out), len(specs), drift, offset_frames, offset_sd)
