@@ -78,7 +78,7 @@ def main() -> int:
                                 c.frame + round(CLIP_AFTER_S * FPS), tmp / f"clip_{c.frame}")
             t_cut = time.monotonic() - t0
             inputs, _ = load_review(rig_path, clip.left, clip.right, fps=FPS,
-                                    serve_box=c.serve_box)   # as Challenge does
+                                    serve_box="auto")   # as Challenge does
             t_open = time.monotonic() - t0 - t_cut
             target = c.frame - clip.first_slot
             near = sorted(inputs.track.bounces, key=lambda b: abs(b.t * FPS - target))

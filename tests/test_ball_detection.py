@@ -222,3 +222,31 @@ def test_full_search_every_must_be_a_positive_integer():
         DetectorConfig(full_search_every=0)
     with pytest.raises(CourtsideError, match="full_search_every"):
         DetectorConfig(full_search_every=2.5)
+
+
+def test_a_fast_ball_is_followed_between_whole_searches():
+    n = 30
+    i = np.arange(n, dtype=float)
+    path = np.column_stack([40 + 40 * i, 300 + 2 * i, np.full(n, 5.0)])   # 40 px a frame
+    frames = list(iter_ball_frames(n, image_size=SIZE, seed=9, blur=False, ball_path_px=path))
+    whole = BallDetector(image_size=SIZE)
+    windowed = BallDetector(DetectorConfig(full_search_every=3), image_size=SIZE)
+
+    def hits(det):
+        return sum(1 for k, (f, uv, _) in enumerate(frames)
+                   if (c := det.detect(f, k)) and np.hypot(c[0].u - uv[0], c[0].v - uv[1]) < 1.5)
+
+    found = hits(whole)
+    assert found >= n - 2
+    assert hits(windowed) >= found - 1       # at most the frame after it was first found
+
+
+def test_frames_not_a_multiple_of_the_downscale_are_all_searched_whole():
+    size = (1282, 722)
+    frames = [f for f, _, _ in iter_ball_frames(40, image_size=size, seed=10)]
+    whole = BallDetector(image_size=size)
+    windowed = _CountingDetector(DetectorConfig(full_search_every=3), image_size=size)
+    for k, f in enumerate(frames):
+        a, b = whole.detect(f, k), windowed.detect(f, k)
+        assert [(c.u, c.v, c.score) for c in a] == [(c.u, c.v, c.score) for c in b]
+    assert windowed.whole == len(frames)

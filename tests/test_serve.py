@@ -83,3 +83,53 @@ def test_each_rally_s_first_bounce_is_judged_with_auto():
     # a box given is the first bounce's only; none is nobody's
     assert bounce_serve_boxes("far_right", t, xyz, events, bounces) == ["far_right", None, None]
     assert bounce_serve_boxes(None, t, xyz, events, bounces) == [None, None, None]
+
+
+def test_a_later_bounce_is_not_the_serve_s_whose_own_bounce_was_missed():
+    # an ace: its first bounce was not found, so the flight runs on to the second
+    shot = simulate_true_shot((11.9, -0.8, 2.7), (-42.0, 3.0, -5.0), (0.0, 200.0, 0.0), 2.5,
+                              n_bounces_max=2)
+    first, second = shot.bounces[0].t, shot.bounces[1].t
+    t = np.arange(0.0, second - 0.03, 1.0 / FPS)
+    xyz = shot.positions(t) + np.random.default_rng(3).normal(0.0, 0.003, (len(t), 3))
+    before = t < first - 0.03
+    assert serve_box(t[before], xyz[before], first) == "near_left"
+    assert serve_box(t, xyz, second) is None
+
+
+def test_the_ball_bounced_before_the_serve_is_not_the_serve_s_bounce():
+    from courtside.core.tracking.segments import find_events
+    from courtside.core.tracking.serve import AUTO, bounce_serve_boxes
+
+    # the server bounces the ball behind the baseline, tosses it, and serves
+    tb = np.arange(0.0, 0.6, 1.0 / FPS)
+    dribble = np.column_stack([np.full_like(tb, 11.9), np.full_like(tb, -0.8),
+                               0.033 + 0.967 * ((tb - 0.3) / 0.3) ** 2])   # down and up
+    t1, serve = _flight((11.9, -0.8, 2.7), (-40.0, 3.0, -5.0), (0.0, 200.0, 0.0), toss=True)
+    t = np.concatenate([tb, t1 - t1[0] + 0.6 + 1.0 / FPS])
+    xyz = np.vstack([dribble, serve])
+    landing = simulate_true_shot((11.9, -0.8, 2.7), (-40.0, 3.0, -5.0), (0.0, 200.0, 0.0),
+                                 2.5, n_bounces_max=1).bounces[0].t
+    bounces = [0.3, t[-1] - t1[-1] + landing]        # the dribble's, the serve's
+    events = find_events(t, xyz)
+    assert bounce_serve_boxes(AUTO, t, xyz, events, bounces) == [None, "near_left"]
+
+
+def test_a_serve_struck_beside_the_centre_mark_and_seen_late_gets_no_box():
+    t, xyz = _flight((11.9, -0.05, 2.7), (-42.0, 3.5, -3.0), (0.0, 200.0, 0.0), seen_from=12.5)
+    assert serve_box(t, xyz) is None
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_toss_is_skipped_with_centimetres_of_noise(seed):
+    t, xyz = _flight((11.9, -0.8, 2.7), (-42.0, 3.0, -3.0), (0.0, 200.0, 0.0), toss=True,
+                     seed=seed)
+    xyz = xyz + np.random.default_rng(100 + seed).normal(0.0, 0.02, xyz.shape)
+    assert serve_box(t, xyz) == "near_left"
+
+
+def test_times_must_increase():
+    t = np.arange(10, dtype=float) / FPS
+    t[5] = t[4]
+    with pytest.raises(ValueError, match="increase"):
+        serve_box(t, np.zeros((10, 3)))

@@ -392,16 +392,13 @@ class LiveWorkspace(QWidget):
     def challenge(self, frame: int) -> None:
         """Open the Review workspace at the bounce of ``frame``, on the recording."""
         from courtside.core.live.recording import extract_clip
+        from courtside.core.tracking.serve import AUTO  # serves judged as live judges them
 
         s = self.settings
         if s is None or s.record is None:
             self._say(NO_RECORDING, error=True)
             return
         fps = s.fps
-        # a serve is reviewed against the box it was called against (the clip may start
-        # after the serve was struck)
-        serve = next((c.serve_box for c in reversed(self.calls) if c.frame == frame
-                      and c.call is not None), None)
         out = Path(s.record) / "challenges" / f"frame_{frame:08d}"
         first, last = frame - round(CLIP_BEFORE_S * fps), frame + round(CLIP_AFTER_S * fps)
 
@@ -427,7 +424,7 @@ class LiveWorkspace(QWidget):
                     model.set_frame(max(target, 0))
 
             review.open(s.rig, str(clip.left), str(clip.right), None, fps=fps,
-                        then=at_bounce, line_set=s.court, serve_box=serve)
+                        then=at_bounce, line_set=s.court, serve_box=AUTO)
             self.window.sidebar.setCurrentRow(self.window.stack.indexOf(review))
             after = (clip.first_slot + clip.frames - 1 - frame) / fps
             short = (f"; the clip ends {after:.2f} s after the bounce (the recording had "

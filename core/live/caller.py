@@ -50,7 +50,7 @@ from ..tracking.offset_search import estimate_whole_offset
 from ..tracking.pipeline import TrackPoint, analyse_in_pixels, check_inputs, check_offset
 from ..tracking.pixel_analysis import SingleView
 from ..tracking.segments import BREAK_S, MIN_SEGMENT_POINTS, find_events
-from ..tracking.serve import GUARD_S, serve_box
+from ..tracking.serve import AUTO, bounce_serve_boxes, serve_flight_box
 from .quick_bounce import SIDE_S, quick_bounce
 
 PROVISIONAL_FRAMES = 16
@@ -195,7 +195,8 @@ class _Rally:
     dropped: list[int] = field(default_factory=list)
     bounces: list[_Bounce] = field(default_factory=list)
     checked_at: int = 0             # points when the events were last searched
-    serve: tuple[str | None] | None = None   # (box,) once judged: was its first flight a serve
+    serve: tuple[str | None, float] | None = None   # (box, bounce t) once judged
+    serve_from: float | None = None     # the last bounce before it (a ball bounced to serve)
 
     def known(self, t: float) -> _Bounce | None:
         for b in self.bounces:
@@ -506,8 +507,7 @@ class LiveCaller:
         if rally.points[-1].frame - slot < PROVISIONAL_FRAMES:
             return []
         near = [p for p in rally.points if abs(p.frame - slot) <= SIDE_S * self.fps + 2]
-        first = not any(b.t < t_guess - SAME_BOUNCE_S for b in rally.bounces)
-        box = self._serve_box(rally, slot) if first else None
+        box = self._serve_box(rally, t_guess)
         qb = quick_bounce(self.rig, np.array([p.frame for p in near], float),
                           np.array([p.xyz for p in near]), np.array([p.uv for p in near]),
                           slot, self.fps, offset_frames=self.fraction,
@@ -523,26 +523,27 @@ class LiveCaller:
                                        "provisional", serve_box=box)
         return [known.provisional]
 
-    def _serve_box(self, rally: _Rally, slot: int | None = None) -> str | None:
-        """The service box of the rally's first bounce when its flight was a serve
-        (:func:`~courtside.core.tracking.serve.serve_box`), judged once, on the points
-        before ``slot`` (that bounce's), or before the rally's first bounce when not
-        given."""
-        if rally.serve is None:
-            pts = rally.points
-            if slot is None:
-                frames = np.array([p.frame for p in pts], float)
-                bounces = [e for e in find_events(frames / self.fps,
-                                                  np.array([p.xyz for p in pts]))
-                           if e.kind == "bounce"] if len(pts) >= 2 * MIN_SEGMENT_POINTS \
-                    else []
-                if not bounces:
-                    return None
-                slot = int(frames[bounces[0].index])
-            before = [p for p in pts if p.frame < slot - GUARD_S * self.fps]
-            rally.serve = (serve_box(np.array([p.frame for p in before], float) / self.fps,
-                                     np.array([p.xyz for p in before]).reshape(-1, 3)),)
-        return rally.serve[0]
+    def _serve_box(self, rally: _Rally, t_bounce: float) -> str | None:
+        """The service box the rally's bounce at ``t_bounce`` is called against: the flight
+        into each bounce is judged in turn until one moved fast
+        (:func:`~courtside.core.tracking.serve.serve_flight_box`), as ``courtside track
+        --serve-box auto`` judges it; that bounce gets the box when it was a serve, the
+        others none."""
+        if rally.serve is not None:
+            box, t_serve = rally.serve
+            return box if abs(t_bounce - t_serve) <= SAME_BOUNCE_S else None
+        since = rally.serve_from if rally.serve_from is not None else -np.inf
+        if t_bounce <= since + SAME_BOUNCE_S:
+            return None
+        pts = rally.points
+        t = np.array([p.frame for p in pts], float) / self.fps
+        decided, box = serve_flight_box(t, np.array([p.xyz for p in pts]).reshape(-1, 3),
+                                        since, t_bounce)
+        if decided:
+            rally.serve = (box, t_bounce)
+            return box
+        rally.serve_from = t_bounce
+        return None
 
     def _make(self, rally: _Rally, t: float, xy: np.ndarray, cov_xy: np.ndarray,
               lc: LineCall | None, kind: str, corrects: int | None = None,
@@ -587,12 +588,21 @@ class LiveCaller:
         job = _FinalJob(rally)
         offset = self.fraction if self.offset_settled else None
         args = (self.rig, rally.points, rally.singles, self.fps, offset, self.line_set,
-                tuple(self.full_colour), self._serve_box(rally))
+                tuple(self.full_colour), AUTO)
         if self.executor is None:
             job.result = analyse_rally(*args)
         else:
             job.future = self.executor.submit(analyse_rally, *args)
         self._jobs.append(job)
+
+    def _final_serve_boxes(self, rally: _Rally, bounce_t: list[float]) -> list[str | None]:
+        """The boxes the final analysis called the bounces at ``bounce_t`` against (it
+        judged the rally's points with ``serve_box="auto"``, the same way)."""
+        if not bounce_t:
+            return []
+        t = np.array([p.frame for p in rally.points], float) / self.fps
+        xyz = np.array([p.xyz for p in rally.points]).reshape(-1, 3)
+        return bounce_serve_boxes(AUTO, t, xyz, find_events(t, xyz), bounce_t)
 
     def _collect(self, *, wait: bool) -> list[LiveCall]:
         """The calls of the final analyses that have finished, in the order submitted."""
@@ -622,9 +632,9 @@ class LiveCaller:
             self.fraction, self.offset_sigma = pooled if pooled is not None else \
                 (float(res.offset_frames), float(res.offset_sigma_frames))
         rally = job.rally
-        box = rally.serve[0] if rally.serve else None
+        boxes = self._final_serve_boxes(rally, [b.t for b in bounces])
         out: list[LiveCall] = []
-        for k, b in enumerate(bounces):
+        for b, box in zip(bounces, boxes, strict=True):
             known = rally.known(b.t)
             if known is not None and known.final is not None:
                 continue
@@ -633,8 +643,7 @@ class LiveCaller:
                 prov.call.call != b.call.call or prov.call.line != b.call.line or \
                 abs(prov.call.margin_m - b.call.margin_m) >= CHANGED_MARGIN_M
             call = self._make(rally, b.t, b.xy, b.cov_xy, b.call, "final",
-                              prov.frame if prov is not None else None, changed,
-                              box if k == 0 else None)
+                              prov.frame if prov is not None else None, changed, box)
             if known is None:
                 known = _Bounce(b.t)
                 rally.bounces.append(known)
@@ -652,8 +661,8 @@ class LiveCaller:
 def analyse_rally(rig: Rig, points: list[TrackPoint], singles: list[SingleView], fps: float,
                   offset: float | None, line_set: str, full_colour: tuple,
                   serve_box: str | None = None) -> tuple:
-    """A final analysis, as ``courtside track`` makes it (``courtside track --serve-box``
-    when the rally is a serve's): ``(bounces, analysis, warnings, error)``."""
+    """A final analysis, as ``courtside track`` makes it (``--serve-box auto`` in live):
+    ``(bounces, analysis, warnings, error)``."""
     if len(points) < 2 * MIN_SEGMENT_POINTS:
         return [], None, [], None
     try:

@@ -100,7 +100,8 @@ class DetectorConfig:
         One frame in this many is searched whole (1: every frame); the others only in
         windows round the last frames' candidates (see the module). Where the ball is found
         in both, it is the same blob; the windows miss new objects until the next whole
-        search (a ball entering the view: up to ``full_search_every - 1`` frames).
+        search (a ball entering the view: up to ``full_search_every - 1`` frames). Frames
+        whose width or height is not a multiple of ``downscale`` are all searched whole.
     """
 
     hue_range: tuple[int, int] = (25, 45)
@@ -210,6 +211,9 @@ class BallDetector:
         self._sx = w / self._small_size[0]
         self._sy = h / self._small_size[1]
         self._halvings = f.bit_length() - 1 if f & (f - 1) == 0 else -1
+        # windows are downscaled block for block as the whole frame is only when its size is
+        # a multiple of the factor; otherwise every frame is searched whole
+        self._windowed = self.config.full_search_every > 1 and w % f == 0 and h % f == 0
         self._background: np.ndarray | None = None
         self._last_index: int | None = None
         # the last frames at full resolution (copies, in preallocated buffers) with their
@@ -321,33 +325,36 @@ class BallDetector:
         for k, (j, cands) in enumerate(recent):
             earlier = [(i, q) for i, cs in recent[:k] for q in cs]
             for q in cands:
-                vel = np.zeros(2)
+                vel, speed = np.zeros(2), float(_MAX_STEP_PX)   # unknown: as fast as any
                 if earlier:
                     i, p = min(earlier, key=lambda e: (e[1].u - q.u) ** 2 + (e[1].v - q.v) ** 2
                                + 1e-6 * (j - e[0]))
                     step = np.array([q.u - p.u, q.v - p.v]) / (j - i)
                     if float(np.hypot(*step)) <= _MAX_STEP_PX:
-                        vel = step
+                        vel, speed = step, 2.0 * float(np.hypot(*step))
                 ahead = frame_index - j
                 centre = np.array([q.u, q.v]) + ahead * vel
-                half = _WINDOW_PX + 2.0 * ahead * float(np.hypot(*vel)) \
-                    + q.radius_px * q.elongation
+                half = _WINDOW_PX + ahead * speed + q.radius_px * q.elongation
                 x0 = max(int((centre[0] - half) // f[0]), 0)
                 y0 = max(int((centre[1] - half) // f[1]), 0)
                 x1 = min(math.ceil((centre[0] + half) / f[0]), sw)
                 y1 = min(math.ceil((centre[1] + half) / f[1]), sh)
                 if x1 > x0 and y1 > y0:
                     boxes.append([x0, y0, x1, y1])
-        merged: list[list[int]] = []
-        for b in sorted(boxes):
-            for m in merged:
-                if b[0] <= m[2] and m[0] <= b[2] and b[1] <= m[3] and m[1] <= b[3]:
-                    m[:] = [min(m[0], b[0]), min(m[1], b[1]), max(m[2], b[2]),
-                            max(m[3], b[3])]
-                    break
-            else:
-                merged.append(b)
-        return [(x0, y0, x1, y1) for x0, y0, x1, y1 in merged]
+        merged = sorted(boxes)
+        while True:       # until no two overlap (a merged window may reach another)
+            out: list[list[int]] = []
+            for b in merged:
+                for m in out:
+                    if b[0] <= m[2] and m[0] <= b[2] and b[1] <= m[3] and m[1] <= b[3]:
+                        m[:] = [min(m[0], b[0]), min(m[1], b[1]), max(m[2], b[2]),
+                                max(m[3], b[3])]
+                        break
+                else:
+                    out.append(b)
+            if len(out) == len(merged):
+                return [(x0, y0, x1, y1) for x0, y0, x1, y1 in out]
+            merged = out
 
     def _moving_in_windows(self, frame: np.ndarray, windows: list[tuple[int, int, int, int]]
                            ) -> tuple[np.ndarray, np.ndarray]:
@@ -407,7 +414,7 @@ class BallDetector:
             self._colour.append(colour_resolution.chroma_detail(frame_bgr))
             self._full_colour = colour_resolution.full_colour(self._colour)
         self._seen += 1
-        whole = (self._background is None or c.full_search_every == 1
+        whole = (self._background is None or not self._windowed
                  or frame_index - self._last_index != 1
                  or self._since_full >= c.full_search_every - 1)
         self._last_index = frame_index
@@ -417,6 +424,7 @@ class BallDetector:
             if self._background is None:
                 self._background = small.astype(np.float32)
                 self._background_age = 0
+                self._since_full = c.full_search_every   # nothing to window: search whole
                 self._remember(frame_bgr, frame_index, None)     # not searched
                 return []
             regions, moving = self._moving_regions(small, (0, 0))
