@@ -51,8 +51,7 @@ def call_row(call) -> CallRow:
                    "" if c is None else c.line,
                    float("nan") if c is None else 1000.0 * c.margin_m,
                    float("nan") if c is None else 1000.0 * c.sigma_m, call.status,
-                   1000.0 * float(call.latency_s), int(call.dropped_frames),
-                   call.serve_box if c is not None else None)
+                   1000.0 * float(call.latency_s), int(call.dropped_frames), call.serve_box)
 
 
 def parse_offset_text(text: str) -> float | None:

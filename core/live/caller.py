@@ -50,7 +50,7 @@ from ..tracking.offset_search import estimate_whole_offset
 from ..tracking.pipeline import TrackPoint, analyse_in_pixels, check_inputs, check_offset
 from ..tracking.pixel_analysis import SingleView
 from ..tracking.segments import BREAK_S, MIN_SEGMENT_POINTS, find_events
-from ..tracking.serve import AUTO, bounce_serve_boxes, serve_flight_box
+from ..tracking.serve import AUTO, serve_flight_box
 from .quick_bounce import SIDE_S, quick_bounce
 
 PROVISIONAL_FRAMES = 16
@@ -116,9 +116,6 @@ class LiveCall:
         margin by :data:`CHANGED_MARGIN_M`); an unchanged final call is not written.
     dropped_frames : int
         Frames either camera dropped within the stretch the call was fitted on.
-    serve_box : str or None
-        The service box the bounce was called against: the rally's first bounce, when its
-        flight was a serve (:func:`~courtside.core.tracking.serve.serve_box`).
     """
 
     frame: int
@@ -131,7 +128,12 @@ class LiveCall:
     corrects: int | None = None
     changed: bool = True
     dropped_frames: int = 0
-    serve_box: str | None = None
+
+    @property
+    def serve_box(self) -> str | None:
+        """The service box the bounce was called against: the rally's first bounce, when
+        its flight was a serve (:func:`~courtside.core.tracking.serve.serve_box`)."""
+        return None if self.call is None else self.call.serve_box
 
     @property
     def status(self) -> str:
@@ -165,7 +167,7 @@ class LiveCall:
             out["corrects"] = int(self.corrects)
         if self.dropped_frames:
             out["dropped_frames"] = int(self.dropped_frames)
-        if self.serve_box is not None and self.call is not None:
+        if self.serve_box is not None:
             out["serve"] = self.serve_box
         return out
 
@@ -520,7 +522,7 @@ class LiveCaller:
             return []
         known.t = qb.t
         known.provisional = self._make(rally, qb.t, qb.xy, qb.cov[:2, :2], qb.call,
-                                       "provisional", serve_box=box)
+                                       "provisional")
         return [known.provisional]
 
     def _serve_box(self, rally: _Rally, t_bounce: float) -> str | None:
@@ -547,7 +549,7 @@ class LiveCaller:
 
     def _make(self, rally: _Rally, t: float, xy: np.ndarray, cov_xy: np.ndarray,
               lc: LineCall | None, kind: str, corrects: int | None = None,
-              changed: bool = True, serve_box: str | None = None) -> LiveCall:
+              changed: bool = True) -> LiveCall:
         frame = round(t * self.fps)
         arrival = rally.arrivals.get(frame)
         if arrival is None and rally.arrivals:
@@ -557,7 +559,7 @@ class LiveCaller:
         dropped = sum(1 for s in rally.dropped if lo <= s <= hi)
         call = LiveCall(frame, float(t), np.asarray(xy, float).copy(),
                         np.sqrt(np.maximum(np.diag(cov_xy), 0.0)), lc, kind, float(latency),
-                        corrects, changed, dropped, serve_box)
+                        corrects, changed, dropped)
         self.calls.append(call)
         return call
 
@@ -595,15 +597,6 @@ class LiveCaller:
             job.future = self.executor.submit(analyse_rally, *args)
         self._jobs.append(job)
 
-    def _final_serve_boxes(self, rally: _Rally, bounce_t: list[float]) -> list[str | None]:
-        """The boxes the final analysis called the bounces at ``bounce_t`` against (it
-        judged the rally's points with ``serve_box="auto"``, the same way)."""
-        if not bounce_t:
-            return []
-        t = np.array([p.frame for p in rally.points], float) / self.fps
-        xyz = np.array([p.xyz for p in rally.points]).reshape(-1, 3)
-        return bounce_serve_boxes(AUTO, t, xyz, find_events(t, xyz), bounce_t)
-
     def _collect(self, *, wait: bool) -> list[LiveCall]:
         """The calls of the final analyses that have finished, in the order submitted."""
         out: list[LiveCall] = []
@@ -632,9 +625,8 @@ class LiveCaller:
             self.fraction, self.offset_sigma = pooled if pooled is not None else \
                 (float(res.offset_frames), float(res.offset_sigma_frames))
         rally = job.rally
-        boxes = self._final_serve_boxes(rally, [b.t for b in bounces])
         out: list[LiveCall] = []
-        for b, box in zip(bounces, boxes, strict=True):
+        for b in bounces:
             known = rally.known(b.t)
             if known is not None and known.final is not None:
                 continue
@@ -643,7 +635,7 @@ class LiveCaller:
                 prov.call.call != b.call.call or prov.call.line != b.call.line or \
                 abs(prov.call.margin_m - b.call.margin_m) >= CHANGED_MARGIN_M
             call = self._make(rally, b.t, b.xy, b.cov_xy, b.call, "final",
-                              prov.frame if prov is not None else None, changed, box)
+                              prov.frame if prov is not None else None, changed)
             if known is None:
                 known = _Bounce(b.t)
                 rally.bounces.append(known)

@@ -39,6 +39,7 @@ class LineCall:
     sigma_m: float       # uncertainty of the margin, along the line's normal
     confidence: float    # probability the call is right
     contact_radius_m: float
+    serve_box: str | None = None   # the service box it was called against (a serve's)
 
     @property
     def too_close_to_call(self) -> bool:
@@ -85,7 +86,7 @@ def call_bounce(xy: np.ndarray, cov_xy: np.ndarray, *, normal_speed_mps: float,
     sigma = float(np.sqrt(max(n @ np.asarray(cov_xy, float) @ n, 1e-12)))
     confidence = 0.5 * (1.0 + erf(abs(margin) / (sigma * sqrt(2.0))))
     return LineCall("IN" if margin >= 0 else "OUT", line, float(margin), sigma,
-                    float(confidence), r)
+                    float(confidence), r, serve_box)
 
 
 def footprint_patches(xy_touch: np.ndarray, xy_lift: np.ndarray, normal_speed_mps: float, *,
@@ -159,4 +160,4 @@ def call_skidding_bounce(xy_touch: np.ndarray, xy_lift: np.ndarray, cov: np.ndar
     sigma = float(np.sqrt(max(w @ np.asarray(cov, float) @ w + var_r, 1e-12)))
     confidence = 0.5 * (1.0 + erf(abs(margin) / (sigma * sqrt(2.0))))
     return LineCall("IN" if margin >= 0 else "OUT", line, margin, sigma, float(confidence),
-                    float(radii.max()))
+                    float(radii.max()), serve_box)
