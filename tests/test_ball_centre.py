@@ -5,7 +5,8 @@ import cv2
 import numpy as np
 import pytest
 
-from courtside.core.tracking.detection import BallDetector
+from courtside.core.errors import CourtsideError
+from courtside.core.tracking.detection import BallDetector, DetectorConfig
 
 SIZE = (640, 360)
 SS = 4                                       # supersampling of the coverage
@@ -62,3 +63,38 @@ def test_the_centre_is_unbiased_over_a_line_and_a_shadow(jpeg, rms_max, worst_ma
     assert np.sqrt(np.mean(e ** 2, axis=0)).max() < rms_max
     assert np.abs(e).max() < worst_max
     assert np.abs(e.mean(axis=0)).max() < bias_max
+
+
+def _errors(config: DetectorConfig, jpeg: bool) -> np.ndarray:
+    det = BallDetector(config, image_size=SIZE)
+    errs = []
+    for i, (frame, (u, v)) in enumerate(_frames(jpeg)):
+        found = det.detect(frame, i)
+        if i > 8 and found:
+            errs.append((found[0].u - u, found[0].v - v))
+    return np.array(errs)
+
+
+def test_the_fitted_disc_beats_the_centroid_on_jpeg():
+    # JPEG's errors spread over the blocks round the ball: the centroid weighs them by their
+    # distance from the centre, the fitted disc only where its edge is (0.024 px against
+    # 0.050 px RMS when this was written; losslessly both are about 0.016 px)
+    fitted = _errors(DetectorConfig(), jpeg=True)
+    centroid = _errors(DetectorConfig(subpixel="centroid"), jpeg=True)
+    assert len(fitted) >= 45 and len(centroid) >= 45
+    assert np.sqrt(np.mean(fitted ** 2)) < 0.6 * np.sqrt(np.mean(centroid ** 2))
+    with pytest.raises(CourtsideError, match="subpixel"):
+        DetectorConfig(subpixel="gaussian")
+
+
+def test_half_resolution_colour_weighs_the_chroma_less():
+    # JPEG's chroma is at half resolution and coarser: read with the colour difference as it
+    # is, the centroid was 0.073 px RMS; with the chroma weighed half, 0.050 px
+    plain = _errors(DetectorConfig(subpixel="centroid", reduced_chroma_weight=1.0), jpeg=True)
+    weighed = _errors(DetectorConfig(subpixel="centroid"), jpeg=True)
+    assert np.sqrt(np.mean(weighed ** 2)) < 0.85 * np.sqrt(np.mean(plain ** 2))
+    # lossless frames carry full colour: the weight is not applied
+    assert np.array_equal(_errors(DetectorConfig(reduced_chroma_weight=1.0), jpeg=False),
+                          _errors(DetectorConfig(), jpeg=False))
+    with pytest.raises(CourtsideError, match="reduced_chroma_weight"):
+        DetectorConfig(reduced_chroma_weight=0.0)

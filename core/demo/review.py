@@ -32,7 +32,7 @@ from ..errors import CourtsideError
 from ..progress import Cancelled, Progress, check, report, sub_progress
 from .cache import build_lock, default_cache_dir, remove_stale_temps, remove_tree
 
-DATA_VERSION = 3  # raise when the track changes (tracker, detector): old caches are rebuilt
+DATA_VERSION = 4  # raise when the track changes (tracker, detector): old caches are rebuilt
 FPS = 340.0
 DEMO_MARGIN_M = -0.004     # the footprint's edge 4 mm beyond the outside edge of the line
 LEAD_S = 0.3               # rally start before the bounce

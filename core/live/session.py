@@ -86,10 +86,14 @@ PREVIEW_FPS = 15.0
 RECORD_BUSY_FRAMES = BATCH
 """A detector with more frames than this waiting is behind: the recorder skips the frame
 (calling comes first)."""
-LIVE_DETECTOR = DetectorConfig(full_search_every=3)
+LIVE_DETECTOR = DetectorConfig(full_search_every=3, subpixel="centroid")
 """The detectors' settings unless given: one frame in three searched whole, the others
 round the ball (half a detector's time: the whole frame's downscaling is most of it). A ball
-entering the view is found up to two frames later than ``track`` finds it."""
+entering the view is found up to two frames later than ``track`` finds it. The centre is the
+coverage's centroid, not ``track``'s fitted disc: the fit's 0.3-0.5 ms a frame per camera
+made two detectors at 340 fps drop frames on a 2-core machine (3 dropped, provisional p95
+246 ms), and it moves a final call's margin by tenths of a millimetre. Like ``track``'s, it
+weighs the chroma half on cameras whose colour is at half resolution."""
 
 
 @dataclass(frozen=True)

@@ -18,13 +18,19 @@ Two stages keep it fast enough for 1280x720 frames at 340 fps on one core:
 2. **Colour and shape**, at full resolution but only inside those regions: an HSV gate for
    optic yellow, connected components gated by size, circularity ``4 pi A / P^2`` (relaxed
    for motion-blurred streaks, whose minor axis must fit the radius range instead) and the
-   fraction of the blob that moved. The sub-pixel centre is the centroid weighted by each
-   pixel's coverage by the ball, over the blob grown by two pixels: partially covered edge
-   pixels weigh in proportion to their coverage, so the centroid is unbiased, and for a
-   streak it is the mid-exposure position. The coverage is read against the same pixels a
-   few frames earlier, when the ball was elsewhere (:func:`_temporal_centroid`); where no
+   fraction of the blob that moved. The sub-pixel centre comes from each pixel's coverage
+   by the ball, over the blob grown by two pixels, read against the same pixels a few
+   frames earlier, when the ball was elsewhere (:func:`_temporal_centroid`), or where no
    such frame is at hand, against the colours of a ring round the blob
-   (:func:`_coverage_centroid`).
+   (:func:`_coverage_centroid`). The coverage's centroid is unbiased (partially covered
+   edge pixels weigh in proportion to their coverage; for a streak it is the mid-exposure
+   position) and starts a fit of a motion-blurred disc to the coverage map
+   (:mod:`~.ball_template`, with ``subpixel="template"``), which weighs the edge pixels,
+   where the position shows: on the tracking benchmark's rendered rallies it halves the
+   centre's error losslessly and takes a third off it on H.264. On frames whose colour is
+   at half resolution (:mod:`~.colour_resolution`) the coverage read against an earlier
+   frame weighs the colour difference's chroma by ``reduced_chroma_weight`` against its
+   luma: the codec's chroma is coarser, and its errors are most of a centre's there.
 
 Several candidates per frame are kept, best first; choosing among them is the job of the
 stereo association and the trajectory fit. Pixel (0, 0) is the centre of the top-left
@@ -37,12 +43,14 @@ import math
 from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Literal
 
 import cv2
 import numpy as np
 
 from ..errors import CourtsideError, ImageError
 from . import colour_resolution
+from .ball_template import fit_ball_centre
 
 _KERNEL3 = np.ones((3, 3), np.uint8)
 _GROW = 2   # pixels by which a blob is grown for the weighted centroid
@@ -55,6 +63,10 @@ _COLOUR_KEPT = 32     # the measurements kept (the latest)
 _WINDOW_PX = 24       # a window's half-size beyond the candidate's own extent and motion
 _WINDOW_FROM = 3      # the last frames whose candidates open windows
 _MAX_STEP_PX = 80     # a candidate moving further in a frame is not taken for the same
+_BGR_TO_YCBCR = np.array([[0.114, 0.587, 0.299],      # ITU-R BT.601, from B, G, R
+                          [0.5, -0.331264, -0.168736],
+                          [-0.081312, -0.418688, 0.5]])
+SUBPIXEL_METHODS = ("template", "centroid")
 
 
 class FrameError(ImageError):
@@ -102,6 +114,14 @@ class DetectorConfig:
         in both, it is the same blob; the windows miss new objects until the next whole
         search (a ball entering the view: up to ``full_search_every - 1`` frames). Frames
         whose width or height is not a multiple of ``downscale`` are all searched whole.
+    subpixel : {"template", "centroid"}
+        How the sub-pixel centre is read from the coverage: a fitted motion-blurred disc
+        (:mod:`~.ball_template`), or the coverage's centroid alone (0.3-0.5 ms a ball
+        cheaper, with up to twice the error).
+    reduced_chroma_weight : float
+        On frames whose colour is at half resolution, the weight of the chroma (BT.601 Cb,
+        Cr) against the luma in the coverage read against an earlier frame (1: the colour
+        difference as it is, in B, G, R). Full-resolution colour is always read in B, G, R.
     """
 
     hue_range: tuple[int, int] = (25, 45)
@@ -120,8 +140,16 @@ class DetectorConfig:
     max_candidates: int = 8
     max_regions: int = 32
     full_search_every: int = 1
+    subpixel: Literal["template", "centroid"] = "template"
+    reduced_chroma_weight: float = 0.5
 
     def __post_init__(self) -> None:
+        if self.subpixel not in SUBPIXEL_METHODS:
+            raise CourtsideError(f"subpixel {self.subpixel!r} must be one of "
+                                 f"{', '.join(SUBPIXEL_METHODS)}")
+        if not 0.0 < self.reduced_chroma_weight <= 1.0:
+            raise CourtsideError(f"reduced_chroma_weight {self.reduced_chroma_weight} must be "
+                                 "in (0, 1]")
         h0, h1 = self.hue_range
         if not 0 <= h0 <= h1 <= 180:
             raise CourtsideError(f"hue_range {self.hue_range} must satisfy 0 <= lo <= hi "
@@ -523,16 +551,18 @@ class BallDetector:
             win = frame[fy0:fy1, fx0:fx1]
             centre = None
             clearance = 0.5 * math.hypot(fx1 - fx0, fy1 - fy0)
+            template = c.subpixel == "template"
+            chroma = 1.0 if self._full_colour is not False else c.reduced_chroma_weight
             for bg in self._background_frames(frame_index, 0.5 * (fx0 + fx1 - 1),
                                              0.5 * (fy0 + fy1 - 1), clearance):
                 centre = _temporal_centroid(win, bg[fy0:fy1, fx0:fx1], core_mask, win_mask,
-                                            self._hsv_lo, self._hsv_hi)
+                                            self._hsv_lo, self._hsv_hi, chroma, template)
                 if centre is not None:
                     break
             if centre is None:
                 wb, wg, wr = cv2.split(win)
                 centre = _coverage_centroid(win, core_mask, win_mask,
-                                            cv2.subtract(cv2.min(wg, wr), wb))
+                                            cv2.subtract(cv2.min(wg, wr), wb), template)
             if centre is None:
                 continue
             u, v = fx0 + centre[0], fy0 + centre[1]
@@ -549,7 +579,8 @@ class BallDetector:
 
 
 def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray,
-                       grown: np.ndarray, hsv_lo: np.ndarray, hsv_hi: np.ndarray
+                       grown: np.ndarray, hsv_lo: np.ndarray, hsv_hi: np.ndarray,
+                       chroma_weight: float = 1.0, template: bool = False
                        ) -> tuple[float, float] | None:
     """The ball's sub-pixel centre, its coverage read against an earlier frame.
 
@@ -570,6 +601,11 @@ def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray
         The blob, and the blob grown by a few pixels (the weighted region).
     hsv_lo, hsv_hi : ndarray, shape (3,), uint8
         The ball's colour gate.
+    chroma_weight : float
+        Below 1, the coverage is read in luma and chroma (BT.601), the chroma scaled by it
+        (colour at half resolution); at 1, in B, G, R.
+    template : bool
+        Refine the coverage's centroid by a fit of a motion-blurred disc.
 
     Returns
     -------
@@ -605,8 +641,22 @@ def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray
     ee = np.einsum("ij,ij->i", e, e)
     if float(np.median(ee[inside])) < 100.0:     # the ball hardly differs from beneath
         return None
+    if chroma_weight != 1.0:
+        basis = np.diag([1.0, chroma_weight, chroma_weight]) @ _BGR_TO_YCBCR
+        d, e = d @ basis.T, e @ basis.T
+        ee = np.einsum("ij,ij->i", e, e)
     a = np.einsum("ij,ij->i", d, e) / np.maximum(ee, 1.0) * grown_b.ravel()
-    return _weighted_centre(a, win.shape[:2])
+    return _centre(a, grown_b, template)
+
+
+def _centre(coverage: np.ndarray, grown: np.ndarray, template: bool
+            ) -> tuple[float, float] | None:
+    """The centre from a coverage map, shape (h * w,), zero off ``grown`` (h, w): its
+    centroid, refined by :func:`~.ball_template.fit_ball_centre` when ``template``."""
+    centre = _weighted_centre(coverage, grown.shape)
+    if centre is None or not template:
+        return centre
+    return fit_ball_centre(coverage.reshape(grown.shape), grown, centre)
 
 
 def _weighted_centre(weights: np.ndarray, shape: tuple[int, int]) -> tuple[float, float] | None:
@@ -620,7 +670,8 @@ def _weighted_centre(weights: np.ndarray, shape: tuple[int, int]) -> tuple[float
 
 
 def _coverage_centroid(win: np.ndarray, core: np.ndarray, grown: np.ndarray,
-                       yellow: np.ndarray) -> tuple[float, float] | None:
+                       yellow: np.ndarray, template: bool = False
+                       ) -> tuple[float, float] | None:
     """The ball's sub-pixel centre in a window around its blob, weighted by coverage.
 
     A pixel the ball covers by a fraction ``a`` has the colour ``a ball + (1 - a) bg``. Its
@@ -641,6 +692,9 @@ def _coverage_centroid(win: np.ndarray, core: np.ndarray, grown: np.ndarray,
         The blob, and the blob grown by a few pixels (the weighted region).
     yellow : ndarray, shape (h, w), uint8
         The window's yellowness, for the ball's own colour and the fallback.
+    template : bool
+        Refine the coverage's centroid by a fit of a motion-blurred disc (not the
+        yellowness fallback's).
 
     Returns
     -------
@@ -666,7 +720,7 @@ def _coverage_centroid(win: np.ndarray, core: np.ndarray, grown: np.ndarray,
             e = e - (e @ d) * d
         if e @ e > 100.0:                              # the ball stands out of the ring
             a = (col - m) @ (e / (e @ e))
-            centre = _weighted_centre(a * grown.ravel(), win.shape[:2])
+            centre = _centre(a * grown.ravel(), grown.astype(bool), template)
             if centre is not None:
                 return centre
     outside = cv2.bitwise_not(grown * 255)

@@ -85,8 +85,10 @@ it far from the start. Half a frame of a 30 m/s ball seen from 10 m with a 2200 
 MAX_ROUNDS = 2
 """Fits before the last (each re-estimates the pixel noise and the outliers; the last adds
 the frame-to-frame correlation): the noise estimate settles within 10 % by the second."""
-MIN_PIXEL_SIGMA = 0.03
-"""Floor of an estimated pixel noise, px (a perfect fit must not claim infinite precision)."""
+MIN_PIXEL_SIGMA = 0.01
+"""Floor of an estimated pixel noise, px (a perfect fit must not claim infinite precision).
+The detector's fitted disc finds a rendered ball to 0.009-0.012 px RMS on lossless frames
+(:mod:`~.ball_template`); a floor above that made their sigmas three times the error."""
 N_FLIGHT = 9  # parameters per flight
 
 
