@@ -43,6 +43,7 @@ import math
 from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import cv2
@@ -259,6 +260,7 @@ class BallDetector:
         self._hsv_lo = np.array([c.hue_range[0], c.min_saturation, c.min_value], np.uint8)
         self._hsv_hi = np.array([c.hue_range[1], 255, 255], np.uint8)
         self._pad = math.ceil(c.max_radius_px) + 2 + _GROW
+        self._template = c.subpixel == "template"
 
     @property
     def full_colour(self) -> bool | None:
@@ -551,18 +553,20 @@ class BallDetector:
             win = frame[fy0:fy1, fx0:fx1]
             centre = None
             clearance = 0.5 * math.hypot(fx1 - fx0, fy1 - fy0)
-            template = c.subpixel == "template"
-            chroma = 1.0 if self._full_colour is not False else c.reduced_chroma_weight
+            basis = _reduced_colour_basis(c.reduced_chroma_weight) \
+                if self._full_colour is False else None
             for bg in self._background_frames(frame_index, 0.5 * (fx0 + fx1 - 1),
                                              0.5 * (fy0 + fy1 - 1), clearance):
                 centre = _temporal_centroid(win, bg[fy0:fy1, fx0:fx1], core_mask, win_mask,
-                                            self._hsv_lo, self._hsv_hi, chroma, template)
+                                            self._hsv_lo, self._hsv_hi, basis,
+                                            self._template)
                 if centre is not None:
                     break
             if centre is None:
                 wb, wg, wr = cv2.split(win)
                 centre = _coverage_centroid(win, core_mask, win_mask,
-                                            cv2.subtract(cv2.min(wg, wr), wb), template)
+                                            cv2.subtract(cv2.min(wg, wr), wb),
+                                            self._template)
             if centre is None:
                 continue
             u, v = fx0 + centre[0], fy0 + centre[1]
@@ -580,7 +584,7 @@ class BallDetector:
 
 def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray,
                        grown: np.ndarray, hsv_lo: np.ndarray, hsv_hi: np.ndarray,
-                       chroma_weight: float = 1.0, template: bool = False
+                       colour_basis: np.ndarray | None = None, template: bool = False
                        ) -> tuple[float, float] | None:
     """The ball's sub-pixel centre, its coverage read against an earlier frame.
 
@@ -601,9 +605,9 @@ def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray
         The blob, and the blob grown by a few pixels (the weighted region).
     hsv_lo, hsv_hi : ndarray, shape (3,), uint8
         The ball's colour gate.
-    chroma_weight : float
-        Below 1, the coverage is read in luma and chroma (BT.601), the chroma scaled by it
-        (colour at half resolution); at 1, in B, G, R.
+    colour_basis : ndarray, shape (3, 3), or None
+        The colour basis the coverage is read in, from B, G, R (colour at half resolution:
+        BT.601 luma and chroma, the chroma scaled down); None reads B, G, R.
     template : bool
         Refine the coverage's centroid by a fit of a motion-blurred disc.
 
@@ -641,12 +645,20 @@ def _temporal_centroid(win: np.ndarray, background: np.ndarray, core: np.ndarray
     ee = np.einsum("ij,ij->i", e, e)
     if float(np.median(ee[inside])) < 100.0:     # the ball hardly differs from beneath
         return None
-    if chroma_weight != 1.0:
-        basis = np.diag([1.0, chroma_weight, chroma_weight]) @ _BGR_TO_YCBCR
-        d, e = d @ basis.T, e @ basis.T
+    if colour_basis is not None:
+        d, e = d @ colour_basis.T, e @ colour_basis.T
         ee = np.einsum("ij,ij->i", e, e)
     a = np.einsum("ij,ij->i", d, e) / np.maximum(ee, 1.0) * grown_b.ravel()
     return _centre(a, grown_b, template)
+
+
+@lru_cache(maxsize=8)
+def _reduced_colour_basis(chroma_weight: float) -> np.ndarray | None:
+    """BT.601 luma and chroma from B, G, R, the chroma scaled by ``chroma_weight`` (None
+    at 1: the colour difference is read as it is)."""
+    if chroma_weight == 1.0:
+        return None
+    return np.diag([1.0, chroma_weight, chroma_weight]) @ _BGR_TO_YCBCR
 
 
 def _centre(coverage: np.ndarray, grown: np.ndarray, template: bool
