@@ -86,27 +86,42 @@ def find_events(t: np.ndarray, xyz: np.ndarray) -> list[Event]:
     return sorted(events, key=lambda e: e.index)
 
 
+def _ballistic_height(t: np.ndarray, z: np.ndarray, t_edge: float) -> tuple[float, float]:
+    """Height and vertical velocity at ``t_edge`` of the flight ``z = z0 + vz (t - t_edge) -
+    g (t - t_edge)^2 / 2`` fitted to the points by least squares (gravity known, drag
+    neglected): over a handful of frames a two-point difference is all noise (3 mm of depth
+    noise over 2 frames at 340 fps is 0.7 m/s)."""
+    tau = t - t_edge
+    a = np.column_stack([np.ones_like(tau), tau])
+    (z0, vz), *_ = np.linalg.lstsq(a, z + 0.5 * GRAVITY * tau ** 2, rcond=None)
+    return float(z0), float(vz)
+
+
 def _gap_bounces(t: np.ndarray, xyz: np.ndarray) -> list[int]:
     """Indices of the first point after each gap the ball bounced in: it was going down at
     the last points before and up at the first after, and a ballistic extrapolation of each
-    side reaches the ground within the gap (give or take two usual steps). A gap longer
-    than :data:`BREAK_S` is a break in play, not a hidden bounce."""
+    side reaches the ground within the gap (give or take two usual steps). Each side's
+    height and vertical velocity at the gap come from a ballistic fit to its last (first)
+    :data:`MIN_SEGMENT_POINTS` points (:func:`_ballistic_height`). A gap longer than
+    :data:`BREAK_S` is a break in play, not a hidden bounce."""
     dt = np.diff(t)
     if dt.size == 0:
         return []
     usual = float(np.median(dt))
+    n = MIN_SEGMENT_POINTS
     out = []
     for i in np.flatnonzero((dt > GAP_STEPS * usual) & (dt <= BREAK_S)):
         # enough points each side for a flight once split's guard has left two out
-        a, b = i + 1 - MIN_SEGMENT_POINTS - 2, i + 1 + MIN_SEGMENT_POINTS + 2
+        a, b = i + 1 - n - 2, i + 1 + n + 2
         if a < 0 or b > len(t):
             continue
-        vz_in = (xyz[i, 2] - xyz[i - 2, 2]) / (t[i] - t[i - 2])
-        vz_out = (xyz[i + 3, 2] - xyz[i + 1, 2]) / (t[i + 3] - t[i + 1])
+        before, after = slice(i + 1 - n, i + 1), slice(i + 1, i + 1 + n)
+        z_in, vz_in = _ballistic_height(t[before], xyz[before, 2], t[i])
+        z_out, vz_out = _ballistic_height(t[after], xyz[after, 2], t[i + 1])
         if not (vz_in < 0 < vz_out):
             continue
-        z_in = max(xyz[i, 2] - BALL_RADIUS, 0.0)
-        z_out = max(xyz[i + 1, 2] - BALL_RADIUS, 0.0)
+        z_in = max(z_in - BALL_RADIUS, 0.0)
+        z_out = max(z_out - BALL_RADIUS, 0.0)
         down = (vz_in + np.sqrt(vz_in ** 2 + 2 * GRAVITY * z_in)) / GRAVITY
         up = (-vz_out + np.sqrt(vz_out ** 2 + 2 * GRAVITY * z_out)) / GRAVITY
         if max(down, up) <= dt[i] + 2 * usual:
