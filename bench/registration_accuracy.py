@@ -9,8 +9,8 @@ not the model the fit uses.
 
 For each installation, as a technician would:
 
-1. each camera is calibrated on its own from 20 rendered checkerboard views, the board
-   filling 40-80 % of the image width and tilted up to 50 degrees (the capture the
+1. each camera is calibrated on its own from 40 rendered checkerboard views, the board
+   filling 50-90 % of the image width and tilted up to 60 degrees (the capture the
    technician's guide asks of a court camera), by ``courtside calibrate --method refined``;
 2. the cameras are registered by ``courtside register-court --camera ... --court-image ...``:
    - **lines, 4 clicks**: 4 clicked keypoints per camera with 3 px of noise (every other

@@ -24,9 +24,11 @@ from courtside.core.synth.installation import (
     write_calibration_views,
 )
 
-CAL_VIEWS = 20
-"""The calibration capture the technician's guide asks of a court camera."""
-CAL_POSES = {"fill": (0.4, 0.8), "max_tilt_deg": 50.0}
+CAL_VIEWS = 40
+"""The calibration capture the technician's guide asks of a court camera (docs/technician.md,
+"Calibrating a court camera"): 40 views, the board filling 50-90 % of the image width and
+tilted up to 60 degrees."""
+CAL_POSES = {"fill": (0.5, 0.9), "max_tilt_deg": 60.0}
 
 
 def quiet(argv: list[str]) -> tuple[int, str]:
