@@ -17,7 +17,7 @@ quarter of those with a frame dropped by one camera), a quarter as MJPG and a qu
 H.264 videos (x264 at 30 Mbit/s, through PyAV).
 
 Each rally is tracked four ways: with the **exact rig** and **end to end** (the
-installation's cameras calibrated from 20 rendered checkerboard views by ``courtside
+installation's cameras calibrated from 40 rendered checkerboard views by ``courtside
 calibrate``, registered on the painted lines from 4 rough clicks by ``courtside
 register-court``), each by the **pixel fit** (``--offset auto``, the default) and by the
 earlier **point fit** (triangulate, then fit; given the offset rounded to whole frames, the
@@ -25,8 +25,9 @@ best its ``--offset`` could take).
 
 Reported per way: the bounce error (the fitted first touch against the true one), the
 margin error (against the true footprint, every contact patch from touch to lift-off), the
-estimated offset's error, the RMS of error/sigma along each court axis, the share of true
-first touches inside the reported 95 % ellipse, and the wrong calls.
+estimated offset's error (and the share within its reported 3 sigma), the RMS of error/sigma
+along each court axis, the share of true first touches inside the reported 95 % ellipse,
+and the wrong calls.
 
 Targets (pixel fit): exact rig mean <= 1 mm, max <= 3 mm; end to end mean <= 2 mm, max
 <= 5 mm; offset error <= 0.05 frame; error/sigma RMS in 0.7-1.4 on each axis; 95 % ellipses
@@ -82,6 +83,7 @@ def _score(res: dict, rally, t_true: float, offset_true: float, margin_true: flo
     near = [b for b in tr.bounces if abs(b.t - t_true) < 0.05]
     out = {"seconds": res["seconds"], "offset_est": tr.sync.offset_frames if tr.sync else 0.0,
            "offset_err": abs((tr.sync.offset_frames if tr.sync else 0.0) - offset_true),
+           "offset_3sigma": tr.sync.offset_3sigma_frames if tr.sync else float("nan"),
            "warnings": list(tr.warnings)}
     if not near:
         return {**out, "found": False}
@@ -179,6 +181,9 @@ def _summary(rows: list[dict], way: str) -> dict:
                                         default=np.nan)),
             "offset_err_median": float(np.median([w["offset_err"] for w in done
                                                   if "offset_err" in w] or [np.nan])),
+            "offset_within_3sigma": float(np.mean([w["offset_err"] <= w["offset_3sigma"]
+                                                   for w in done if "offset_3sigma" in w]
+                                                  or [np.nan])),
             "seconds_median": float(np.median([w["seconds"] for w in done if "seconds" in w]
                                               or [np.nan]))}
 
@@ -249,7 +254,8 @@ def main() -> int:
               f"|margin| > 10 mm; {s['wrong_confident']} wrong at confidence >= 0.99")
         if way.endswith("pixel fit"):
             print(f"    offset error           median {s['offset_err_median']:.4f}, max "
-                  f"{s['offset_err_max']:.4f} frames")
+                  f"{s['offset_err_max']:.4f} frames; within the reported 3 sigma "
+                  f"{100 * s['offset_within_3sigma']:.0f}%")
         print(f"    track time             median {s['seconds_median']:.1f} s per rally")
     print(f"in {time.perf_counter() - t0:.0f} s")
     bench.figure("rallies", rows)

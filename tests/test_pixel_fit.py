@@ -180,6 +180,41 @@ def test_the_registration_uncertainty_widens_the_bounce_covariance(shot):
     assert wide.bounces[0].call.sigma_m > plain.bounces[0].call.sigma_m
 
 
+def test_the_offsets_sigma_counts_the_rigs_uncertainty(shot):
+    """A registered rig's pose error along the ball's image motion passes for a time
+    offset: the offset's sigma counts it (drawn from the stated covariance, the errors stay
+    within 3 sigma: 0.6 and 1.2 sigma here), while its pixel-noise part alone, kept for
+    pooling over rallies, is exceeded 10 and 19 times."""
+    from courtside.core.geometry.rig import PosedCamera
+
+    cov = np.diag([np.radians(0.004) ** 2] * 3 + [0.002 ** 2] * 3)
+    rng = np.random.default_rng(11)
+    cams = tuple(CameraRegistration(c.name, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.03, None, (),
+                                    tuple(tuple(float(v) for v in r) for r in cov))
+                 for c in RIG.cameras)
+    obs = _observe(shot, 0.3, 0.1, seed=5)
+    slots = sorted(s for s in obs[0] if s in obs[1])
+    uv = np.array([[obs[0][s], obs[1][s]] for s in slots])
+    z_total, z_noise = [], []
+    for _ in range(2):
+        posed = []
+        for c in RIG.cameras:
+            d = rng.multivariate_normal(np.zeros(6), cov)
+            dR = rotation_from_rvec(d[:3])
+            posed.append(PosedCamera(c.name, c.camera, dR @ c.R_cam_world,
+                                     dR @ c.t_cam_world + d[3:]))
+        rig = Rig(tuple(posed), "court", registration=RegistrationReport("lines", cams))
+        xyz = triangulate(uv[:, 0], uv[:, 1], rig).points
+        res = analyse_pixels(rig, np.array(slots, float), xyz, uv, [], FPS,
+                             estimate_offset=True)
+        assert res.offset_sigma_frames > 1.5 * res.offset_noise_sigma_frames > 0
+        err = res.offset_frames - 0.3
+        z_total.append(err / res.offset_sigma_frames)
+        z_noise.append(err / res.offset_noise_sigma_frames)
+    assert np.max(np.abs(z_total)) < 3.0, z_total
+    assert np.max(np.abs(z_noise)) > 3.0, z_noise
+
+
 def _compensating_response(pc, sigma_cx: float) -> np.ndarray:
     """The pose's response to one sigma of ``cx``: the small turn of the camera about its
     centre (about its y axis; over ``[r, t_cam_court]``, ``t`` turns too) that puts the

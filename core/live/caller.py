@@ -619,11 +619,17 @@ class LiveCaller:
             if w not in self.warnings:
                 self.warnings.append(w)
         if not self.offset_settled and res is not None and res.flights and \
-                res.offset_sigma_frames > 0:
-            self._estimates.append((float(res.offset_frames), float(res.offset_sigma_frames)))
+                res.offset_noise_sigma_frames > 0:
+            # pooled over rallies by the pixels' part of each sigma; the rig's part is
+            # shared by every rally, so it is added back once, not averaged away
+            noise = float(res.offset_noise_sigma_frames)
+            self._estimates.append((float(res.offset_frames), noise))
             pooled = self._settled()
-            self.fraction, self.offset_sigma = pooled if pooled is not None else \
-                (float(res.offset_frames), float(res.offset_sigma_frames))
+            self.fraction, noise = pooled if pooled is not None else \
+                (float(res.offset_frames), noise)
+            rig_var = max(float(res.offset_sigma_frames) ** 2 -
+                          float(res.offset_noise_sigma_frames) ** 2, 0.0)
+            self.offset_sigma = float(np.sqrt(noise ** 2 + rig_var))
         rally = job.rally
         out: list[LiveCall] = []
         for b in bounces:

@@ -75,7 +75,11 @@ class PixelAnalysis:
         The offset's drift applied, frames per 1000 frames, and its reference slot.
     offset_frames, offset_sigma_frames : float
         The offset (beyond the pairing's whole frames) the flights were fitted with, from
-        the whole flights when estimated (sigma 0 when given).
+        the whole flights when estimated (sigma 0 when given), its sigma counting the rig's
+        uncertainty.
+    offset_noise_sigma_frames : float
+        The part of that sigma from the pixel noise alone: it shrinks as rallies are
+        pooled, where the rig's part, shared by every rally, does not.
     """
 
     fits: tuple[PixelFit, ...]
@@ -84,6 +88,7 @@ class PixelAnalysis:
     drift: tuple[float, float] | None = None
     offset_frames: float = 0.0
     offset_sigma_frames: float = 0.0
+    offset_noise_sigma_frames: float = 0.0
 
 
 def _windows(t: np.ndarray, segs: list[tuple[int, int]], events, window_s: float
@@ -306,7 +311,7 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
     events = find_events(t, xyz)
     covs, responses = _pose_covs(rig)
     prior = drift = None
-    offset_sd = 0.0
+    offset_sd = noise_sd = 0.0
     try:
         if estimate_offset:
             # The offset from the whole flights first: the more of the ball's path, in more
@@ -317,16 +322,20 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
                                 np.inf)
             if prepared is not None:
                 some = _largest_groups(*prepared, OFFSET_FLIGHTS)
+                # The reported sigma counts the rig's uncertainty (a pose error along the
+                # ball's image motion passes for an offset); the prior of the fits below,
+                # which propagate the same rig error themselves, is the pixels' alone.
                 whole = fit_rally(rig.cameras[:2], *_subset(*prepared, some), fps,
                                   offset_frames=offset_frames, fit_offset=True, fit_rate=True,
-                                  fit_bias=False)
+                                  fit_bias=False, pose_covs=covs, intrinsics=responses)
                 offset_frames, offset_sd = whole.offset_frames, whole.offset_sigma_frames
-                prior = (whole.offset_frames, max(whole.offset_sigma_frames, 1e-4))
+                noise_sd = whole.offset_noise_sigma_frames
+                prior = (whole.offset_frames, max(noise_sd, 1e-4))
                 drift = _drift(whole, prepared[1])
         prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                             window_s)
         if prepared is None:
-            return PixelAnalysis((), (), 0, drift, offset_frames, offset_sd)
+            return PixelAnalysis((), (), 0, drift, offset_frames, offset_sd, noise_sd)
         specs = prepared[0]
         # Flights that share no bounce share nothing but the offset, whose estimate above
         # each takes as its prior: they are fitted apart (the cost grows with the rally's
@@ -346,4 +355,5 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
         lc = call_skidding_bounce(fb.xy, fb.xy_end, fb.cov, normal_speed_mps=vn,
                                   line_set=line_set, serve_box=box)
         out.append(PixelBounce(fb, lc))
-    return PixelAnalysis(tuple(fits), tuple(out), len(specs), drift, offset_frames, offset_sd)
+    return PixelAnalysis(tuple(fits), tuple(out), len(specs), drift, offset_frames,
+                         offset_sd, noise_sd)

@@ -45,7 +45,7 @@ start time or of the offset is applied to first order, ``x(t + dt) = x(t) + dt v
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -181,7 +181,9 @@ class PixelFit:
     offset_frames : float
         The fitted (or given) offset beyond the pairing's whole frames.
     offset_sigma_frames : float
-        Its standard deviation (0 when given).
+        Its standard deviation (0 when given), the rig's uncertainty included when
+        ``pose_covs`` were given (a camera's pose error along the ball's image motion passes
+        for a time offset).
     sigma_px : ndarray, shape (2,)
         Each camera's estimated pixel noise.
     rms_px : ndarray, shape (2,)
@@ -194,6 +196,9 @@ class PixelFit:
         The offset's fitted drift and its sigma, frames per 1000 frames (with ``fit_rate``).
     rate_ref_slot : float
         The frame slot at which the offset is ``offset_frames`` when it drifts.
+    offset_noise_sigma_frames : float
+        The offset's standard deviation from the pixel noise alone (what a later fit of the
+        same pixels, with the same rig, may take as its prior).
     """
 
     theta: np.ndarray
@@ -208,6 +213,7 @@ class PixelFit:
     model: _RallyModel = field(repr=False)
     rate: tuple[float, float] | None = None
     rate_ref_slot: float = 0.0
+    offset_noise_sigma_frames: float = 0.0
 
     def positions(self, flight: int, t: np.ndarray) -> np.ndarray:
         """Fitted ball centres of one flight at times ``t`` (left clock), shape (M, 3)."""
@@ -656,6 +662,8 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
             theta, J = _solve(model, theta, sig, keep)
             cov = np.linalg.pinv(J.T @ J)
     res = _raw_residuals(model, theta)
+    noise_sd = float(np.sqrt(max(cov[model.i_offset, model.i_offset], 0.0))) if fit_offset \
+        else 0.0
     if any(c is not None for c in pose_covs):
         cov = cov + rig_covariance(model, theta, J, cov, sig, keep, pose_covs, intrinsics)
     rms = np.array([float(np.sqrt(np.mean(res[keep & (obs.camera == c)] ** 2)))
@@ -667,9 +675,8 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     rate = (float(theta[model.i_rate]), float(np.sqrt(max(cov[model.i_rate, model.i_rate],
                                                           0.0)))) if model.fit_rate else None
     fit = PixelFit(theta, cov, off, off_sd, sig, rms, (), n_obs, n_out, model, rate,
-                   model.rate_ref_slot)
-    return PixelFit(theta, cov, off, off_sd, sig, rms, tuple(_bounces(fit)), n_obs, n_out,
-                    model, rate, model.rate_ref_slot)
+                   model.rate_ref_slot, noise_sd)
+    return replace(fit, bounces=tuple(_bounces(fit)))
 
 
 def bias_scale(model: _RallyModel, theta: np.ndarray, cov: np.ndarray,
