@@ -194,6 +194,7 @@ def _summary(rows: list[dict], mode: str) -> dict:
     right = [m for m in decided if m["call"] == ("IN" if m["true_margin"] >= 0 else "OUT")]
     maha = np.concatenate([m["mahalanobis"] for m in ok if m["mahalanobis"]]) \
         if any(m["mahalanobis"] for m in ok) else np.array([np.nan])
+    maha = maha[np.isfinite(maha)]   # the exact rig reports no covariance
     return {"registered": len(ok), "tried": len(done),
             "failures": [m["error"] for m in done if "error" in m],
             "rot_median_deg": float(np.nanmedian(rot)), "rot_max_deg": float(np.nanmax(rot)),
@@ -202,8 +203,8 @@ def _summary(rows: list[dict], mode: str) -> dict:
             "bounce_max_mm": float(np.max(located)) if located.size else float("nan"),
             "bounces_missed": int(len(ok) - located.size),
             "calls": [len(right), len(decided)],
-            "mahalanobis_median": float(np.nanmedian(maha)),
-            "mahalanobis_p90": float(np.nanpercentile(maha, 90))}
+            "mahalanobis_median": float(np.median(maha)) if maha.size else float("nan"),
+            "mahalanobis_p90": float(np.percentile(maha, 90)) if maha.size else float("nan")}
 
 
 def main() -> int:

@@ -2,13 +2,14 @@
 
 On the rendered installation of seed 2 (a camera high behind the centre of the near
 baseline, one beside the left sideline, 1280x720): each camera is calibrated by
-``courtside calibrate`` from 20 rendered checkerboard views, its court image opened on the
-Court page, 4 keypoints clicked 3 px off, and the camera refined on the lines; the sideline
-camera is also found without clicks in a fresh window. Writes ``court-page-before.png``,
+``courtside calibrate`` from 40 rendered checkerboard views (the capture the guide asks of a
+court camera: the board filling 50-90 % of the width, tilted up to 60 degrees), its court
+image opened on the Court page, 4 keypoints clicked 3 px off, and the camera refined on the
+lines; the sideline camera is also found without clicks in a fresh window. Writes ``court-page-before.png``,
 ``court-page-after.png``, ``court-page-found.png`` and ``court-page-top-view.png``.
 
     QT_QPA_PLATFORM=offscreen .venv/bin/python tools/court_page_screenshots.py \\
-        [--out docs/screenshots] [--size 1500x940]
+        [--out docs/screenshots] [--size 1760x960]
 """
 
 from __future__ import annotations
@@ -52,8 +53,8 @@ def make_data(folder: Path) -> dict[str, dict[str, tuple[float, float]]]:
     inst = random_installation(np.random.default_rng(SEED))
     images = render_installation_images(inst)
     views = write_calibration_views(
-        render_calibration_views(inst, n_views=20,
-                                 pose_options={"fill": (0.4, 0.8), "max_tilt_deg": 50.0}),
+        render_calibration_views(inst, n_views=40,
+                                 pose_options={"fill": (0.5, 0.9), "max_tilt_deg": 60.0}),
         folder / "views")
     clicks = {}
     for c in inst.cameras:
@@ -145,7 +146,7 @@ class Session:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "screenshots")
-    ap.add_argument("--size", default="1500x940", help="window size, WxH")
+    ap.add_argument("--size", default="1760x960", help="window size, WxH (the docs' shots)")
     a = ap.parse_args()
     size = tuple(int(v) for v in a.size.split("x"))
     a.out.mkdir(parents=True, exist_ok=True)
