@@ -14,7 +14,7 @@ ball where they are nearer a camera (the receiver beside the end of the flight h
 one view in about half the rallies). Half the rallies are genlocked, half have a random
 offset of -3 to 3 frames (whole frames plus a fraction); half are written as PNG folders (a
 quarter of those with a frame dropped by one camera), a quarter as MJPG and a quarter as
-H.264 videos (x264 at 30 Mbit/s, through PyAV).
+H.264 videos (x264 at 30 Mbit/s by default, through PyAV).
 
 Each rally is tracked four ways: with the **exact rig** and **end to end** (the
 installation's cameras calibrated from 40 rendered checkerboard views by ``courtside
@@ -35,6 +35,10 @@ cover 90-98 %; no wrong call where the true margin exceeds 10 mm; no wrong call 
 confidence >= 0.99.
 
     .venv/bin/python bench/tracking_accuracy.py [--installations 10] [--rallies 4] [--jobs 2]
+        [--codecs png,mjpg,h264] [--h264-mbps 30]
+
+``--codecs h264 --h264-mbps 60`` reruns the same H.264 rallies at another bit rate (a sweep
+of what the codec costs); the targets are then judged on those rallies alone.
 """
 
 from __future__ import annotations
@@ -51,7 +55,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from support.common import Bench
 from support.installations import register_end_to_end, true_rig
-from support.truth_rallies import true_margin, truth_rally, write_rally
+from support.truth_rallies import H264_BITRATE, true_margin, truth_rally, write_rally
 
 from courtside.core.errors import CourtsideError
 from courtside.core.synth.installation import random_installation
@@ -60,6 +64,7 @@ from courtside.core.tracking.frames import FrameStream
 from courtside.core.tracking.pipeline import track_frames
 
 FPS = 340.0
+CODECS = ("png", "mjpg", "h264")
 WAYS = ("exact rig, pixel fit", "exact rig, point fit", "end to end, pixel fit",
         "end to end, point fit")
 CHI2_95_2DOF = 5.991
@@ -99,7 +104,14 @@ def _score(res: dict, rally, t_true: float, offset_true: float, margin_true: flo
             "call_right": bool(right), "confidence": b.call.confidence}
 
 
-def run(j: int, rallies: int) -> list[dict]:
+def _codec(k: int) -> str:
+    return "png" if (k // 2) % 2 == 0 else ("mjpg" if (k // 4) % 2 == 0 else "h264")
+
+
+def run(j: int, rallies: int, codecs: tuple[str, ...] = CODECS,
+        h264_bitrate: int = H264_BITRATE) -> list[dict]:
+    if not any(_codec(j * rallies + r) in codecs for r in range(rallies)):
+        return []
     rng = np.random.default_rng(5000 + j)
     inst = random_installation(rng)
     exact = true_rig(inst)
@@ -115,7 +127,7 @@ def run(j: int, rallies: int) -> list[dict]:
             rally = truth_rally(np.random.default_rng(9000 + k), k)
             genlocked = k % 2 == 0
             offset = 0.0 if genlocked else float(rng.uniform(-3, 3))
-            codec = "png" if (k // 2) % 2 == 0 else ("mjpg" if (k // 4) % 2 == 0 else "h264")
+            codec = _codec(k)
             drop = {names[1]: int(rng.integers(40, 120))} if codec == "png" and k % 4 == 0 \
                 else None
             exposures = {n: float(rng.uniform(0.5e-3, 2e-3)) for n in names}
@@ -125,12 +137,14 @@ def run(j: int, rallies: int) -> list[dict]:
                 n_frames = int((rally.shot.t_end - rally.shot.t_start) * FPS)
                 change = {cam: (int(rng.integers(n_frames // 3, 2 * n_frames // 3)),
                                 exposures[cam] * float(rng.choice([0.5, 2.0])))}
+            if codec not in codecs:     # its draws made all the same: the others unchanged
+                continue
             rend = RallyRenderer(exact, rally.shot, fps=FPS, seed=k,
                                  offsets_frames={names[1]: offset}, exposures_s=exposures,
                                  exposure_changes=change, occlusion=True)
             truth: list = []
             left, right, n = write_rally(rend.frames(), tmp / f"rally{r}", codec, FPS, names,
-                                         drop, truth)
+                                         drop, truth, h264_bitrate)
             hidden = [sum(tr.occluded[nm] and tr.visible[nm] for tr in truth) for nm in names]
             b0 = rally.shot.bounces[0]
             margin = true_margin(rally.shot, rally.serve_box)
@@ -216,12 +230,24 @@ def main() -> int:
     ap.add_argument("--installations", type=int, default=10)
     ap.add_argument("--rallies", type=int, default=4, help="rallies per installation")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--codecs", default=",".join(CODECS),
+                    help="only the rallies written with these (comma-separated; the others "
+                         "are skipped, and the kept ones are the same rallies as in a full run)")
+    ap.add_argument("--h264-mbps", type=float, default=H264_BITRATE / 1e6,
+                    help="bit rate of the H.264 files, Mbit/s")
     a = ap.parse_args()
+    codecs = tuple(c.strip() for c in a.codecs.split(","))
+    if not codecs or any(c not in CODECS for c in codecs):
+        ap.error(f"--codecs takes some of {', '.join(CODECS)}, got {a.codecs!r}")
+    if not a.h264_mbps > 0:
+        ap.error(f"--h264-mbps must be positive, got {a.h264_mbps}")
     bench = Bench(__file__, a)
     t0 = time.perf_counter()
+    n_inst = a.installations
     with ProcessPoolExecutor(a.jobs) as ex:
-        rows = [row for chunk in ex.map(run, range(a.installations),
-                                        [a.rallies] * a.installations) for row in chunk]
+        rows = [row for chunk in ex.map(run, range(n_inst), [a.rallies] * n_inst,
+                                        [codecs] * n_inst, [int(a.h264_mbps * 1e6)] * n_inst)
+                for row in chunk]
     n = len(rows)
     print(f"{n} truth rallies on {a.installations} installations "
           f"({sum(r['line'] == 'service' for r in rows)} serves; "

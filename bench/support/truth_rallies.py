@@ -70,7 +70,8 @@ class _H264Writer:
     :data:`H264_BITRATE`) through PyAV, which ``cv2.VideoCapture`` reads back. OpenCV's own
     writer has no H.264 encoder."""
 
-    def __init__(self, path: Path, fps: float, size: tuple[int, int]) -> None:
+    def __init__(self, path: Path, fps: float, size: tuple[int, int],
+                 bitrate: int = H264_BITRATE) -> None:
         import av  # a dev dependency, for the benchmarks only
 
         self.container = av.open(str(path), "w")
@@ -78,9 +79,9 @@ class _H264Writer:
         self.stream = self.container.add_stream("libx264", rate=rate)
         self.stream.width, self.stream.height = size
         self.stream.pix_fmt = "yuv420p"
-        self.stream.bit_rate = H264_BITRATE
+        self.stream.bit_rate = bitrate
         self.stream.options = {"preset": "veryfast", "bf": "0",
-                               "maxrate": str(H264_BITRATE), "bufsize": str(H264_BITRATE // 10)}
+                               "maxrate": str(bitrate), "bufsize": str(bitrate // 10)}
         self._frame = av.VideoFrame
 
     def write(self, img: np.ndarray) -> None:
@@ -95,12 +96,12 @@ class _H264Writer:
 
 
 def write_rally(frames, folder: Path, codec: str, fps: float, names: tuple[str, str],
-                drop: dict[str, int] | None = None, truth: list | None = None
-                ) -> tuple[Path, Path, int]:
+                drop: dict[str, int] | None = None, truth: list | None = None,
+                h264_bitrate: int = H264_BITRATE) -> tuple[Path, Path, int]:
     """Write a rendered rally's frames per camera: ``"png"`` folders (``frame_00012.png``,
     a frame a camera dropped simply missing), ``"mjpg"`` AVI or ``"h264"`` MP4 files;
     returns the two paths and the number of frames. Each frame's truth is appended to
-    ``truth`` when given."""
+    ``truth`` when given; H.264 is written at ``h264_bitrate`` bit/s."""
     folder.mkdir(parents=True, exist_ok=True)
     drop = drop or {}
     writers: dict[str, cv2.VideoWriter | _H264Writer] = {}
@@ -125,7 +126,8 @@ def write_rally(frames, folder: Path, codec: str, fps: float, names: tuple[str, 
             elif codec == "h264":
                 if name not in writers:
                     paths[name] = folder / f"{name}.mp4"
-                    writers[name] = _H264Writer(paths[name], fps, (img.shape[1], img.shape[0]))
+                    writers[name] = _H264Writer(paths[name], fps, (img.shape[1], img.shape[0]),
+                                                h264_bitrate)
                 writers[name].write(img)
             else:
                 raise ValueError(f"codec is 'png', 'mjpg' or 'h264', got {codec!r}")
