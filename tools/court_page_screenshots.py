@@ -5,8 +5,9 @@ baseline, one beside the left sideline, 1280x720): each camera is calibrated by
 ``courtside calibrate`` from 40 rendered checkerboard views (the capture the guide asks of a
 court camera: the board filling 50-90 % of the width, tilted up to 60 degrees), its court
 image opened on the Court page, 4 keypoints clicked 3 px off, and the camera refined on the
-lines; the sideline camera is also found without clicks in a fresh window. Writes ``court-page-before.png``,
-``court-page-after.png``, ``court-page-found.png`` and ``court-page-top-view.png``.
+lines; the sideline camera is also found without clicks in a fresh window. Writes
+``court-page-before.png``, ``court-page-after.png``, ``court-page-found.png`` and
+``court-page-top-view.png``.
 
     QT_QPA_PLATFORM=offscreen .venv/bin/python tools/court_page_screenshots.py \\
         [--out docs/screenshots] [--size 1760x960]
