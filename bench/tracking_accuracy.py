@@ -35,7 +35,7 @@ cover 90-98 %; no wrong call where the true margin exceeds 10 mm; no wrong call 
 confidence >= 0.99.
 
     .venv/bin/python bench/tracking_accuracy.py [--installations 10] [--rallies 4] [--jobs 2]
-        [--codecs png,mjpg,h264] [--h264-mbps 30]
+        [--codecs png,mjpg,h264] [--h264-mbps 30] [--h264-tune psnr]
 
 ``--codecs h264 --h264-mbps 60`` reruns the same H.264 rallies at another bit rate (a sweep
 of what the codec costs); the targets are then judged on those rallies alone.
@@ -109,7 +109,7 @@ def _codec(k: int) -> str:
 
 
 def run(j: int, rallies: int, codecs: tuple[str, ...] = CODECS,
-        h264_bitrate: int = H264_BITRATE) -> list[dict]:
+        h264_bitrate: int = H264_BITRATE, h264_tune: str | None = None) -> list[dict]:
     if not any(_codec(j * rallies + r) in codecs for r in range(rallies)):
         return []
     rng = np.random.default_rng(5000 + j)
@@ -144,7 +144,7 @@ def run(j: int, rallies: int, codecs: tuple[str, ...] = CODECS,
                                  exposure_changes=change, occlusion=True)
             truth: list = []
             left, right, n = write_rally(rend.frames(), tmp / f"rally{r}", codec, FPS, names,
-                                         drop, truth, h264_bitrate)
+                                         drop, truth, h264_bitrate, h264_tune)
             hidden = [sum(tr.occluded[nm] and tr.visible[nm] for tr in truth) for nm in names]
             b0 = rally.shot.bounces[0]
             margin = true_margin(rally.shot, rally.serve_box)
@@ -235,6 +235,9 @@ def main() -> int:
                          "are skipped, and the kept ones are the same rallies as in a full run)")
     ap.add_argument("--h264-mbps", type=float, default=H264_BITRATE / 1e6,
                     help="bit rate of the H.264 files, Mbit/s")
+    ap.add_argument("--h264-tune", choices=("psnr", "ssim", "film"), default=None,
+                    help="x264's tuning (psnr: no psychovisual optimization, as a camera's "
+                         "hardware encoder); by default x264's own")
     a = ap.parse_args()
     codecs = tuple(c.strip() for c in a.codecs.split(","))
     if not codecs or any(c not in CODECS for c in codecs):
@@ -246,7 +249,8 @@ def main() -> int:
     n_inst = a.installations
     with ProcessPoolExecutor(a.jobs) as ex:
         rows = [row for chunk in ex.map(run, range(n_inst), [a.rallies] * n_inst,
-                                        [codecs] * n_inst, [int(a.h264_mbps * 1e6)] * n_inst)
+                                        [codecs] * n_inst, [int(a.h264_mbps * 1e6)] * n_inst,
+                                        [a.h264_tune] * n_inst)
                 for row in chunk]
     n = len(rows)
     print(f"{n} truth rallies on {a.installations} installations "

@@ -71,7 +71,7 @@ class _H264Writer:
     writer has no H.264 encoder."""
 
     def __init__(self, path: Path, fps: float, size: tuple[int, int],
-                 bitrate: int = H264_BITRATE) -> None:
+                 bitrate: int = H264_BITRATE, tune: str | None = None) -> None:
         import av  # a dev dependency, for the benchmarks only
 
         self.container = av.open(str(path), "w")
@@ -81,7 +81,8 @@ class _H264Writer:
         self.stream.pix_fmt = "yuv420p"
         self.stream.bit_rate = bitrate
         self.stream.options = {"preset": "veryfast", "bf": "0",
-                               "maxrate": str(bitrate), "bufsize": str(bitrate // 10)}
+                               "maxrate": str(bitrate), "bufsize": str(bitrate // 10),
+                               **({"tune": tune} if tune else {})}
         self._frame = av.VideoFrame
 
     def write(self, img: np.ndarray) -> None:
@@ -97,11 +98,13 @@ class _H264Writer:
 
 def write_rally(frames, folder: Path, codec: str, fps: float, names: tuple[str, str],
                 drop: dict[str, int] | None = None, truth: list | None = None,
-                h264_bitrate: int = H264_BITRATE) -> tuple[Path, Path, int]:
+                h264_bitrate: int = H264_BITRATE, h264_tune: str | None = None
+                ) -> tuple[Path, Path, int]:
     """Write a rendered rally's frames per camera: ``"png"`` folders (``frame_00012.png``,
     a frame a camera dropped simply missing), ``"mjpg"`` AVI or ``"h264"`` MP4 files;
     returns the two paths and the number of frames. Each frame's truth is appended to
-    ``truth`` when given; H.264 is written at ``h264_bitrate`` bit/s."""
+    ``truth`` when given; H.264 is written at ``h264_bitrate`` bit/s, with x264's
+    ``h264_tune`` when given (``"psnr"``: no psychovisual tuning)."""
     folder.mkdir(parents=True, exist_ok=True)
     drop = drop or {}
     writers: dict[str, cv2.VideoWriter | _H264Writer] = {}
@@ -127,7 +130,7 @@ def write_rally(frames, folder: Path, codec: str, fps: float, names: tuple[str, 
                 if name not in writers:
                     paths[name] = folder / f"{name}.mp4"
                     writers[name] = _H264Writer(paths[name], fps, (img.shape[1], img.shape[0]),
-                                                h264_bitrate)
+                                                h264_bitrate, h264_tune)
                 writers[name].write(img)
             else:
                 raise ValueError(f"codec is 'png', 'mjpg' or 'h264', got {codec!r}")
