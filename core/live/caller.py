@@ -622,13 +622,12 @@ class LiveCaller:
                 res.offset_noise_sigma_frames > 0:
             # pooled over rallies by the pixels' part of each sigma; the rig's part is
             # shared by every rally, so it is added back once, not averaged away
-            noise = float(res.offset_noise_sigma_frames)
-            self._estimates.append((float(res.offset_frames), noise))
+            own = float(res.offset_noise_sigma_frames)
+            self._estimates.append((float(res.offset_frames), own))
             pooled = self._settled()
             self.fraction, noise = pooled if pooled is not None else \
-                (float(res.offset_frames), noise)
-            rig_var = max(float(res.offset_sigma_frames) ** 2 -
-                          float(res.offset_noise_sigma_frames) ** 2, 0.0)
+                (float(res.offset_frames), own)
+            rig_var = max(float(res.offset_sigma_frames) ** 2 - own ** 2, 0.0)
             self.offset_sigma = float(np.sqrt(noise ** 2 + rig_var))
         rally = job.rally
         out: list[LiveCall] = []

@@ -503,6 +503,8 @@ class BallDetector:
             return []
         b, g, r = cv2.split(roi)
         yellow = cv2.subtract(cv2.min(g, r), b)
+        basis = _reduced_colour_basis(c.reduced_chroma_weight) \
+            if self._full_colour is False else None
         out = []
         for k in keep:
             bx, by, bw, bh, area = (int(s) for s in stats[k])
@@ -553,8 +555,6 @@ class BallDetector:
             win = frame[fy0:fy1, fx0:fx1]
             centre = None
             clearance = 0.5 * math.hypot(fx1 - fx0, fy1 - fy0)
-            basis = _reduced_colour_basis(c.reduced_chroma_weight) \
-                if self._full_colour is False else None
             for bg in self._background_frames(frame_index, 0.5 * (fx0 + fx1 - 1),
                                              0.5 * (fy0 + fy1 - 1), clearance):
                 centre = _temporal_centroid(win, bg[fy0:fy1, fx0:fx1], core_mask, win_mask,
