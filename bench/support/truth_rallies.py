@@ -68,7 +68,12 @@ with it, at a tenth of this)."""
 class _H264Writer:
     """An H.264 MP4 file (x264, 4:2:0, no B-frames, as cameras stream it, at
     :data:`H264_BITRATE`) through PyAV, which ``cv2.VideoCapture`` reads back. OpenCV's own
-    writer has no H.264 encoder."""
+    writer has no H.264 encoder.
+
+    x264 runs on one thread: with frame threads it writes other bits for the same frames on
+    every run, and a benchmark's H.264 figures could not be reproduced (rally k = 14's
+    offset error was 0.09-0.12 frame over five encodings of the same frames, and 0.001 or
+    0.07-0.08 with ``tune=psnr``)."""
 
     def __init__(self, path: Path, fps: float, size: tuple[int, int],
                  bitrate: int = H264_BITRATE, tune: str | None = None) -> None:
@@ -80,7 +85,7 @@ class _H264Writer:
         self.stream.width, self.stream.height = size
         self.stream.pix_fmt = "yuv420p"
         self.stream.bit_rate = bitrate
-        self.stream.options = {"preset": "veryfast", "bf": "0",
+        self.stream.options = {"preset": "veryfast", "bf": "0", "threads": "1",
                                "maxrate": str(bitrate), "bufsize": str(bitrate // 10),
                                **({"tune": tune} if tune else {})}
         self._frame = av.VideoFrame
