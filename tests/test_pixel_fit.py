@@ -58,12 +58,35 @@ def _candidates(obs):
              for j, u in sorted(o.items())] for o in obs]
 
 
+def _lossless() -> SyncReport:
+    """A sync report for candidates from frames with full-resolution colour."""
+    return SyncReport(full_colour=[True, True])
+
+
+def _lag(obs: dict, shot, camera, lag_px: float, t_from: float, t_to: float) -> dict:
+    """A camera's centres between ``t_from`` and ``t_to`` moved back along the ball's image
+    motion by ``lag_px``, as a codec's motion prediction leaves them."""
+    j = np.array(sorted(obs))
+    t = np.clip(j / FPS, 0.0, shot.t_end - 1e-3)
+    uv0, _ = project_points(camera.camera, camera.R_cam_world, camera.t_cam_world,
+                            shot.positions(t))
+    uv1, _ = project_points(camera.camera, camera.R_cam_world, camera.t_cam_world,
+                            shot.positions(t + 1e-4))
+    d = (uv1 - uv0) / np.linalg.norm(uv1 - uv0, axis=1, keepdims=True)
+    d[(t < t_from) | (t >= t_to)] = 0.0
+    return {int(a): obs[int(a)] - lag_px * dk for a, dk in zip(j, d, strict=True)}
+
+
 def _analyse(shot, offset, noise_px, seed=0, given=None, rig: Rig = RIG,
-             full_colour=(None, None), bias_px=(0.0, 0.0)):
+             full_colour=(True, True), bias_px=(0.0, 0.0), lags=()):
     """The pixel analysis on frames paired at the offset's whole frames; ``bias_px`` shifts
-    every left centre alike."""
+    every left centre alike, each of ``lags``, ``(camera index, px, t_from, t_to)``, moves a
+    camera's centres back along the ball's image motion. The centres carry white noise only,
+    as lossless frames' do, unless ``full_colour`` says otherwise."""
     obs = _observe(shot, offset, noise_px, seed, rig)
     obs[0] = {j: u + np.asarray(bias_px) for j, u in obs[0].items()}
+    for c, px, t_from, t_to in lags:
+        obs[c] = _lag(obs[c], shot, rig.cameras[c], px, t_from, t_to)
     shift = int(np.round(offset))
     slots = sorted(s for s in obs[0] if s + shift in obs[1])
     uv = np.array([[obs[0][s], obs[1][s + shift]] for s in slots])
@@ -166,6 +189,23 @@ def test_a_bias_the_cameras_disagree_on_raises_the_bias_prior(shot):
     assert np.all(np.abs(err) < 3.0), err
 
 
+def test_a_codecs_lag_that_differs_between_flights_is_not_taken_for_a_drift(shot):
+    """A codec's motion prediction leaves a camera's ball behind along its image motion:
+    here the left camera's by 0.15 px on the incoming flight and the right camera's on the
+    outgoing one, which the fit of the whole flights reads as an offset that drifts. From
+    frames that may be compressed, a drift must outlast each flight's centring bias to be
+    believed, and this one does not; from frames declared lossless it is taken as real.
+    (The offset itself is moved either way: to one flight, a lag along the motion and a time
+    offset are the same thing.)"""
+    tb = shot.bounces[0].t
+    lags = ((0, 0.15, 0.0, tb), (1, 0.15, tb, np.inf))
+    compressed, _ = _analyse(shot, 0.0, noise_px=0.05, seed=4, lags=lags,
+                             full_colour=(False, False))
+    lossless, _ = _analyse(shot, 0.0, noise_px=0.05, seed=4, lags=lags)
+    assert compressed.drift is None
+    assert lossless.drift is not None
+
+
 def test_the_registration_uncertainty_widens_the_bounce_covariance(shot):
     cov = np.diag([np.radians(0.01) ** 2] * 3 + [0.005 ** 2] * 3)
     cams = tuple(CameraRegistration(c.name, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.03, None, (),
@@ -206,7 +246,7 @@ def test_the_offsets_sigma_counts_the_rigs_uncertainty(shot):
         rig = Rig(tuple(posed), "court", registration=RegistrationReport("lines", cams))
         xyz = triangulate(uv[:, 0], uv[:, 1], rig).points
         res = analyse_pixels(rig, np.array(slots, float), xyz, uv, [], FPS,
-                             estimate_offset=True)
+                             estimate_offset=True, full_colour=(True, True))
         assert res.offset_sigma_frames > 1.5 * res.offset_noise_sigma_frames > 0
         err = res.offset_frames - 0.3
         z_total.append(err / res.offset_sigma_frames)
@@ -282,7 +322,7 @@ def test_whole_frame_offset_from_the_candidates(shot):
 def test_track_candidates_estimates_the_offset_end_to_end(shot):
     obs = _observe(shot, -2.4, noise_px=0.2)
     left, right = _candidates(obs)
-    track = track_candidates(RIG, left, right, FPS, offset=None)
+    track = track_candidates(RIG, left, right, FPS, offset=None, sync=_lossless())
     assert track.sync.method == "estimated"
     assert track.sync.offset_frames == pytest.approx(-2.4, abs=0.02)
     assert 0 < track.sync.offset_3sigma_frames < 0.05
@@ -344,15 +384,28 @@ def test_clocks_that_run_at_different_rates_are_followed_and_reported(shot):
     several seconds.)"""
     obs = _observe(shot, 0.3, noise_px=0.2, drift=2.0)
     left, right = _candidates(obs)
-    track = track_candidates(RIG, left, right, FPS, offset=None)
+    track = track_candidates(RIG, left, right, FPS, offset=None, sync=_lossless())
     assert track.sync.drift_per_1000_frames == pytest.approx(2.0, abs=0.6)
     assert track.sync.offset_frames == pytest.approx(0.3, abs=0.03)   # at frame 0
     assert any("different rates" in w for w in track.warnings)
     assert np.linalg.norm(track.bounces[0].xy - shot.bounces[0].xy) < 0.004
     steady = track_candidates(RIG, *_candidates(_observe(shot, 0.3, noise_px=0.2)), FPS,
-                              offset=None)
+                              offset=None, sync=_lossless())
     assert steady.sync.drift_per_1000_frames == 0.0
     assert not any("different rates" in w for w in steady.warnings)
+
+
+def test_a_drift_is_still_found_in_frames_that_may_be_compressed(shot):
+    """From frames that may be compressed a drift must outlast each flight's centring bias,
+    whose prior is the pixel noise: with centres as good as H.264's at 30 Mbit/s (0.05 px),
+    drifts of 1 and 2 frames per 1000 are still found over this rally of 0.8 s. (With
+    0.2 px centres a bias per flight could explain even 2 per 1000, and none is reported.)"""
+    for rate in (1.0, 2.0):
+        left, right = _candidates(_observe(shot, 0.3, noise_px=0.05, drift=rate))
+        track = track_candidates(RIG, left, right, FPS, offset=None,
+                                 sync=SyncReport(full_colour=[False, False]))
+        assert track.sync.drift_per_1000_frames == pytest.approx(rate, abs=0.3)
+        assert any("different rates" in w for w in track.warnings)
 
 
 def test_frames_seen_by_one_camera_still_constrain_the_flight(shot):

@@ -276,6 +276,29 @@ def _drift(whole: PixelFit, obs: Observations) -> tuple[float, float] | None:
     return None
 
 
+def _confirmed_drift(rig: Rig, flights: tuple[list[FlightSpec], Observations], fps: float,
+                     offset_frames: float, drift: tuple[float, float],
+                     covs: Sequence[np.ndarray | None],
+                     responses: Sequence[tuple[np.ndarray, np.ndarray] | None]
+                     ) -> tuple[float, float] | None:
+    """The drift the whole flights showed, if it still shows with each flight's centring
+    bias fitted (under :data:`~.pixel_fit.BIAS_SCALE`, not re-estimated), else None.
+
+    Frames that are not known to be lossless may come from a codec whose motion prediction
+    leaves a camera's ball behind along its image motion, by an amount that differs from one
+    flight to the next: on two flights, one after the other, that passes for an offset that
+    drifts (two genlocked H.264 rallies of the tracking benchmark showed drifts of 0.2 and 0.4
+    frame per 1000 frames, beyond 5 sigma, and their offsets at the first frame came out 0.10
+    and 0.12 frame off). A real drift outlasts the biases; such a lag does not. The offset
+    itself needs no new fit: it is fitted at the rally's median frame, where a drift does
+    not move it.
+    """
+    check = fit_rally(rig.cameras[:2], *flights, fps, offset_frames=offset_frames,
+                      fit_offset=True, fit_rate=True, rescale_bias=False, pose_covs=covs,
+                      intrinsics=responses)
+    return drift if _drift(check, flights[1]) is not None else None
+
+
 def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray,
                    singles: Sequence[SingleView], fps: float, *, offset_frames: float = 0.0,
                    estimate_offset: bool = False, line_set: str = "singles",
@@ -325,13 +348,17 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
                 # The reported sigma counts the rig's uncertainty (a pose error along the
                 # ball's image motion passes for an offset); the prior of the fits below,
                 # which propagate the same rig error themselves, is the pixels' alone.
-                whole = fit_rally(rig.cameras[:2], *_subset(*prepared, some), fps,
-                                  offset_frames=offset_frames, fit_offset=True, fit_rate=True,
-                                  fit_bias=False, pose_covs=covs, intrinsics=responses)
+                flights = _subset(*prepared, some)
+                whole = fit_rally(rig.cameras[:2], *flights, fps, offset_frames=offset_frames,
+                                  fit_offset=True, fit_rate=True, fit_bias=False,
+                                  pose_covs=covs, intrinsics=responses)
                 offset_frames, offset_sd = whole.offset_frames, whole.offset_sigma_frames
                 noise_sd = whole.offset_noise_sigma_frames
                 prior = (whole.offset_frames, max(noise_sd, 1e-4))
                 drift = _drift(whole, prepared[1])
+                if drift is not None and not all(x is True for x in full_colour):
+                    drift = _confirmed_drift(rig, flights, fps, offset_frames, drift, covs,
+                                             responses)
         prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                             window_s)
         if prepared is None:

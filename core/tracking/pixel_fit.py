@@ -566,6 +566,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
               intrinsics: Sequence[tuple[np.ndarray, np.ndarray] | None] = (None, None),
               offset_prior: tuple[float, float] | None = None, fit_rate: bool = False,
               drift: tuple[float, float] | None = None, fit_bias: bool = True,
+              rescale_bias: bool = True,
               full_colour: Sequence[bool | None] = (None, None)) -> PixelFit:
     """Fit the rally's flights to the ball centres in the pixels (see the module).
 
@@ -607,6 +608,11 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     fit_bias : bool
         Fit each flight's centring bias per camera under its prior (:data:`BIAS_SCALE`),
         whose scale is then re-estimated from the rally (:func:`bias_scale`).
+    rescale_bias : bool
+        With ``fit_bias``, re-estimate the prior's scale; without, keep
+        :data:`BIAS_SCALE`. A fit of whole flights keeps it: there the flight model's own
+        drift from a real ball leaves persistent residuals (a frame-to-frame correlation of
+        0.7-0.8 on lossless rallies) that the estimate would read as a bias.
     full_colour : pair of (bool or None)
         Whether each camera's frames carry full-resolution colour
         (:mod:`~.colour_resolution`). Only when both do may the bias prior's scale fall
@@ -652,7 +658,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     model.bias_sigma = BIAS_SCALE * sig
     theta, J = _solve(model, theta, sig, keep)
     cov = np.linalg.pinv(J.T @ J)
-    if model.fit_bias:
+    if model.fit_bias and rescale_bias:
         full = all(x is True for x in list(full_colour)[:2])
         floor = BIAS_SCALE_RANGE[0] if full else BIAS_SCALE
         scale = bias_scale(model, theta, cov, sig, BIAS_SCALE, floor)
