@@ -65,7 +65,8 @@ def _lossless() -> SyncReport:
 
 def _lag(obs: dict, shot, camera, lag_px: float, t_from: float, t_to: float) -> dict:
     """A camera's centres between ``t_from`` and ``t_to`` moved back along the ball's image
-    motion by ``lag_px``, as a codec's motion prediction leaves them."""
+    motion by ``lag_px``, as a codec's motion prediction leaves them. Frame ``j`` is taken to
+    show the instant ``j / FPS`` (the cameras genlocked)."""
     j = np.array(sorted(obs))
     t = np.clip(j / FPS, 0.0, shot.t_end - 1e-3)
     uv0, _ = project_points(camera.camera, camera.R_cam_world, camera.t_cam_world,
@@ -78,11 +79,11 @@ def _lag(obs: dict, shot, camera, lag_px: float, t_from: float, t_to: float) -> 
 
 
 def _analyse(shot, offset, noise_px, seed=0, given=None, rig: Rig = RIG,
-             full_colour=(True, True), bias_px=(0.0, 0.0), lags=()):
+             full_colour=(None, None), bias_px=(0.0, 0.0), lags=()):
     """The pixel analysis on frames paired at the offset's whole frames; ``bias_px`` shifts
     every left centre alike, each of ``lags``, ``(camera index, px, t_from, t_to)``, moves a
-    camera's centres back along the ball's image motion. The centres carry white noise only,
-    as lossless frames' do, unless ``full_colour`` says otherwise."""
+    camera's centres back along the ball's image motion (genlocked cameras only).
+    ``full_colour`` is what the analysis is told of the frames."""
     obs = _observe(shot, offset, noise_px, seed, rig)
     obs[0] = {j: u + np.asarray(bias_px) for j, u in obs[0].items()}
     for c, px, t_from, t_to in lags:
@@ -201,7 +202,8 @@ def test_a_codecs_lag_that_differs_between_flights_is_not_taken_for_a_drift(shot
     lags = ((0, 0.15, 0.0, tb), (1, 0.15, tb, np.inf))
     compressed, _ = _analyse(shot, 0.0, noise_px=0.05, seed=4, lags=lags,
                              full_colour=(False, False))
-    lossless, _ = _analyse(shot, 0.0, noise_px=0.05, seed=4, lags=lags)
+    lossless, _ = _analyse(shot, 0.0, noise_px=0.05, seed=4, lags=lags,
+                           full_colour=(True, True))
     assert compressed.drift is None
     assert lossless.drift is not None
 
@@ -246,7 +248,7 @@ def test_the_offsets_sigma_counts_the_rigs_uncertainty(shot):
         rig = Rig(tuple(posed), "court", registration=RegistrationReport("lines", cams))
         xyz = triangulate(uv[:, 0], uv[:, 1], rig).points
         res = analyse_pixels(rig, np.array(slots, float), xyz, uv, [], FPS,
-                             estimate_offset=True, full_colour=(True, True))
+                             estimate_offset=True)
         assert res.offset_sigma_frames > 1.5 * res.offset_noise_sigma_frames > 0
         err = res.offset_frames - 0.3
         z_total.append(err / res.offset_sigma_frames)
@@ -322,7 +324,7 @@ def test_whole_frame_offset_from_the_candidates(shot):
 def test_track_candidates_estimates_the_offset_end_to_end(shot):
     obs = _observe(shot, -2.4, noise_px=0.2)
     left, right = _candidates(obs)
-    track = track_candidates(RIG, left, right, FPS, offset=None, sync=_lossless())
+    track = track_candidates(RIG, left, right, FPS, offset=None)
     assert track.sync.method == "estimated"
     assert track.sync.offset_frames == pytest.approx(-2.4, abs=0.02)
     assert 0 < track.sync.offset_3sigma_frames < 0.05
@@ -381,7 +383,8 @@ def test_clocks_that_run_at_different_rates_are_followed_and_reported(shot):
     """A right camera whose clock runs 0.2 % fast: its offset grows by 2 frames per 1000
     frames, half a frame over this rally. The track follows the drift, says so, and still
     places the bounce. (A drift of 50 ppm, a quartz clock's, shows only over rallies of
-    several seconds.)"""
+    several seconds.) The frames are declared lossless: at 0.2 px, a drift in frames that
+    may be compressed must be larger to outlast a bias per flight (the next test)."""
     obs = _observe(shot, 0.3, noise_px=0.2, drift=2.0)
     left, right = _candidates(obs)
     track = track_candidates(RIG, left, right, FPS, offset=None, sync=_lossless())
@@ -405,7 +408,12 @@ def test_a_drift_is_still_found_in_frames_that_may_be_compressed(shot):
         track = track_candidates(RIG, left, right, FPS, offset=None,
                                  sync=SyncReport(full_colour=[False, False]))
         assert track.sync.drift_per_1000_frames == pytest.approx(rate, abs=0.3)
+        assert track.sync.offset_frames == pytest.approx(0.3, abs=0.03)   # at frame 0
         assert any("different rates" in w for w in track.warnings)
+    left, right = _candidates(_observe(shot, 0.3, noise_px=0.2, drift=1.0))
+    noisy = track_candidates(RIG, left, right, FPS, offset=None,
+                             sync=SyncReport(full_colour=[False, False]))
+    assert noisy.sync.drift_per_1000_frames == 0.0
 
 
 def test_frames_seen_by_one_camera_still_constrain_the_flight(shot):

@@ -276,27 +276,29 @@ def _drift(whole: PixelFit, obs: Observations) -> tuple[float, float] | None:
     return None
 
 
-def _confirmed_drift(rig: Rig, flights: tuple[list[FlightSpec], Observations], fps: float,
-                     offset_frames: float, drift: tuple[float, float],
+def _confirmed_drift(rig: Rig, flights: tuple[list[FlightSpec], Observations],
+                     all_obs: Observations, fps: float, offset_frames: float,
                      covs: Sequence[np.ndarray | None],
-                     responses: Sequence[tuple[np.ndarray, np.ndarray] | None]
-                     ) -> tuple[float, float] | None:
-    """The drift the whole flights showed, if it still shows with each flight's centring
-    bias fitted (under :data:`~.pixel_fit.BIAS_SCALE`, not re-estimated), else None.
+                     responses: Sequence[tuple[np.ndarray, np.ndarray] | None]) -> bool:
+    """Whether the drift the whole flights showed still shows with each flight's centring
+    bias fitted (under a prior of one sigma of the pixel noise, :data:`~.pixel_fit.BIAS_SCALE`,
+    not re-estimated). A check that cannot be fitted confirms it (as before the check).
 
-    Frames that are not known to be lossless may come from a codec whose motion prediction
-    leaves a camera's ball behind along its image motion, by an amount that differs from one
-    flight to the next: on two flights, one after the other, that passes for an offset that
-    drifts (two genlocked H.264 rallies of the tracking benchmark showed drifts of 0.2 and 0.4
-    frame per 1000 frames, beyond 5 sigma, and their offsets at the first frame came out 0.10
-    and 0.12 frame off). A real drift outlasts the biases; such a lag does not. The offset
-    itself needs no new fit: it is fitted at the rally's median frame, where a drift does
-    not move it.
+    Frames that are not known to carry full-resolution colour may come from a codec whose
+    motion prediction leaves a camera's ball behind along its image motion, by an amount that
+    differs from one flight to the next: on two flights, one after the other, that passes for
+    an offset that drifts. Two genlocked H.264 rallies of the tracking benchmark showed drifts
+    of 0.2 and 0.4 frame per 1000 frames, beyond 5 sigma, and their offsets at the first frame
+    came out 0.10 and 0.12 frame off. A real drift outlasts the biases; such a lag does not.
+    ``all_obs`` are the whole rally's observations, over whose span a drift is judged.
     """
-    check = fit_rally(rig.cameras[:2], *flights, fps, offset_frames=offset_frames,
-                      fit_offset=True, fit_rate=True, rescale_bias=False, pose_covs=covs,
-                      intrinsics=responses)
-    return drift if _drift(check, flights[1]) is not None else None
+    try:
+        check = fit_rally(rig.cameras[:2], *flights, fps, offset_frames=offset_frames,
+                          fit_offset=True, fit_rate=True, rescale_bias=False, pose_covs=covs,
+                          intrinsics=responses)
+    except (ValueError, np.linalg.LinAlgError):
+        return True
+    return _drift(check, all_obs) is not None
 
 
 def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray,
@@ -352,13 +354,18 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
                 whole = fit_rally(rig.cameras[:2], *flights, fps, offset_frames=offset_frames,
                                   fit_offset=True, fit_rate=True, fit_bias=False,
                                   pose_covs=covs, intrinsics=responses)
+                drift = _drift(whole, prepared[1])
+                lossless = len(full_colour) >= 2 and all(x is True for x in full_colour[:2])
+                if drift is not None and not lossless and not _confirmed_drift(
+                        rig, flights, prepared[1], fps, whole.offset_frames, covs, responses):
+                    # no drift after all: the offset is fitted again as a constant
+                    drift = None
+                    whole = fit_rally(rig.cameras[:2], *flights, fps,
+                                      offset_frames=whole.offset_frames, fit_offset=True,
+                                      fit_bias=False, pose_covs=covs, intrinsics=responses)
                 offset_frames, offset_sd = whole.offset_frames, whole.offset_sigma_frames
                 noise_sd = whole.offset_noise_sigma_frames
                 prior = (whole.offset_frames, max(noise_sd, 1e-4))
-                drift = _drift(whole, prepared[1])
-                if drift is not None and not all(x is True for x in full_colour):
-                    drift = _confirmed_drift(rig, flights, fps, offset_frames, drift, covs,
-                                             responses)
         prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                             window_s)
         if prepared is None:

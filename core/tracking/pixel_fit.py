@@ -607,7 +607,8 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
         earlier fit).
     fit_bias : bool
         Fit each flight's centring bias per camera under its prior (:data:`BIAS_SCALE`),
-        whose scale is then re-estimated from the rally (:func:`bias_scale`).
+        whose scale is then re-estimated from the rally (:func:`bias_scale`) unless
+        ``rescale_bias`` is False.
     rescale_bias : bool
         With ``fit_bias``, re-estimate the prior's scale; without, keep
         :data:`BIAS_SCALE`. A fit of whole flights keeps it: there the flight model's own
