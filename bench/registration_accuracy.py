@@ -192,8 +192,7 @@ def _summary(rows: list[dict], mode: str) -> dict:
     located = bounce[np.isfinite(bounce)]
     decided = [m for m in ok if abs(m["true_margin"]) > 0.010 and np.isfinite(m["bounce_mm"])]
     right = [m for m in decided if m["call"] == ("IN" if m["true_margin"] >= 0 else "OUT")]
-    maha = np.concatenate([m["mahalanobis"] for m in ok if m["mahalanobis"]]) \
-        if any(m["mahalanobis"] for m in ok) else np.array([np.nan])
+    maha = np.array([d for m in ok for d in m["mahalanobis"]], float)
     maha = maha[np.isfinite(maha)]   # the exact rig reports no covariance
     return {"registered": len(ok), "tried": len(done),
             "failures": [m["error"] for m in done if "error" in m],

@@ -48,6 +48,7 @@ import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -246,12 +247,10 @@ def main() -> int:
         ap.error(f"--h264-mbps must be positive, got {a.h264_mbps}")
     bench = Bench(__file__, a)
     t0 = time.perf_counter()
-    n_inst = a.installations
+    each = partial(run, rallies=a.rallies, codecs=codecs, h264_bitrate=int(a.h264_mbps * 1e6),
+                   h264_tune=a.h264_tune)
     with ProcessPoolExecutor(a.jobs) as ex:
-        rows = [row for chunk in ex.map(run, range(n_inst), [a.rallies] * n_inst,
-                                        [codecs] * n_inst, [int(a.h264_mbps * 1e6)] * n_inst,
-                                        [a.h264_tune] * n_inst)
-                for row in chunk]
+        rows = [row for chunk in ex.map(each, range(a.installations)) for row in chunk]
     n = len(rows)
     print(f"{n} truth rallies on {a.installations} installations "
           f"({sum(r['line'] == 'service' for r in rows)} serves; "

@@ -36,6 +36,8 @@ from courtside.app.calibration.steps import STEPS
 from courtside.core.cli.main import main as courtside
 from courtside.core.synth.installation import (
     CALIBRATION_BOARD,
+    COURT_CAPTURE_POSES,
+    COURT_CAPTURE_VIEWS,
     clicked_points,
     random_installation,
     render_calibration_views,
@@ -54,8 +56,8 @@ def make_data(folder: Path) -> dict[str, dict[str, tuple[float, float]]]:
     inst = random_installation(np.random.default_rng(SEED))
     images = render_installation_images(inst)
     views = write_calibration_views(
-        render_calibration_views(inst, n_views=40,
-                                 pose_options={"fill": (0.5, 0.9), "max_tilt_deg": 60.0}),
+        render_calibration_views(inst, n_views=COURT_CAPTURE_VIEWS,
+                                 pose_options=COURT_CAPTURE_POSES),
         folder / "views")
     clicks = {}
     for c in inst.cameras:

@@ -17,6 +17,8 @@ from courtside.core.geometry.rig import PosedCamera, Rig
 from courtside.core.io.rig_file import load_rig
 from courtside.core.synth.installation import (
     CALIBRATION_BOARD,
+    COURT_CAPTURE_POSES,
+    COURT_CAPTURE_VIEWS,
     Installation,
     clicked_points,
     render_calibration_views,
@@ -24,11 +26,8 @@ from courtside.core.synth.installation import (
     write_calibration_views,
 )
 
-CAL_VIEWS = 40
-"""The calibration capture the technician's guide asks of a court camera (docs/technician.md,
-"Calibrating a court camera"): 40 views, the board filling 50-90 % of the image width and
-tilted up to 60 degrees."""
-CAL_POSES = {"fill": (0.5, 0.9), "max_tilt_deg": 60.0}
+CAL_VIEWS = COURT_CAPTURE_VIEWS
+CAL_POSES = COURT_CAPTURE_POSES
 
 
 def quiet(argv: list[str]) -> tuple[int, str]:

@@ -52,6 +52,11 @@ PLACEMENTS = ("corner", "centre", "sideline")
 SPOTS = (("corner", 1), ("corner", -1), ("centre", 0), ("sideline", 1), ("sideline", -1))
 MARGIN_PX = 30.0
 CALIBRATION_BOARD = BoardSpec(9, 6, 0.08)
+COURT_CAPTURE_VIEWS = 40
+"""The calibration capture the technician's guide asks of a court camera (docs/technician.md,
+"Calibrating a court camera"): 40 views, the board filling 50-90 % of the image width and
+tilted up to 60 degrees (:data:`COURT_CAPTURE_POSES`, for :func:`render_calibration_views`)."""
+COURT_CAPTURE_POSES = {"fill": (0.5, 0.9), "max_tilt_deg": 60.0}
 
 
 @dataclass(frozen=True)

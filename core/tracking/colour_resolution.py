@@ -21,6 +21,8 @@ against 1.04-1.10 for rendered rallies written losslessly.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import cv2
 import numpy as np
 
@@ -90,3 +92,9 @@ def full_colour(ratios) -> bool | None:
     """
     r = np.asarray([x for x in ratios if np.isfinite(x)], float)
     return None if r.size == 0 else bool(np.median(r) > FULL_COLOUR_ABOVE)
+
+
+def both_full_colour(full: Sequence[bool | None]) -> bool:
+    """Whether both cameras' frames are known to carry full-resolution colour (each
+    camera's :func:`full_colour`, None when unknown)."""
+    return len(full) >= 2 and all(x is True for x in full[:2])

@@ -9,13 +9,15 @@ they fall on (within :data:`SINGLE_GATE_PX` of its prediction).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 
 from ..errors import CourtsideError
 from ..geometry.rig import Rig
+from .colour_resolution import both_full_colour
 from .line_call import LineCall, call_skidding_bounce
 from .pixel_fit import FittedBounce, FlightSpec, Observations, PixelFit, fit_rally
 from .segments import find_events, split
@@ -276,10 +278,8 @@ def _drift(whole: PixelFit, obs: Observations) -> tuple[float, float] | None:
     return None
 
 
-def _confirmed_drift(rig: Rig, flights: tuple[list[FlightSpec], Observations],
-                     all_obs: Observations, fps: float, offset_frames: float,
-                     covs: Sequence[np.ndarray | None],
-                     responses: Sequence[tuple[np.ndarray, np.ndarray] | None]) -> bool:
+def _confirmed_drift(fit_whole: Callable[..., PixelFit], all_obs: Observations,
+                     offset_frames: float) -> bool:
     """Whether the drift the whole flights showed still shows with each flight's centring
     bias fitted (under a prior of one sigma of the pixel noise, :data:`~.pixel_fit.BIAS_SCALE`,
     not re-estimated). A check that cannot be fitted confirms it (as before the check).
@@ -290,12 +290,12 @@ def _confirmed_drift(rig: Rig, flights: tuple[list[FlightSpec], Observations],
     an offset that drifts. Two genlocked H.264 rallies of the tracking benchmark showed drifts
     of 0.2 and 0.4 frame per 1000 frames, beyond 5 sigma, and their offsets at the first frame
     came out 0.10 and 0.12 frame off. A real drift outlasts the biases; such a lag does not.
-    ``all_obs`` are the whole rally's observations, over whose span a drift is judged.
+    ``fit_whole`` fits the whole flights given the remaining keywords of
+    :func:`~.pixel_fit.fit_rally`; ``all_obs`` are the whole rally's observations, over whose
+    span a drift is judged.
     """
     try:
-        check = fit_rally(rig.cameras[:2], *flights, fps, offset_frames=offset_frames,
-                          fit_offset=True, fit_rate=True, rescale_bias=False, pose_covs=covs,
-                          intrinsics=responses)
+        check = fit_whole(offset_frames=offset_frames, fit_rate=True, rescale_bias=False)
     except (ValueError, np.linalg.LinAlgError):
         return True
     return _drift(check, all_obs) is not None
@@ -350,19 +350,15 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
                 # The reported sigma counts the rig's uncertainty (a pose error along the
                 # ball's image motion passes for an offset); the prior of the fits below,
                 # which propagate the same rig error themselves, is the pixels' alone.
-                flights = _subset(*prepared, some)
-                whole = fit_rally(rig.cameras[:2], *flights, fps, offset_frames=offset_frames,
-                                  fit_offset=True, fit_rate=True, fit_bias=False,
-                                  pose_covs=covs, intrinsics=responses)
+                fit_whole = partial(fit_rally, rig.cameras[:2], *_subset(*prepared, some), fps,
+                                    fit_offset=True, pose_covs=covs, intrinsics=responses)
+                whole = fit_whole(offset_frames=offset_frames, fit_rate=True, fit_bias=False)
                 drift = _drift(whole, prepared[1])
-                lossless = len(full_colour) >= 2 and all(x is True for x in full_colour[:2])
-                if drift is not None and not lossless and not _confirmed_drift(
-                        rig, flights, prepared[1], fps, whole.offset_frames, covs, responses):
+                if drift is not None and not both_full_colour(full_colour) and \
+                        not _confirmed_drift(fit_whole, prepared[1], whole.offset_frames):
                     # no drift after all: the offset is fitted again as a constant
                     drift = None
-                    whole = fit_rally(rig.cameras[:2], *flights, fps,
-                                      offset_frames=whole.offset_frames, fit_offset=True,
-                                      fit_bias=False, pose_covs=covs, intrinsics=responses)
+                    whole = fit_whole(offset_frames=whole.offset_frames, fit_bias=False)
                 offset_frames, offset_sd = whole.offset_frames, whole.offset_sigma_frames
                 noise_sd = whole.offset_noise_sigma_frames
                 prior = (whole.offset_frames, max(noise_sd, 1e-4))

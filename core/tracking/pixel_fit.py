@@ -51,6 +51,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..geometry.rig import PosedCamera
+from .colour_resolution import both_full_colour
 from .physics import DEFAULT_BALL, BallParams
 from .propagation import propagate
 from .trajectory_fit import MAX_SPIN, SegmentFit, perpendicular_basis
@@ -660,8 +661,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     theta, J = _solve(model, theta, sig, keep)
     cov = np.linalg.pinv(J.T @ J)
     if model.fit_bias and rescale_bias:
-        full = all(x is True for x in list(full_colour)[:2])
-        floor = BIAS_SCALE_RANGE[0] if full else BIAS_SCALE
+        floor = BIAS_SCALE_RANGE[0] if both_full_colour(full_colour) else BIAS_SCALE
         scale = bias_scale(model, theta, cov, sig, BIAS_SCALE, floor)
         if abs(np.log(scale / BIAS_SCALE)) > 0.2:
             model.bias_sigma = scale * sig
