@@ -233,7 +233,8 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--codecs", default=",".join(CODECS),
                     help="only the rallies written with these (comma-separated; the others "
-                         "are skipped, and the kept ones are the same rallies as in a full run)")
+                         "are skipped, and the kept ones are the same rallies as in a full run; "
+                         "figures in bench-out/tracking_accuracy-CODECS.json)")
     ap.add_argument("--h264-mbps", type=float, default=H264_BITRATE / 1e6,
                     help="bit rate of the H.264 files, Mbit/s")
     ap.add_argument("--h264-tune", choices=("psnr", "ssim", "film"), default=None,
@@ -245,7 +246,8 @@ def main() -> int:
         ap.error(f"--codecs takes some of {', '.join(CODECS)}, got {a.codecs!r}")
     if not a.h264_mbps > 0:
         ap.error(f"--h264-mbps must be positive, got {a.h264_mbps}")
-    bench = Bench(__file__, a)
+    bench = Bench(__file__, a, variant=None if set(codecs) == set(CODECS) else
+                  "-".join(codecs))
     t0 = time.perf_counter()
     each = partial(run, rallies=a.rallies, codecs=codecs, h264_bitrate=int(a.h264_mbps * 1e6),
                    h264_tune=a.h264_tune)

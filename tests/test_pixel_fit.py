@@ -208,6 +208,22 @@ def test_a_codecs_lag_that_differs_between_flights_is_not_taken_for_a_drift(shot
     assert lossless.drift is not None
 
 
+def test_the_offsets_sigma_widens_when_the_flights_disagree_on_it(shot):
+    """The same lags, which to each flight are a time offset of its own, move the offset
+    beyond 3 of its pixel-noise sigmas: in frames that may be compressed the sigma widens by
+    how much the flights' own offsets disagree, and covers the error. Flights that agree
+    leave it as frames declared lossless have it."""
+    tb = shot.bounces[0].t
+    lags = ((0, 0.15, 0.0, tb), (1, 0.15, tb, np.inf))
+    agree, _ = _analyse(shot, 0.0, noise_px=0.05, seed=4)
+    lossless, _ = _analyse(shot, 0.0, noise_px=0.05, seed=4, full_colour=(True, True))
+    lagged, _ = _analyse(shot, 0.0, noise_px=0.05, seed=4, lags=lags)
+    assert agree.offset_sigma_frames < 1.2 * lossless.offset_sigma_frames
+    assert abs(lagged.offset_frames) > 3.0 * agree.offset_sigma_frames
+    assert abs(lagged.offset_frames) < 3.0 * lagged.offset_sigma_frames
+    assert lagged.offset_noise_sigma_frames == pytest.approx(lagged.offset_sigma_frames)
+
+
 def test_the_registration_uncertainty_widens_the_bounce_covariance(shot):
     cov = np.diag([np.radians(0.01) ** 2] * 3 + [0.005 ** 2] * 3)
     cams = tuple(CameraRegistration(c.name, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.03, None, (),
@@ -396,6 +412,18 @@ def test_clocks_that_run_at_different_rates_are_followed_and_reported(shot):
                               offset=None, sync=_lossless())
     assert steady.sync.drift_per_1000_frames == 0.0
     assert not any("different rates" in w for w in steady.warnings)
+
+
+def test_the_offset_at_frame_0_counts_the_drifts_uncertainty(shot):
+    """The same drift in a rally 2000 frames into the video: the offset at frame 0 is
+    extrapolated 2000 frames back along the fitted rate, and its 3 sigma counts the rate's
+    error (here 0.11 frame off, where the offset's own 3 sigma at the rally is 0.04)."""
+    obs = _observe(shot, 0.3, noise_px=0.2, drift=2.0)
+    late = [{j + 2000: u for j, u in o.items()} for o in obs]
+    track = track_candidates(RIG, *_candidates(late), FPS, offset=None, sync=_lossless())
+    assert track.sync.drift_per_1000_frames == pytest.approx(2.0, abs=0.6)
+    err = track.sync.offset_frames - (0.3 - 2.0 * 2000 / 1000)
+    assert abs(err) < track.sync.offset_3sigma_frames < 3.0
 
 
 def test_a_drift_is_still_found_in_frames_that_may_be_compressed(shot):

@@ -96,10 +96,15 @@ class Bench:
         The benchmark's ``__file__``; its stem names the result and the figures file.
     options : argparse.Namespace, optional
         The command-line options, recorded in the figures file.
+    variant : str, optional
+        Names a partial run's figures file, ``NAME-VARIANT.json``, so that it does not
+        overwrite a full run's.
     """
 
-    def __init__(self, script: str, options: argparse.Namespace | None = None) -> None:
+    def __init__(self, script: str, options: argparse.Namespace | None = None,
+                 variant: str | None = None) -> None:
         self.name = Path(script).stem
+        self.file_stem = f"{self.name}-{variant}" if variant else self.name
         self.options = dict(vars(options)) if options is not None else {}
         self.figures: dict[str, object] = {}
         self.targets: list[Target] = []
@@ -154,7 +159,8 @@ class Bench:
         return f"RESULT {self.name}: {parts} => {'PASS' if self.passed else 'FAIL'}"
 
     def finish(self) -> int:
-        """Write ``bench-out/NAME.json``, print the targets and the result line.
+        """Write ``bench-out/NAME.json`` (or the variant's), print the targets and the
+        result line.
 
         Returns
         -------
@@ -168,7 +174,7 @@ class Bench:
                "seconds": seconds, "options": self.options,
                "targets": [asdict(t) for t in self.targets], "figures": self.figures,
                "python": sys.version.split()[0], "machine": platform.machine()}
-        path = write_text_atomic(OUT / f"{self.name}.json",
+        path = write_text_atomic(OUT / f"{self.file_stem}.json",
                                  json.dumps(_plain(doc), indent=1, allow_nan=False) + "\n")
         print(f"\ntargets ({seconds:.0f} s; figures in {path.relative_to(OUT.parent)})")
         for t in self.targets:

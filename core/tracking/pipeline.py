@@ -284,10 +284,9 @@ def track_detections(rig: Rig, detected: Iterable[tuple[int, Any, Any]], fps: fl
             tuple(sync.full_colour) if sync is not None else (None, None))
         warnings += sync_warn
         if offset_frames is None and fitted is not None and fitted.flights:
-            rate, ref = fitted.drift if fitted.drift is not None else (0.0, 0.0)
-            sync_est = SyncEstimate(
-                pair_shift + fitted.offset_frames - rate * ref / 1000.0,  # at frame 0
-                3.0 * fitted.offset_sigma_frames, "estimated", rate)
+            rate = fitted.drift[0] if fitted.drift is not None else 0.0
+            at_zero, sigma = fitted.offset_at(0.0)
+            sync_est = SyncEstimate(pair_shift + at_zero, 3.0 * sigma, "estimated", rate)
         elif offset_frames is None:
             warnings.append("the cameras' time offset could not be estimated (no flight "
                             "long enough); the track assumes whole frames as paired")

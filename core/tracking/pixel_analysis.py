@@ -75,13 +75,17 @@ class PixelAnalysis:
     flights : int
     drift : (float, float) or None
         The offset's drift applied, frames per 1000 frames, and its reference slot.
+    drift_cov : ndarray, shape (2, 2), or None
+        With a drift, the covariance of the offset at its reference slot and of the rate.
     offset_frames, offset_sigma_frames : float
         The offset (beyond the pairing's whole frames) the flights were fitted with, from
         the whole flights when estimated (sigma 0 when given), its sigma counting the rig's
         uncertainty.
     offset_noise_sigma_frames : float
-        The part of that sigma from the pixel noise alone: it shrinks as rallies are
-        pooled, where the rig's part, shared by every rally, does not.
+        The part of that sigma from the pixel noise alone (widened, in frames that may be
+        compressed, by how much the flights disagree on the offset,
+        :func:`_flights_disagreement`): it shrinks as rallies are pooled, where the rig's
+        part, shared by every rally, does not.
     """
 
     fits: tuple[PixelFit, ...]
@@ -91,6 +95,20 @@ class PixelAnalysis:
     offset_frames: float = 0.0
     offset_sigma_frames: float = 0.0
     offset_noise_sigma_frames: float = 0.0
+    drift_cov: np.ndarray | None = None
+
+    def offset_at(self, slot: float) -> tuple[float, float]:
+        """The offset at frame slot ``slot`` along the drift, and its sigma (that of the
+        offset and the rate together, :attr:`drift_cov`: extrapolated from the drift's
+        reference slot, the rate's error grows with the distance)."""
+        if self.drift is None:
+            return self.offset_frames, self.offset_sigma_frames
+        rate, ref = self.drift
+        d = (slot - ref) / 1000.0
+        if self.drift_cov is None:
+            return self.offset_frames + rate * d, self.offset_sigma_frames
+        g = np.array([1.0, d])
+        return self.offset_frames + rate * d, float(np.sqrt(max(g @ self.drift_cov @ g, 0.0)))
 
 
 def _windows(t: np.ndarray, segs: list[tuple[int, int]], events, window_s: float
@@ -301,6 +319,54 @@ def _confirmed_drift(fit_whole: Callable[..., PixelFit], all_obs: Observations,
     return _drift(check, all_obs) is not None
 
 
+def _flights_disagreement(fit_one: Callable[..., PixelFit], specs: Sequence[FlightSpec],
+                          obs: Observations, offset_frames: float,
+                          drift: tuple[float, float] | None) -> float:
+    """How much more the flights' own offsets disagree than their sigmas allow: the Birge
+    ratio ``sqrt(chi^2 / dof)`` of each flight's offset fitted alone about their weighted
+    mean (R. T. Birge, "The calculation of errors by the method of least squares", Phys.
+    Rev. 40, 207, 1932; the Particle Data Group's scale factor), at least 1; ``dof`` is
+    ``n - 1``, ``n - 2`` with a drift, and the ratio 1 when no degree of freedom is left.
+
+    Frames that may be compressed carry a lag along each flight's image motion that
+    differs from one flight to the next (see :func:`_confirmed_drift`). To one flight such a
+    lag and a time offset are the same thing, so the fit of the whole flights, whose model
+    has no such lag, averages the flights' offsets as if each were exact to its pixel noise:
+    on the tracking benchmark's H.264 rallies 3 offsets in 10 fell outside their 3 sigma
+    (exact rig), the worst by 2.5 times; widened by this ratio, 1 does, by a tenth. Each
+    flight is fitted free (no bounce joins it to the others), with the rig's uncertainty,
+    whose pose errors also move each flight's offset its own way; a drift applied to the
+    whole flights is taken off each flight's offset at its middle slot.
+    ``fit_one`` fits one flight given the remaining arguments of
+    :func:`~.pixel_fit.fit_rally`.
+    """
+    offsets, sigmas = [], []
+    for j, spec in enumerate(specs):
+        one = obs.subset(obs.flight == j)
+        one = Observations(one.camera, one.slot, one.uv, np.zeros(one.slot.size, int))
+        try:
+            f = fit_one([FlightSpec("free", spec.start)], one, offset_frames=offset_frames)
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        if not (np.isfinite(f.offset_frames) and np.isfinite(f.offset_sigma_frames)
+                and f.offset_sigma_frames > 0):
+            continue
+        offset = f.offset_frames
+        if drift is not None:
+            rate, ref = drift
+            offset -= rate * (float(np.median(one.slot)) - ref) / 1000.0
+        offsets.append(offset)
+        sigmas.append(f.offset_sigma_frames)
+    dof = len(offsets) - 1 - (drift is not None)
+    if dof < 1:
+        return 1.0
+    o = np.asarray(offsets)
+    w = 1.0 / np.square(sigmas)
+    mean = float(w @ o) / float(w.sum())
+    chi2 = float(w @ np.square(o - mean))
+    return max(1.0, float(np.sqrt(chi2 / dof)))
+
+
 def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray,
                    singles: Sequence[SingleView], fps: float, *, offset_frames: float = 0.0,
                    estimate_offset: bool = False, line_set: str = "singles",
@@ -335,7 +401,7 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
     t = frames / fps
     events = find_events(t, xyz)
     covs, responses = _pose_covs(rig)
-    prior = drift = None
+    prior = drift = drift_cov = None
     offset_sd = noise_sd = 0.0
     try:
         if estimate_offset:
@@ -361,11 +427,34 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
                     whole = fit_whole(offset_frames=whole.offset_frames, fit_bias=False)
                 offset_frames, offset_sd = whole.offset_frames, whole.offset_sigma_frames
                 noise_sd = whole.offset_noise_sigma_frames
+                # The fits near the bounces take this offset under the whole fit's own
+                # sigma, not the one widened below: under the wider prior each bounce's own
+                # codec lag pulled the offset, and the bounce with it (an H.264 rally of the
+                # tracking benchmark went from 1.9 to 3.8 mm).
                 prior = (whole.offset_frames, max(noise_sd, 1e-4))
+                if not both_full_colour(full_colour):
+                    # the reported sigma's pixel part, widened by the flights' disagreement
+                    fit_one = partial(fit_rally, rig.cameras[:2], fps=fps, fit_offset=True,
+                                      pose_covs=covs, intrinsics=responses, fit_bias=False)
+                    ratio = _flights_disagreement(fit_one, *_subset(*prepared, some),
+                                                  offset_frames, drift)
+                    rig_var = max(offset_sd ** 2 - noise_sd ** 2, 0.0)
+                    noise_sd *= ratio
+                    widened = float(np.sqrt(rig_var + noise_sd ** 2))
+                else:
+                    ratio, widened = 1.0, offset_sd
+                if drift is not None:
+                    # the offset and the rate together, widened alike: the offset away
+                    # from the drift's reference slot is extrapolated along the rate
+                    i = [whole.model.i_offset, whole.model.i_rate]
+                    scale = np.array([widened / offset_sd if offset_sd > 0 else 1.0, ratio])
+                    drift_cov = whole.cov[np.ix_(i, i)] * np.outer(scale, scale)
+                offset_sd = widened
         prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                             window_s)
         if prepared is None:
-            return PixelAnalysis((), (), 0, drift, offset_frames, offset_sd, noise_sd)
+            return PixelAnalysis((), (), 0, drift, offset_frames, offset_sd, noise_sd,
+                                 drift_cov)
         specs = prepared[0]
         # Flights that share no bounce share nothing but the offset, whose estimate above
         # each takes as its prior: they are fitted apart (the cost grows with the rally's
@@ -386,4 +475,4 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
                                   line_set=line_set, serve_box=box)
         out.append(PixelBounce(fb, lc))
     return PixelAnalysis(tuple(fits), tuple(out), len(specs), drift, offset_frames,
-                         offset_sd, noise_sd)
+                         offset_sd, noise_sd, drift_cov)
