@@ -273,6 +273,45 @@ def test_the_offsets_sigma_counts_the_rigs_uncertainty(shot):
     assert np.max(np.abs(z_noise)) > 3.0, z_noise
 
 
+def test_the_rigs_factor_is_each_error_sources_response_in_fits_apart(shot):
+    """Each flight fitted alone with the left camera's pose covariance: moving that camera
+    by one sigma of one of its error sources (``rig_factor``'s columns) moves each flight's
+    offset by that source's entry of the offset's rig factor, to first order. The columns
+    are the same sources in both fits, which is what lets their covariance be read off."""
+    from courtside.core.geometry.rig import PosedCamera
+    from courtside.core.tracking.pixel_fit import FlightSpec, Observations, fit_rally
+    from courtside.core.tracking.trajectory_fit import fit_segment
+
+    obs = _observe(shot, 0.3, 0.05, seed=2)
+    slots = np.array(sorted(s for s in obs[0] if s in obs[1]))
+    uv = np.array([[obs[0][s], obs[1][s]] for s in slots])
+    xyz = triangulate(uv[:, 0], uv[:, 1], RIG).points
+    cov = np.diag([np.radians(0.01) ** 2] * 3 + [0.005 ** 2] * 3)
+    w, v = np.linalg.eigh(cov)
+
+    def fit(sel, rig, pose_cov):
+        n = int(sel.sum())
+        o = Observations(np.repeat([0, 1], n), np.tile(slots[sel], 2).astype(float),
+                         np.vstack([uv[sel, 0], uv[sel, 1]]), np.zeros(2 * n, int))
+        start = fit_segment(slots[sel] / FPS, xyz[sel], sigma=0.01)
+        return fit_rally(rig.cameras[:2], [FlightSpec("free", start)], o, FPS,
+                         offset_frames=0.3, fit_offset=True, pose_covs=(pose_cov, None),
+                         fit_bias=False)
+
+    tb = shot.bounces[0].t
+    flights = (slots / FPS < tb - 0.02, slots / FPS > tb + 0.03)
+    bases = [fit(sel, RIG, cov) for sel in flights]
+    left = RIG.cameras[0]
+    for k in (2, 4):    # a rotation, a shift
+        d = np.sqrt(w[k]) * v[:, k]
+        moved = Rig((PosedCamera(left.name, left.camera,
+                                 rotation_from_rvec(d[:3]) @ left.R_cam_world,
+                                 left.t_cam_world + d[3:]), RIG.cameras[1]), RIG.frame)
+        for sel, base in zip(flights, bases, strict=True):
+            delta = fit(sel, moved, None).offset_frames - base.offset_frames
+            assert delta == pytest.approx(base.offset_rig_factor[k], rel=0.05, abs=2e-4)
+
+
 def _compensating_response(pc, sigma_cx: float) -> np.ndarray:
     """The pose's response to one sigma of ``cx``: the small turn of the camera about its
     centre (about its y axis; over ``[r, t_cam_court]``, ``t`` turns too) that puts the

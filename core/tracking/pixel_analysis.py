@@ -335,12 +335,14 @@ def _flights_disagreement(fit_one: Callable[..., PixelFit], specs: Sequence[Flig
     on the tracking benchmark's H.264 rallies 3 offsets in 10 fell outside their 3 sigma
     (exact rig), the worst by 2.5 times; widened by this ratio, 1 does, by a tenth. Each
     flight is fitted free (no bounce joins it to the others), with the rig's uncertainty,
-    whose pose errors also move each flight's offset its own way; a drift applied to the
-    whole flights is taken off each flight's offset at its middle slot.
+    whose pose errors also move each flight's offset its own way, but from the same errors
+    in every flight: the chi^2 is generalized, over the flights' noise apart and the rig's
+    shared part. A drift applied to the whole flights is taken off each flight's offset at
+    its middle slot.
     ``fit_one`` fits one flight given the remaining arguments of
     :func:`~.pixel_fit.fit_rally`.
     """
-    offsets, sigmas = [], []
+    offsets, sigmas, factors = [], [], []
     for j, spec in enumerate(specs):
         one = obs.subset(obs.flight == j)
         one = Observations(one.camera, one.slot, one.uv, np.zeros(one.slot.size, int))
@@ -348,22 +350,31 @@ def _flights_disagreement(fit_one: Callable[..., PixelFit], specs: Sequence[Flig
             f = fit_one([FlightSpec("free", spec.start)], one, offset_frames=offset_frames)
         except (ValueError, np.linalg.LinAlgError):
             continue
-        if not (np.isfinite(f.offset_frames) and np.isfinite(f.offset_sigma_frames)
-                and f.offset_sigma_frames > 0):
+        if not (np.isfinite(f.offset_frames) and np.isfinite(f.offset_noise_sigma_frames)
+                and f.offset_noise_sigma_frames > 0):
             continue
         offset = f.offset_frames
         if drift is not None:
             rate, ref = drift
             offset -= rate * (float(np.median(one.slot)) - ref) / 1000.0
         offsets.append(offset)
-        sigmas.append(f.offset_sigma_frames)
+        sigmas.append(f.offset_noise_sigma_frames)
+        factors.append(f.offset_rig_factor)
     dof = len(offsets) - 1 - (drift is not None)
     if dof < 1:
         return 1.0
+    # The flights' offsets share the rig's error: their covariance is the pixel noise's,
+    # apart, plus the rig's, from the same sources in every flight (pixel_fit.rig_factor).
+    cov = np.diag(np.square(sigmas))
+    if all(g is not None for g in factors) and len({g.size for g in factors}) == 1:
+        G = np.array(factors)
+        cov += G @ G.T
     o = np.asarray(offsets)
-    w = 1.0 / np.square(sigmas)
-    mean = float(w @ o) / float(w.sum())
-    chi2 = float(w @ np.square(o - mean))
+    inv = np.linalg.pinv(cov)
+    ones = np.ones(o.size)
+    mean = float(ones @ inv @ o) / float(ones @ inv @ ones)
+    r = o - mean
+    chi2 = float(r @ inv @ r)
     return max(1.0, float(np.sqrt(chi2 / dof)))
 
 

@@ -200,6 +200,10 @@ class PixelFit:
     offset_noise_sigma_frames : float
         The offset's standard deviation from the pixel noise alone (what a later fit of the
         same pixels, with the same rig, may take as its prior).
+    offset_rig_factor : ndarray, shape (K,), or None
+        The offset's response to one sigma of each of the rig's error sources
+        (:func:`rig_factor`), when ``pose_covs`` were given: its square sum is the rig's
+        share of the offset's variance.
     """
 
     theta: np.ndarray
@@ -215,6 +219,7 @@ class PixelFit:
     rate: tuple[float, float] | None = None
     rate_ref_slot: float = 0.0
     offset_noise_sigma_frames: float = 0.0
+    offset_rig_factor: np.ndarray | None = None
 
     def positions(self, flight: int, t: np.ndarray) -> np.ndarray:
         """Fitted ball centres of one flight at times ``t`` (left clock), shape (M, 3)."""
@@ -590,7 +595,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     pose_covs : pair of (ndarray, shape (6, 6)) or None
         Each camera's pose covariance from the court registration (over a small rotation
         applied on the left and ``t_cam_court``, :class:`~..geometry.rig.CameraRegistration`),
-        propagated into the covariance (:func:`rig_covariance`): one error of the rig
+        propagated into the covariance (:func:`rig_factor`): one error of the rig
         shifts every observation of the rally alike.
     intrinsics : pair of (ndarray (6, 4 + M), ndarray (4 + M,)) or None
         Each camera's pose response to one sigma of its intrinsics and those sigmas
@@ -671,8 +676,12 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     res = _raw_residuals(model, theta)
     noise_sd = float(np.sqrt(max(cov[model.i_offset, model.i_offset], 0.0))) if fit_offset \
         else 0.0
+    offset_rig = None
     if any(c is not None for c in pose_covs):
-        cov = cov + rig_covariance(model, theta, J, cov, sig, keep, pose_covs, intrinsics)
+        L = rig_factor(model, theta, J, cov, sig, keep, pose_covs, intrinsics)
+        cov = cov + L @ L.T
+        if fit_offset:
+            offset_rig = L[model.i_offset].copy()
     rms = np.array([float(np.sqrt(np.mean(res[keep & (obs.camera == c)] ** 2)))
                     if np.any(keep & (obs.camera == c)) else np.nan for c in (0, 1)])
     off = float(theta[model.i_offset]) if fit_offset else float(offset_frames)
@@ -682,7 +691,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     rate = (float(theta[model.i_rate]), float(np.sqrt(max(cov[model.i_rate, model.i_rate],
                                                           0.0)))) if model.fit_rate else None
     fit = PixelFit(theta, cov, off, off_sd, sig, rms, (), n_obs, n_out, model, rate,
-                   model.rate_ref_slot, noise_sd)
+                   model.rate_ref_slot, noise_sd, offset_rig)
     return replace(fit, bounces=tuple(_bounces(fit)))
 
 
@@ -743,16 +752,18 @@ def bias_scale(model: _RallyModel, theta: np.ndarray, cov: np.ndarray,
     return float(grid[int(np.argmin(cost))])
 
 
-def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np.ndarray,
-                   sigma_px: np.ndarray, keep: np.ndarray,
-                   pose_covs: Sequence[np.ndarray | None],
-                   intrinsics: Sequence[tuple[np.ndarray, np.ndarray] | None] = (None, None)
-                   ) -> np.ndarray:
-    """The share of the parameter covariance due to the cameras' errors.
+def rig_factor(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np.ndarray,
+               sigma_px: np.ndarray, keep: np.ndarray,
+               pose_covs: Sequence[np.ndarray | None],
+               intrinsics: Sequence[tuple[np.ndarray, np.ndarray] | None] = (None, None)
+               ) -> np.ndarray:
+    """The share of the parameter covariance due to the cameras' errors, as a factor ``L``
+    (P, K): the share is ``L L^T``, column ``k`` the parameters' response to one sigma of the
+    rig's error source ``k``.
 
     The fit ``theta`` solves ``J^T r(theta, rho) = 0`` for the rig parameters ``rho``; to
-    first order a rig error ``d rho`` moves it by ``-(J^T J)^-1 J^T J_rho d rho``, so the
-    covariance it adds is ``A C_rho A^T`` with ``A = cov J^T J_rho``. ``J_rho`` (the
+    first order a rig error ``d rho`` moves it by ``-A d rho``, ``A = (J^T J)^-1 J^T J_rho``,
+    so the covariance it adds is ``A C_rho A^T``, and ``L = -A C_rho^(1/2)``. ``J_rho`` (the
     whitened residuals' derivative in each camera's 6 pose parameters) is by central
     differences of the projections of the fitted flights, which do not move.
 
@@ -761,6 +772,13 @@ def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np
     propagated together with the pose error it causes (the line fit turns the camera to
     keep the court where its lines are seen, so the two largely cancel on the court), and
     only the rest of the pose covariance, ``C - S S^T``, alone.
+
+    The sources: each camera's pose covariance by its eigenpairs ``(w_k, v_k)``, in
+    :func:`numpy.linalg.eigh`'s order (the pose error ``sqrt(w_k) v_k``: a rotation vector
+    applied on the left of ``R_cam_world``, then a shift of ``t_cam_world``), then its
+    intrinsics, one sigma each with its pose response. They depend on the rig alone, so
+    the factors of two fits with the same rig (two flights of a rally fitted apart) share
+    their columns: ``L_1 L_2^T`` is the covariance between them.
     """
     from ..geometry.camera import CameraModel
     from ..geometry.rotations import rotation_from_rvec
@@ -786,7 +804,7 @@ def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np
             parts.append(model.decorrelate(r[None], sel)[0].reshape(-1))
         return np.concatenate(parts)
 
-    out = np.zeros_like(cov)
+    out = [np.zeros((cov.shape[0], 0))]
     for c, pc in enumerate(model.cameras[:2]):
         C = pose_covs[c] if c < len(pose_covs) else None
         if C is None:
@@ -795,16 +813,16 @@ def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np
         resp = intrinsics[c] if c < len(intrinsics) else None
         if resp is not None:
             S, sig = (np.asarray(v, float) for v in resp)
-            w, V = np.linalg.eigh(0.5 * (C - S @ S.T + (C - S @ S.T).T))
-            C = (V * np.clip(w, 0.0, None)) @ V.T
+            C = C - S @ S.T
+        w, V = np.linalg.eigh(0.5 * (C + C.T))
+        root = V * np.sqrt(np.clip(w, 0.0, None))      # C = root root^T
         Jr = np.zeros((n_res, 6))
         for j in range(6):
             h = 1e-6 if j < 3 else 1e-5
             d = np.zeros(6)
             d[j] = h
             Jr[:n_obs, j] = (residuals(c, pc.camera, d) - residuals(c, pc.camera, -d)) / (2 * h)
-        A = cov @ J.T @ Jr
-        out += A @ C @ A.T
+        out.append(-cov @ J.T @ Jr @ root)
         if resp is None:
             continue
         cam = pc.camera
@@ -821,9 +839,8 @@ def rig_covariance(model: _RallyModel, theta: np.ndarray, J: np.ndarray, cov: np
             jq[:n_obs] = (col[0] - col[1]) / (2 * h)
             cols.append(jq)
         if cols:
-            A = cov @ J.T @ np.column_stack(cols)
-            out += A @ A.T
-    return out
+            out.append(-cov @ J.T @ np.column_stack(cols))
+    return np.hstack(out)
 
 
 def _bounce_quantities(model: _RallyModel, thetas: np.ndarray, k_in: int, k_out: int
