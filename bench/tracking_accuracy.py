@@ -247,7 +247,7 @@ def main() -> int:
     if not a.h264_mbps > 0:
         ap.error(f"--h264-mbps must be positive, got {a.h264_mbps}")
     bench = Bench(__file__, a, variant=None if set(codecs) == set(CODECS) else
-                  "-".join(codecs))
+                  "-".join(c for c in CODECS if c in codecs))
     t0 = time.perf_counter()
     each = partial(run, rallies=a.rallies, codecs=codecs, h264_bitrate=int(a.h264_mbps * 1e6),
                    h264_tune=a.h264_tune)

@@ -4,7 +4,8 @@ one-line result.
 A benchmark makes one :class:`Bench`, records the figures it measured
 (:meth:`Bench.figure`) and checks each of its targets (:meth:`Bench.target`), then ends
 with ``return bench.finish()``. ``finish`` writes ``bench-out/NAME.json`` (NAME is the
-script's stem; written atomically), prints the final line
+script's stem, ``NAME-VARIANT.json`` for a partial run; written atomically), prints the final
+line
 
     RESULT NAME: key=figure unit (target <= limit) PASS; ... => PASS
 

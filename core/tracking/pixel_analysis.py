@@ -76,7 +76,8 @@ class PixelAnalysis:
     drift : (float, float) or None
         The offset's drift applied, frames per 1000 frames, and its reference slot.
     drift_cov : ndarray, shape (2, 2), or None
-        With a drift, the covariance of the offset at its reference slot and of the rate.
+        With a drift, the covariance of the offset at its reference slot and of the rate
+        (the pixel part widened as the offset's sigma is).
     offset_frames, offset_sigma_frames : float
         The offset (beyond the pairing's whole frames) the flights were fitted with, from
         the whole flights when estimated (sigma 0 when given), its sigma counting the rig's
@@ -337,8 +338,9 @@ def _flights_disagreement(fit_one: Callable[..., PixelFit], specs: Sequence[Flig
     flight is fitted free (no bounce joins it to the others), with the rig's uncertainty,
     whose pose errors also move each flight's offset its own way, but from the same errors
     in every flight: the chi^2 is generalized, over the flights' noise apart and the rig's
-    shared part. A drift applied to the whole flights is taken off each flight's offset at
-    its middle slot.
+    shared part (on a registered rig that part mostly explains the disagreement of two
+    flights, and the ratio stays near 1). A drift applied to the whole flights is taken off
+    each flight's offset at its middle slot.
     ``fit_one`` fits one flight given the remaining arguments of
     :func:`~.pixel_fit.fit_rally`.
     """
@@ -438,10 +440,10 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
                     whole = fit_whole(offset_frames=whole.offset_frames, fit_bias=False)
                 offset_frames, offset_sd = whole.offset_frames, whole.offset_sigma_frames
                 noise_sd = whole.offset_noise_sigma_frames
-                # The fits near the bounces take this offset under the whole fit's own
-                # sigma, not the one widened below: under the wider prior each bounce's own
-                # codec lag pulled the offset, and the bounce with it (an H.264 rally of the
-                # tracking benchmark went from 1.9 to 3.8 mm).
+                # The fits near the bounces take this offset under the whole fit's
+                # pixel-noise sigma, not the one widened below: under the wider prior each
+                # bounce's own codec lag pulled the offset, and the bounce with it (an H.264
+                # rally of the tracking benchmark went from 1.9 to 3.8 mm).
                 prior = (whole.offset_frames, max(noise_sd, 1e-4))
                 if not both_full_colour(full_colour):
                     # the reported sigma's pixel part, widened by the flights' disagreement
@@ -455,11 +457,14 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
                 else:
                     ratio, widened = 1.0, offset_sd
                 if drift is not None:
-                    # the offset and the rate together, widened alike: the offset away
-                    # from the drift's reference slot is extrapolated along the rate
+                    # the offset and the rate together, their pixel part widened alike: the
+                    # offset away from the drift's reference slot is extrapolated along the
+                    # rate
                     i = [whole.model.i_offset, whole.model.i_rate]
-                    scale = np.array([widened / offset_sd if offset_sd > 0 else 1.0, ratio])
-                    drift_cov = whole.cov[np.ix_(i, i)] * np.outer(scale, scale)
+                    L = whole.rig_factor[i] if whole.rig_factor is not None else \
+                        np.zeros((2, 0))
+                    shared = L @ L.T
+                    drift_cov = ratio ** 2 * (whole.cov[np.ix_(i, i)] - shared) + shared
                 offset_sd = widened
         prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                             window_s)

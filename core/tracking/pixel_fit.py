@@ -200,10 +200,10 @@ class PixelFit:
     offset_noise_sigma_frames : float
         The offset's standard deviation from the pixel noise alone (what a later fit of the
         same pixels, with the same rig, may take as its prior).
-    offset_rig_factor : ndarray, shape (K,), or None
-        The offset's response to one sigma of each of the rig's error sources
-        (:func:`rig_factor`), when ``pose_covs`` were given: its square sum is the rig's
-        share of the offset's variance.
+    rig_factor : ndarray, shape (P, K), or None
+        The parameters' response to one sigma of each of the rig's error sources
+        (:func:`rig_factor`), when ``pose_covs`` were given: ``cov`` less
+        ``rig_factor @ rig_factor.T`` is the pixel noise's share.
     """
 
     theta: np.ndarray
@@ -219,7 +219,16 @@ class PixelFit:
     rate: tuple[float, float] | None = None
     rate_ref_slot: float = 0.0
     offset_noise_sigma_frames: float = 0.0
-    offset_rig_factor: np.ndarray | None = None
+    rig_factor: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def offset_rig_factor(self) -> np.ndarray | None:
+        """The offset's row of :attr:`rig_factor` (shape (K,)), when the offset was fitted
+        and ``pose_covs`` were given: its square sum is the rig's share of the offset's
+        variance."""
+        if self.rig_factor is None or self.model.i_offset < 0:
+            return None
+        return self.rig_factor[self.model.i_offset]
 
     def positions(self, flight: int, t: np.ndarray) -> np.ndarray:
         """Fitted ball centres of one flight at times ``t`` (left clock), shape (M, 3)."""
@@ -676,12 +685,10 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     res = _raw_residuals(model, theta)
     noise_sd = float(np.sqrt(max(cov[model.i_offset, model.i_offset], 0.0))) if fit_offset \
         else 0.0
-    offset_rig = None
+    L = None
     if any(c is not None for c in pose_covs):
         L = rig_factor(model, theta, J, cov, sig, keep, pose_covs, intrinsics)
         cov = cov + L @ L.T
-        if fit_offset:
-            offset_rig = L[model.i_offset].copy()
     rms = np.array([float(np.sqrt(np.mean(res[keep & (obs.camera == c)] ** 2)))
                     if np.any(keep & (obs.camera == c)) else np.nan for c in (0, 1)])
     off = float(theta[model.i_offset]) if fit_offset else float(offset_frames)
@@ -691,7 +698,7 @@ def fit_rally(cameras: Sequence[PosedCamera], specs: Sequence[FlightSpec], obs: 
     rate = (float(theta[model.i_rate]), float(np.sqrt(max(cov[model.i_rate, model.i_rate],
                                                           0.0)))) if model.fit_rate else None
     fit = PixelFit(theta, cov, off, off_sd, sig, rms, (), n_obs, n_out, model, rate,
-                   model.rate_ref_slot, noise_sd, offset_rig)
+                   model.rate_ref_slot, noise_sd, L)
     return replace(fit, bounces=tuple(_bounces(fit)))
 
 
