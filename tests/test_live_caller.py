@@ -38,9 +38,11 @@ def _shot(v0, w0=(0.0, -150.0, 0.0), p0=(10.0, 1.0, 1.1)):
 SHOTS = (_shot((-28.0, -0.6, 2.0)), _shot((-24.0, 0.9, 3.0), p0=(9.0, -2.0, 1.2)))
 
 
-def _match(offset: float = 0.0, noise_px: float = 0.15, seed: int = 0, shots=SHOTS):
+def _match(offset: float = 0.0, noise_px: float = 0.15, seed: int = 0, shots=SHOTS,
+           drift: float = 0.0):
     """Each camera's candidates per slot over the match, and each rally's first slot: the
-    right camera's slot j shows the instant of the left camera's slot j - offset."""
+    right camera's slot j shows the instant of the left camera's slot
+    j - offset - drift j / 1000."""
     rng = np.random.default_rng(seed)
     cams: list[dict[int, list[Candidate]]] = [{}, {}]
     starts = []
@@ -48,9 +50,10 @@ def _match(offset: float = 0.0, noise_px: float = 0.15, seed: int = 0, shots=SHO
     for shot in shots:
         starts.append(slot0)
         n = int(np.floor(shot.t_end * FPS))
-        for c, (pc, off) in enumerate(((RIG.cameras[0], 0.0), (RIG.cameras[1], offset))):
+        for c, (pc, off, rate) in enumerate(((RIG.cameras[0], 0.0, 0.0),
+                                             (RIG.cameras[1], offset, drift))):
             j = np.arange(-5, n + 5)
-            t = (j - off) / FPS
+            t = (j - off - rate * (j + slot0) / 1000.0) / FPS
             keep = (t >= 0) & (t <= shot.t_end)
             uv, _ = project_points(pc.camera, pc.R_cam_world, pc.t_cam_world,
                                    shot.positions(t[keep]))
@@ -165,6 +168,24 @@ def test_the_offset_is_found_from_the_ball_and_its_fraction_refined():
         [(b.call.call, b.call.line) for b in tracked]
     for f, b in zip(final, tracked, strict=True):
         assert abs(f.call.margin_m - b.call.margin_m) < 5e-4
+
+
+def test_clocks_that_drift_are_not_settled_on_one_offset():
+    """Four rallies from cameras whose clocks drift by 2 frames per 1000: each rally's
+    offset is at its own reference frame, so none is pooled and the offset is never taken as
+    given (before, their fractions were pooled into one, which later rallies were analysed
+    with); the live offset follows the drift. The same rallies from steady clocks settle."""
+    shots = SHOTS * 2
+    steady = LiveCaller(RIG, FPS, offset=None, clock=Clock())
+    _play(steady, *_match(offset=0.4, noise_px=0.05, seed=1, shots=shots)[::2])
+    assert steady.offset_settled
+    cams, _, end = _match(offset=0.4, noise_px=0.05, seed=1, shots=shots, drift=2.0)
+    caller = LiveCaller(RIG, FPS, offset=None, clock=Clock())
+    _play(caller, cams, end)
+    assert not caller.offset_settled
+    assert any("different rates" in w for w in caller.warnings)
+    last = max(s for s in cams[0] if s < end)
+    assert caller.shift + caller.fraction == pytest.approx(0.4 + 2.0 * last / 1000.0, abs=0.15)
 
 
 def test_a_serve_is_called_against_the_box_across_from_the_server():

@@ -270,6 +270,7 @@ class LiveCaller:
         self._jobs: list[_FinalJob] = []
         self._next_slot: int | None = None
         self._estimates: list[tuple[float, float]] = []   # (fraction, sigma) per analysis
+        self._drifting = False     # an analysis found the cameras' clocks drifting
         self._offset_tried = -OFFSET_RETRY_FRAMES
         self._finishing = False
 
@@ -577,8 +578,9 @@ class LiveCaller:
         return self.given_offset is not None or self._settled() is not None
 
     def _settled(self) -> tuple[float, float] | None:
-        """The pooled fraction and its sigma once settled, else None."""
-        if not self._estimates:
+        """The pooled fraction and its sigma once settled, else None (always, once the
+        clocks were found to drift: there is no one offset to settle on)."""
+        if not self._estimates or self._drifting:
             return None
         f = np.array([e[0] for e in self._estimates])
         w = 1.0 / np.maximum(np.array([e[1] for e in self._estimates]), 1e-4) ** 2
@@ -619,6 +621,14 @@ class LiveCaller:
             if w not in self.warnings:
                 self.warnings.append(w)
         if not self.offset_settled and res is not None and res.flights and \
+                res.drift is not None:
+            # Clocks that drift: each rally's offset is at its own reference frame, so
+            # none is pooled, and every analysis estimates its own offset and drift. The
+            # provisional calls take the offset extrapolated to the rally's end.
+            self._drifting = True
+            self.fraction, self.offset_sigma = res.offset_at(
+                float(job.rally.points[-1].frame))
+        elif not self.offset_settled and res is not None and res.flights and \
                 res.offset_noise_sigma_frames > 0:
             # pooled over rallies by the pixels' part of each sigma; the rig's part is
             # shared by every rally, so it is added back once, not averaged away
