@@ -52,7 +52,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from support.common import Bench
-from support.installations import CAL_POSES, CAL_VIEWS, quiet
+from support.installations import quiet
 from support.truth_rallies import true_margin, truth_rally
 
 from courtside.core.court.installation import register_camera, register_installation
@@ -63,6 +63,8 @@ from courtside.core.io.camera_file import load_camera
 from courtside.core.io.rig_file import load_rig
 from courtside.core.synth.installation import (
     CALIBRATION_BOARD,
+    COURT_CAPTURE_POSES,
+    COURT_CAPTURE_VIEWS,
     all_visible_points,
     clicked_points,
     random_installation,
@@ -119,7 +121,8 @@ def run(k: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         views = write_calibration_views(
-            render_calibration_views(inst, n_views=CAL_VIEWS, pose_options=CAL_POSES),
+            render_calibration_views(inst, n_views=COURT_CAPTURE_VIEWS,
+                                     pose_options=COURT_CAPTURE_POSES),
             tmp / "views")
         cam_args, image_args = [], []
         cams = {}
@@ -245,7 +248,8 @@ def main() -> int:
           "point off by d px turns the camera by d/f rad)")
     pp = float(np.median([x for r in rows for x in r["intrinsics_pp_err"]])) \
         if rows else float("nan")
-    print(f"the calibrated principal point's error: median {pp:.3f} px ({CAL_VIEWS} views)")
+    print(f"the calibrated principal point's error: median {pp:.3f} px "
+          f"({COURT_CAPTURE_VIEWS} views)")
     ratio = summaries[MODES[0]]["bounce_mean_mm"] / summaries[MODES[3]]["bounce_mean_mm"]
     print(f"bounce error, lines with 4 clicks / every keypoint clicked at 1 px: {ratio:.2f}")
     print(f"in {time.perf_counter() - t0:.0f} s")

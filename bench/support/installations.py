@@ -26,9 +26,6 @@ from courtside.core.synth.installation import (
     write_calibration_views,
 )
 
-CAL_VIEWS = COURT_CAPTURE_VIEWS
-CAL_POSES = COURT_CAPTURE_POSES
-
 
 def quiet(argv: list[str]) -> tuple[int, str]:
     """Run ``courtside ARGV`` without its output; its exit code and last error line."""
@@ -49,7 +46,8 @@ def register_end_to_end(inst: Installation, tmp: Path, rng: np.random.Generator,
     the error."""
     images = render_installation_images(inst)
     views = write_calibration_views(
-        render_calibration_views(inst, n_views=CAL_VIEWS, pose_options=CAL_POSES),
+        render_calibration_views(inst, n_views=COURT_CAPTURE_VIEWS,
+                                 pose_options=COURT_CAPTURE_POSES),
         tmp / "views")
     args = []
     for c in inst.cameras:

@@ -620,16 +620,15 @@ class LiveCaller:
         for w in warn + ([error] if error else []):
             if w not in self.warnings:
                 self.warnings.append(w)
-        if not self.offset_settled and res is not None and res.flights and \
-                res.drift is not None:
+        estimated = not self.offset_settled and res is not None and res.flights
+        if estimated and res.drift is not None:
             # Clocks that drift: each rally's offset is at its own reference frame, so
             # none is pooled, and every analysis estimates its own offset and drift. The
             # provisional calls take the offset extrapolated to the rally's end.
             self._drifting = True
             self.fraction, self.offset_sigma = res.offset_at(
                 float(job.rally.points[-1].frame))
-        elif not self.offset_settled and res is not None and res.flights and \
-                res.offset_noise_sigma_frames > 0:
+        elif estimated and res.offset_noise_sigma_frames > 0:
             # pooled over rallies by the pixels' part of each sigma; the rig's part is
             # shared by every rally, so it is added back once, not averaged away
             own = float(res.offset_noise_sigma_frames)

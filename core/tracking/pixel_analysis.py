@@ -105,11 +105,10 @@ class PixelAnalysis:
         if self.drift is None:
             return self.offset_frames, self.offset_sigma_frames
         rate, ref = self.drift
-        d = (slot - ref) / 1000.0
-        if self.drift_cov is None:
-            return self.offset_frames + rate * d, self.offset_sigma_frames
-        g = np.array([1.0, d])
-        return self.offset_frames + rate * d, float(np.sqrt(max(g @ self.drift_cov @ g, 0.0)))
+        cov = self.drift_cov if self.drift_cov is not None else \
+            np.diag([self.offset_sigma_frames ** 2, 0.0])
+        g = np.array([1.0, (slot - ref) / 1000.0])
+        return self.offset_frames + rate * g[1], float(np.sqrt(max(g @ cov @ g, 0.0)))
 
 
 def _windows(t: np.ndarray, segs: list[tuple[int, int]], events, window_s: float
@@ -380,6 +379,59 @@ def _flights_disagreement(fit_one: Callable[..., PixelFit], specs: Sequence[Flig
     return max(1.0, float(np.sqrt(chi2 / dof)))
 
 
+@dataclass(frozen=True)
+class _OffsetEstimate:
+    """The offset from the whole flights (see :func:`_estimate_offset`)."""
+
+    offset_frames: float
+    sigma: float
+    noise_sigma: float
+    prior: tuple[float, float]
+    drift: tuple[float, float] | None
+    drift_cov: np.ndarray | None
+
+
+def _estimate_offset(rig: Rig, prepared: tuple[list[FlightSpec], Observations], fps: float,
+                     offset_frames: float, covs, responses,
+                     full_colour: tuple[bool | None, bool | None]) -> _OffsetEstimate:
+    """The offset, and its drift when there is one, from the largest groups of the whole
+    flights (``prepared``, with the whole rally's observations).
+
+    The reported sigma counts the rig's uncertainty (a pose error along the ball's image
+    motion passes for an offset); in frames that may be compressed its pixel part is widened
+    by the flights' disagreement (:func:`_flights_disagreement`), and with a drift the
+    offset and the rate are widened alike (``drift_cov``: the offset away from the drift's
+    reference slot is extrapolated along the rate). The prior of the fits near the bounces,
+    which propagate the same rig error themselves, is the whole fit's pixel-noise sigma, not
+    the widened one: under the wider prior each bounce's own codec lag pulled the offset,
+    and the bounce with it (an H.264 rally of the tracking benchmark went from 1.9 to
+    3.8 mm).
+    """
+    specs, obs = _subset(*prepared, _largest_groups(*prepared, OFFSET_FLIGHTS))
+    fit = partial(fit_rally, rig.cameras[:2], fps=fps, fit_offset=True, pose_covs=covs,
+                  intrinsics=responses)
+    fit_whole = partial(fit, specs, obs)
+    whole = fit_whole(offset_frames=offset_frames, fit_rate=True, fit_bias=False)
+    drift = _drift(whole, prepared[1])
+    compressed = not both_full_colour(full_colour)
+    if drift is not None and compressed and \
+            not _confirmed_drift(fit_whole, prepared[1], whole.offset_frames):
+        # no drift after all: the offset is fitted again as a constant
+        drift = None
+        whole = fit_whole(offset_frames=whole.offset_frames, fit_bias=False)
+    noise_sd = whole.offset_noise_sigma_frames
+    ratio = _flights_disagreement(partial(fit, fit_bias=False), specs, obs,
+                                  whole.offset_frames, drift) if compressed else 1.0
+    # the offset (and the rate): the pixel part widened, the rig's part kept
+    i = [whole.model.i_offset] + ([whole.model.i_rate] if drift is not None else [])
+    L = whole.rig_factor[i] if whole.rig_factor is not None else np.zeros((len(i), 0))
+    shared = L @ L.T
+    cov = ratio ** 2 * (whole.cov[np.ix_(i, i)] - shared) + shared
+    return _OffsetEstimate(whole.offset_frames, float(np.sqrt(max(cov[0, 0], 0.0))),
+                           ratio * noise_sd, (whole.offset_frames, max(noise_sd, 1e-4)),
+                           drift, cov if drift is not None else None)
+
+
 def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray,
                    singles: Sequence[SingleView], fps: float, *, offset_frames: float = 0.0,
                    estimate_offset: bool = False, line_set: str = "singles",
@@ -425,47 +477,10 @@ def analyse_pixels(rig: Rig, frames: np.ndarray, xyz: np.ndarray, uv: np.ndarray
             prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                                 np.inf)
             if prepared is not None:
-                some = _largest_groups(*prepared, OFFSET_FLIGHTS)
-                # The reported sigma counts the rig's uncertainty (a pose error along the
-                # ball's image motion passes for an offset); the prior of the fits below,
-                # which propagate the same rig error themselves, is the pixels' alone.
-                fit_whole = partial(fit_rally, rig.cameras[:2], *_subset(*prepared, some), fps,
-                                    fit_offset=True, pose_covs=covs, intrinsics=responses)
-                whole = fit_whole(offset_frames=offset_frames, fit_rate=True, fit_bias=False)
-                drift = _drift(whole, prepared[1])
-                if drift is not None and not both_full_colour(full_colour) and \
-                        not _confirmed_drift(fit_whole, prepared[1], whole.offset_frames):
-                    # no drift after all: the offset is fitted again as a constant
-                    drift = None
-                    whole = fit_whole(offset_frames=whole.offset_frames, fit_bias=False)
-                offset_frames, offset_sd = whole.offset_frames, whole.offset_sigma_frames
-                noise_sd = whole.offset_noise_sigma_frames
-                # The fits near the bounces take this offset under the whole fit's
-                # pixel-noise sigma, not the one widened below: under the wider prior each
-                # bounce's own codec lag pulled the offset, and the bounce with it (an H.264
-                # rally of the tracking benchmark went from 1.9 to 3.8 mm).
-                prior = (whole.offset_frames, max(noise_sd, 1e-4))
-                if not both_full_colour(full_colour):
-                    # the reported sigma's pixel part, widened by the flights' disagreement
-                    fit_one = partial(fit_rally, rig.cameras[:2], fps=fps, fit_offset=True,
-                                      pose_covs=covs, intrinsics=responses, fit_bias=False)
-                    ratio = _flights_disagreement(fit_one, *_subset(*prepared, some),
-                                                  offset_frames, drift)
-                    rig_var = max(offset_sd ** 2 - noise_sd ** 2, 0.0)
-                    noise_sd *= ratio
-                    widened = float(np.sqrt(rig_var + noise_sd ** 2))
-                else:
-                    ratio, widened = 1.0, offset_sd
-                if drift is not None:
-                    # the offset and the rate together, their pixel part widened alike: the
-                    # offset away from the drift's reference slot is extrapolated along the
-                    # rate
-                    i = [whole.model.i_offset, whole.model.i_rate]
-                    L = whole.rig_factor[i] if whole.rig_factor is not None else \
-                        np.zeros((2, 0))
-                    shared = L @ L.T
-                    drift_cov = ratio ** 2 * (whole.cov[np.ix_(i, i)] - shared) + shared
-                offset_sd = widened
+                est = _estimate_offset(rig, prepared, fps, offset_frames, covs, responses,
+                                       full_colour)
+                offset_frames, offset_sd, noise_sd = est.offset_frames, est.sigma, est.noise_sigma
+                prior, drift, drift_cov = est.prior, est.drift, est.drift_cov
         prepared = _prepare(rig, frames, t, xyz, uv, singles, fps, events, offset_frames,
                             window_s)
         if prepared is None:
